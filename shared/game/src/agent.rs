@@ -1,0 +1,19 @@
+//! One agent of the game: where it starts, where it goes, how rational it is.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// One agent: its name, start and goal positions, rationality level β and sample budget.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentSpec {
+    /// Name, e.g. the Crazyflie's name `cf1` (also its mocap rigid-body name).
+    pub name: String,
+    /// Start position (m).
+    pub start: Vector3<f64>,
+    /// Goal position (m).
+    pub goal: Vector3<f64>,
+    /// Rationality level β ≥ 0 (1/utility units). β = 0 plays the prior.
+    pub beta: f64,
+    /// Importance samples drawn per best response (≥ 1).
+    pub samples: usize,
+}

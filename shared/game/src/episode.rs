@@ -1,0 +1,82 @@
+//! The receding-horizon episode: IBR every cycle, execute the first action, replan.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::{EpisodeMetrics, Game, IbrOutcome, Profile, dynamics};
+
+/// What happened in one executed step.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Step (cycle) index from 0.
+    pub step: usize,
+    /// Positions before the step (m).
+    pub positions: Vec<Vector3<f64>>,
+    /// The IBR outcome of this cycle.
+    pub ibr: IbrOutcome,
+    /// The executed actions after limits (m/s).
+    pub executed: Vec<Vector3<f64>>,
+    /// Positions after the step (m).
+    pub next_positions: Vec<Vector3<f64>>,
+}
+
+/// Summary of a whole episode.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeResult {
+    /// `states[t][i]`, t = 0..=T (m).
+    pub states: Vec<Vec<Vector3<f64>>>,
+    /// IBR iterations per cycle.
+    pub ibr_iterations: Vec<usize>,
+    /// Whether IBR converged, per cycle.
+    pub ibr_converged: Vec<bool>,
+    /// The metrics of the executed states.
+    pub metrics: EpisodeMetrics,
+}
+
+impl Game {
+    /// Plays an episode of `params.steps` cycles with run seed `seed`, calling
+    /// `on_step` after every step (for progress bars and recording).
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm_game::{Game, GameParams, Scenario};
+    /// let mut params = GameParams::default();
+    /// params.steps = 3;
+    /// let game = Game::new(Scenario::swap(2, 2.0, 0.3, 0.1, 500), params).unwrap();
+    /// let r = game.run_episode(1, |_| {});
+    /// assert_eq!(r.states.len(), 4);
+    /// ```
+    pub fn run_episode(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> EpisodeResult {
+        let p = &self.params;
+        let starts: Vec<Vector3<f64>> = self.scenario.agents.iter().map(|a| a.start).collect();
+        let goals: Vec<Vector3<f64>> = self.scenario.agents.iter().map(|a| a.goal).collect();
+        let mut positions = starts.clone();
+        let mut states = vec![positions.clone()];
+        let mut profile = Profile::straight_to_goals(&starts, &goals, p.horizon, p.dt_s, p.speed_max_mps);
+        let mut ibr_iterations = Vec::with_capacity(p.steps);
+        let mut ibr_converged = Vec::with_capacity(p.steps);
+        for step in 0..p.steps {
+            let ibr = self.ibr(&positions, profile.clone(), step as u64, seed);
+            let executed: Vec<Vector3<f64>> = ibr
+                .profile
+                .actions
+                .iter()
+                .map(|a| dynamics::clamp_speed(a[0], p.speed_min_mps, p.speed_max_mps))
+                .collect();
+            let next: Vec<Vector3<f64>> = positions
+                .iter()
+                .zip(&executed)
+                .map(|(x, a)| dynamics::step(*x, *a, p.dt_s, p.speed_min_mps, p.speed_max_mps, self.scenario.floor_z_m))
+                .collect();
+            ibr_iterations.push(ibr.iterations);
+            ibr_converged.push(ibr.converged());
+            profile = ibr.profile.shifted(&next, p.dt_s);
+            let record = StepRecord { step, positions: positions.clone(), ibr, executed, next_positions: next.clone() };
+            on_step(&record);
+            positions = next;
+            states.push(positions.clone());
+        }
+        let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
+        EpisodeResult { states, ibr_iterations, ibr_converged, metrics }
+    }
+}

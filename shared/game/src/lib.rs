@@ -1,0 +1,58 @@
+//! # brswarm-game
+//!
+//! The bounded-rational game of the paper, as pure math: no IPC, no I/O.
+//!
+//! Each agent's strategy is a distribution over action sequences; its bounded-rational
+//! best response π*(a) ∝ q(a)·exp(β·U(a)) is computed by self-normalised importance
+//! sampling from the uniform default policy q ([`Sampler`]); agents reach a
+//! bounded-rational Nash equilibrium by iterated best response ([`Game::ibr`]); a
+//! receding-horizon [episode](Game::run_episode) executes the first action of every
+//! committed plan and replans.
+//!
+//! Units: metres, seconds, metres per second; utilities are unitless.
+//!
+//! # Example
+//! ```
+//! use brswarm_game::{Game, GameParams, Scenario};
+//! // A 2-agent head-on swap over 2 m, 2000 samples per best response.
+//! let mut params = GameParams::default();
+//! params.steps = 20;
+//! let game = Game::new(Scenario::swap(2, 2.0, 0.3, 0.1, 2000), params).unwrap();
+//! let result = game.run_episode(7, |_| {});
+//! assert!(result.metrics.min_separation_m > 0.25);
+//! ```
+
+pub mod aabb;
+pub mod agent;
+pub mod best_response;
+pub mod dynamics;
+pub mod episode;
+pub mod error;
+pub mod game;
+pub mod ibr;
+pub mod metrics;
+pub mod params;
+pub mod prior;
+pub mod profile;
+pub mod reward;
+pub mod scenario;
+pub mod strategy;
+pub mod stream;
+pub mod weights;
+
+pub use aabb::Aabb;
+pub use agent::AgentSpec;
+pub use best_response::{BestResponseInput, CHUNK_SAMPLES, Sampler};
+pub use episode::{EpisodeResult, StepRecord};
+pub use error::GameError;
+pub use game::Game;
+pub use ibr::{IbrOrder, IbrOutcome, IbrParams, IbrStop, IterationRecord, gauss_seidel_order};
+pub use metrics::{AgentMetrics, EpisodeMetrics};
+pub use params::{GameParams, MAX_AGENTS, MAX_HORIZON};
+pub use prior::PriorParams;
+pub use profile::Profile;
+pub use reward::{RewardModel, RewardParams};
+pub use scenario::Scenario;
+pub use strategy::Strategy;
+pub use stream::StreamKey;
+pub use weights::WeightAccumulator;
