@@ -1,0 +1,62 @@
+//! `mocap/state`: tracked poses of the agents.
+
+use iceoryx2::prelude::ZeroCopySend;
+use postcard_schema::Schema;
+use serde::{Deserialize, Serialize};
+
+use crate::payload::impl_payload;
+use crate::{Header, MAX_AGENTS, topic};
+
+/// Tracked state of every agent, published by the mocap service once per mocap frame
+/// (sources `sim`, `natnet`, `poses`, `replay`; mocap names are mapped to agents by config).
+///
+/// Slots `n_agents..MAX_AGENTS` are zero.
+#[repr(C)]
+#[derive(ZeroCopySend, Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
+#[type_name("brswarm::MocapState")]
+pub struct MocapState {
+    /// Run, cycle (the latest plan cycle seen, 0 before the first) and publication time.
+    pub header: Header,
+    /// Frame number of the source (NatNet frame id, sim step, replayed frame).
+    pub frame: u64,
+    /// Number of agents in the run (≤ [`MAX_AGENTS`]).
+    pub n_agents: u32,
+    /// Position per agent, metres, world frame (the last good one when `stale`).
+    pub position_m: [[f64; 3]; MAX_AGENTS],
+    /// Velocity estimate per agent, m/s, world frame (finite differences, filtered).
+    pub velocity_m_s: [[f64; 3]; MAX_AGENTS],
+    /// When each agent's pose was captured, `CLOCK_MONOTONIC` ns (source latency removed
+    /// where the source reports it).
+    pub stamp_mono_ns: [u64; MAX_AGENTS],
+    /// The agent was tracked in this frame and passed outlier rejection.
+    pub valid: [bool; MAX_AGENTS],
+    /// No fresh pose for longer than the configured stale time; `position_m` is old.
+    pub stale: [bool; MAX_AGENTS],
+}
+
+impl MocapState {
+    /// All fields zero, no valid agent.
+    pub const ZERO: Self = Self {
+        header: Header::ZERO,
+        frame: 0,
+        n_agents: 0,
+        position_m: [[0.0; 3]; MAX_AGENTS],
+        velocity_m_s: [[0.0; 3]; MAX_AGENTS],
+        stamp_mono_ns: [0; MAX_AGENTS],
+        valid: [false; MAX_AGENTS],
+        stale: [false; MAX_AGENTS],
+    };
+
+    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
+    pub fn agent_count(&self) -> usize {
+        (self.n_agents as usize).min(MAX_AGENTS)
+    }
+}
+
+impl Default for MocapState {
+    fn default() -> Self {
+        Self::ZERO
+    }
+}
+
+impl_payload!(MocapState, topic::MOCAP_STATE);
