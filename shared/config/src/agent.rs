@@ -1,0 +1,111 @@
+//! `[agent.<i>]`: per-agent overrides, keyed by the agent index from 0.
+
+use std::collections::BTreeMap;
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// One `[agent.<i>]` table: what agent `i` does differently from `[game]` and the swap.
+///
+/// For `scenario.kind = "swap"` every field is optional (`start_m`/`goal_m` move the
+/// agent off the circle). For `"explicit"`, agents `0..n` must all give `start_m` and
+/// `goal_m`, where `n` is one more than the largest index that gives either.
+///
+/// # Example
+/// ```
+/// let a = brswarm_config::AgentConfig::default();
+/// assert_eq!(a.name, None); // absent: cf<i+1>
+/// assert_eq!(a.beta, None); // absent: game.beta
+/// assert_eq!(a.samples, None); // absent: game.samples
+/// assert_eq!(a.start_m, None);
+/// assert_eq!(a.goal_m, None);
+/// ```
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AgentConfig {
+    /// `agent.<i>.name`: the agent's name, also its Crazyflie and mocap rigid-body name;
+    /// unique, not empty. Default `cf<i+1>`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub name: Option<String>,
+    /// `agent.<i>.beta`: this agent's rationality level β, finite, ≥ 0. Default `game.beta`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub beta: Option<f64>,
+    /// `agent.<i>.samples`: this agent's samples per best response, ≥ 1.
+    /// Default `game.samples`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// `agent.<i>.start_m`: start position `[x, y, z]` (m). Default: on the swap circle;
+    /// required for `explicit`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start_m: Option<[f64; 3]>,
+    /// `agent.<i>.goal_m`: goal position `[x, y, z]` (m). Default: opposite the start on
+    /// the swap circle; required for `explicit`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal_m: Option<[f64; 3]>,
+}
+
+impl AgentConfig {
+    /// The keys this table sets with their values as TOML text, in schema order
+    /// (`name`, `beta`, `samples`, `start_m`, `goal_m`).
+    pub fn given(&self) -> Vec<(&'static str, String)> {
+        let v3 = |v: &[f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+        [
+            ("name", self.name.as_ref().map(|n| format!("{n:?}"))),
+            ("beta", self.beta.map(|b| format!("{b:?}"))),
+            ("samples", self.samples.map(|s| s.to_string())),
+            ("start_m", self.start_m.as_ref().map(v3)),
+            ("goal_m", self.goal_m.as_ref().map(v3)),
+        ]
+        .into_iter()
+        .filter_map(|(key, value)| value.map(|v| (key, v)))
+        .collect()
+    }
+
+    /// True when the table gives a start or a goal (it defines an explicit agent).
+    pub fn gives_position(&self) -> bool {
+        self.start_m.is_some() || self.goal_m.is_some()
+    }
+}
+
+/// Parses an `[agent.<i>]` table key: the decimal agent index, without sign or leading
+/// zeros (`0`, `1`, … `15`).
+pub fn parse_index(key: &str) -> Option<usize> {
+    let canonical = !key.is_empty() && key.bytes().all(|b| b.is_ascii_digit()) && (key == "0" || !key.starts_with('0'));
+    if canonical { key.parse().ok() } else { None }
+}
+
+/// Serde for the `agent` table: TOML keys are strings, in memory they are indices.
+pub(crate) mod index_map {
+    use super::*;
+
+    pub fn serialize<S: Serializer>(map: &BTreeMap<usize, AgentConfig>, s: S) -> Result<S::Ok, S::Error> {
+        let as_strings: BTreeMap<String, &AgentConfig> = map.iter().map(|(i, a)| (i.to_string(), a)).collect();
+        as_strings.serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<BTreeMap<usize, AgentConfig>, D::Error> {
+        let as_strings = BTreeMap::<String, AgentConfig>::deserialize(d)?;
+        as_strings
+            .into_iter()
+            .map(|(k, a)| match parse_index(&k) {
+                Some(i) => Ok((i, a)),
+                None => Err(serde::de::Error::custom(format!(
+                    "`agent.{k}`: agent tables are keyed by the agent index from 0"
+                ))),
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_are_canonical_decimals() {
+        assert_eq!(parse_index("0"), Some(0));
+        assert_eq!(parse_index("15"), Some(15));
+        for bad in ["", "01", "-1", "+1", "a", "1.0", " 1", "99999999999999999999999"] {
+            assert_eq!(parse_index(bad), None, "{bad:?}");
+        }
+    }
+}

@@ -1,0 +1,80 @@
+//! `[bridge]`: where the committed plans go (simulated drones or Crazyswarm2).
+
+use serde::{Deserialize, Serialize};
+
+/// The bridge backend (`bridge.backend`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BridgeBackend {
+    /// Simulated drones (first-order lag, acceleration limit, noise). The default.
+    #[default]
+    Sim,
+    /// Real Crazyflies through Crazyswarm2 (ROS 2 DDS).
+    Crazyswarm2,
+}
+
+impl BridgeBackend {
+    /// Every backend, in the order the docs list them.
+    pub const ALL: [Self; 2] = [Self::Sim, Self::Crazyswarm2];
+
+    /// The config spelling: `sim` or `crazyswarm2`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Sim => "sim",
+            Self::Crazyswarm2 => "crazyswarm2",
+        }
+    }
+}
+
+/// `[bridge]`: setpoints to the drones. The geofence is the `[workspace]`.
+///
+/// # Example
+/// ```
+/// use brswarm_config::{BridgeBackend, BridgeConfig};
+/// let b = BridgeConfig::default();
+/// assert_eq!(b.backend, BridgeBackend::Sim);
+/// assert_eq!(b.setpoint_hz, 50.0);
+/// assert_eq!(b.takeoff_height_m, 0.3);
+/// assert_eq!(b.sim_lag_s, 0.1);
+/// assert_eq!(b.sim_max_accel_mps2, 4.0);
+/// assert_eq!(b.sim_noise_m, 0.002);
+/// assert_eq!(b.sim_rate_hz, 250.0);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct BridgeConfig {
+    /// `bridge.backend`: `"sim"` or `"crazyswarm2"`. Default `"sim"`.
+    pub backend: BridgeBackend,
+    /// `bridge.setpoint_hz`: full-state setpoints sent per second per drone (Hz), > 0.
+    /// Default 50.0.
+    pub setpoint_hz: f64,
+    /// `bridge.takeoff_height_m`: height of the take-off before the run (m), > 0, inside
+    /// the workspace. Default 0.3 (the swap altitude).
+    pub takeoff_height_m: f64,
+    /// `bridge.sim_lag_s`: time constant of the simulated drones' first-order tracking
+    /// lag (s), ≥ 0. Default 0.1.
+    pub sim_lag_s: f64,
+    /// `bridge.sim_max_accel_mps2`: acceleration limit of the simulated drones (m/s²),
+    /// > 0. Default 4.0.
+    pub sim_max_accel_mps2: f64,
+    /// `bridge.sim_noise_m`: standard deviation of the simulated drones' position
+    /// disturbance per step (m), ≥ 0. Default 0.002.
+    pub sim_noise_m: f64,
+    /// `bridge.sim_rate_hz`: integration rate of the simulated drones (Hz), > 0.
+    /// Default 250.0.
+    pub sim_rate_hz: f64,
+}
+
+impl Default for BridgeConfig {
+    fn default() -> Self {
+        Self {
+            backend: BridgeBackend::Sim,
+            setpoint_hz: 50.0,
+            takeoff_height_m: 0.3,
+            sim_lag_s: 0.1,
+            sim_max_accel_mps2: 4.0,
+            sim_noise_m: 0.002,
+            sim_rate_hz: 250.0,
+        }
+    }
+}

@@ -1,0 +1,94 @@
+//! `[game]`: the game's numeric parameters (DESIGN §2 and §10).
+
+use brswarm_game::IbrOrder;
+use serde::{Deserialize, Serialize};
+
+/// Every IBR order, as the config spells them (`game.ibr_order`).
+pub const IBR_ORDERS: [IbrOrder; 2] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi];
+
+/// `[game]`: rationality, sampling, horizon, IBR and limits shared by all agents.
+///
+/// `beta` and `samples` are the defaults of every agent; `[agent.<i>]` overrides them.
+///
+/// # Example
+/// ```
+/// use brswarm_config::GameConfig;
+/// use brswarm_game::IbrOrder;
+/// let g = GameConfig::default();
+/// assert_eq!(g.beta, 0.1);
+/// assert_eq!(g.samples, 20_000);
+/// assert_eq!(g.horizon, 10);
+/// assert_eq!(g.dt_s, 0.2);
+/// assert_eq!(g.steps, 80);
+/// assert_eq!(g.ibr_iterations, 10);
+/// assert_eq!(g.ibr_order, IbrOrder::GaussSeidel);
+/// assert_eq!(g.ibr_damping, 0.0);
+/// assert_eq!(g.convergence_tol_m, 0.02);
+/// assert_eq!(g.safety_distance_m, 0.25);
+/// assert_eq!(g.goal_tolerance_m, 0.1);
+/// assert_eq!(g.speed_min_mps, 0.0);
+/// assert_eq!(g.speed_max_mps, 1.0);
+/// assert_eq!(g.seed, 1);
+/// ```
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct GameConfig {
+    /// `game.beta`: rationality level β of every agent (1/utility units), finite, ≥ 0;
+    /// 0 plays the prior. Default 0.1.
+    pub beta: f64,
+    /// `game.samples`: importance samples per best response of every agent, ≥ 1.
+    /// Default 20000 (the paper used 5e5).
+    pub samples: usize,
+    /// `game.horizon`: planning horizon H (steps), 1..=64. Default 10 (2 s).
+    pub horizon: usize,
+    /// `game.dt_s`: time step of dynamics and plans (s), > 0. Default 0.2.
+    pub dt_s: f64,
+    /// `game.steps`: executed steps T of an episode (`sim`), ≥ 1. Default 80 (16 s).
+    pub steps: usize,
+    /// `game.ibr_iterations`: maximum IBR iterations per cycle, ≥ 1. Default 10 (paper).
+    pub ibr_iterations: usize,
+    /// `game.ibr_order`: `"gauss-seidel"` (one agent at a time, random order each
+    /// iteration) or `"jacobi"` (all at once). Default `"gauss-seidel"`.
+    pub ibr_order: IbrOrder,
+    /// `game.ibr_damping`: weight of the old plan in an IBR update, in [0, 1):
+    /// new = (1 − d)·BR + d·old. Default 0.0.
+    pub ibr_damping: f64,
+    /// `game.convergence_tol_m`: IBR stops when no trajectory point moved more than
+    /// this in an iteration (m), ≥ 0. Default 0.02.
+    pub convergence_tol_m: f64,
+    /// `game.safety_distance_m`: centre distance below which two agents collide (m), > 0;
+    /// the collision metric, and the least distance between starts. Default 0.25.
+    pub safety_distance_m: f64,
+    /// `game.goal_tolerance_m`: distance to the goal within which an agent has arrived
+    /// (m), > 0. Default 0.1.
+    pub goal_tolerance_m: f64,
+    /// `game.speed_min_mps`: minimum speed a_min (m/s), ≥ 0, ≤ `speed_max_mps`; also the
+    /// prior's lower speed. Default 0.0.
+    pub speed_min_mps: f64,
+    /// `game.speed_max_mps`: maximum speed a_max (m/s), > 0; also the prior's upper
+    /// speed. Default 1.0.
+    pub speed_max_mps: f64,
+    /// `game.seed`: run seed of every random stream, 0..=2^63−1. Default 1.
+    pub seed: u64,
+}
+
+impl Default for GameConfig {
+    fn default() -> Self {
+        Self {
+            beta: 0.1,
+            samples: 20_000,
+            horizon: 10,
+            dt_s: 0.2,
+            steps: 80,
+            ibr_iterations: 10,
+            ibr_order: IbrOrder::GaussSeidel,
+            ibr_damping: 0.0,
+            convergence_tol_m: 0.02,
+            safety_distance_m: 0.25,
+            goal_tolerance_m: 0.1,
+            speed_min_mps: 0.0,
+            speed_max_mps: 1.0,
+            seed: 1,
+        }
+    }
+}

@@ -1,0 +1,64 @@
+//! # brswarm-config
+//!
+//! The run config of brswarm: a TOML file whose every key has a documented unit and
+//! default (DESIGN §10), `--set KEY=VALUE` overrides by dotted path (DESIGN §7.0), and
+//! validation whose errors name the key, the value and why.
+//!
+//! Sections: `[scenario]` ([`ScenarioConfig`]), `[game]` ([`GameConfig`]), `[reward]`
+//! ([`RewardConfig`]), `[prior]` ([`PriorConfig`]), `[workspace]`
+//! ([`WorkspaceConfig`]), `[[obstacles]]` ([`ObstacleConfig`]), `[agent.<i>]`
+//! ([`AgentConfig`]), `[coordinator]` ([`CoordinatorConfig`]), `[bridge]`
+//! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]) and `[launch]` ([`LaunchConfig`]).
+//! [`schema::KEYS`] lists every key.
+//!
+//! # Example
+//! ```
+//! use brswarm_config::RunConfig;
+//! # let dir = std::env::temp_dir().join(format!("brswarm-config-lib-{}", std::process::id()));
+//! # std::fs::create_dir_all(&dir).unwrap();
+//! # let path = dir.join("swap4.toml");
+//! # std::fs::write(&path, "[scenario]\nagents = 4\n").unwrap();
+//! let config = RunConfig::load(&path, &["game.beta=0.05".into(), "agent.0.beta=0.01".into()])?;
+//! assert_eq!(config.scenario().agents[0].beta, 0.01);
+//! assert_eq!(config.scenario().agents[1].beta, 0.05);
+//! let metadata = config.to_toml_string()?; // record the effective config with the run
+//! assert_eq!(RunConfig::from_toml_str(&metadata, "metadata")?, config);
+//!
+//! let err = RunConfig::load(&path, &["agent.3.beta=-1".into()]).unwrap_err();
+//! assert_eq!(err.to_string(), "agent.3.beta = -1.0 is invalid: the rationality level must be finite and >= 0 (0 plays the prior)");
+//! # std::fs::remove_dir_all(&dir).unwrap();
+//! # Ok::<(), brswarm_config::ConfigError>(())
+//! ```
+
+#![warn(missing_docs)]
+
+pub mod agent;
+pub mod bridge;
+pub mod coordinator;
+pub mod error;
+pub mod game;
+pub mod launch;
+pub mod mocap;
+pub mod obstacle;
+pub mod prior;
+pub mod reward;
+pub mod run_config;
+pub mod scenario;
+pub mod schema;
+pub mod set;
+pub mod validate;
+pub mod workspace;
+
+pub use agent::AgentConfig;
+pub use bridge::{BridgeBackend, BridgeConfig};
+pub use coordinator::CoordinatorConfig;
+pub use error::ConfigError;
+pub use game::GameConfig;
+pub use launch::LaunchConfig;
+pub use mocap::{MocapConfig, MocapSource};
+pub use obstacle::ObstacleConfig;
+pub use prior::PriorConfig;
+pub use reward::RewardConfig;
+pub use run_config::RunConfig;
+pub use scenario::{ScenarioConfig, ScenarioKind};
+pub use workspace::WorkspaceConfig;
