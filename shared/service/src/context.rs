@@ -1,0 +1,107 @@
+//! The run context of one service process.
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use brswarm_config::RunConfig;
+use brswarm_msgs::{Bus, Command, Control, Health, ProcessKind, Publisher, Subscriber, topic};
+
+use crate::{ServiceArgs, ServiceError, Shutdown};
+
+/// Period of `health` heartbeats (5 Hz).
+pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(200);
+
+/// One service's view of the run: config, bus, heartbeat and control.
+pub struct ServiceContext {
+    /// The effective run config.
+    pub config: RunConfig,
+    /// The run's bus (node named after the process).
+    pub bus: Bus,
+    /// The process's signal flag.
+    pub shutdown: Arc<Shutdown>,
+    health_pub: Publisher<Health>,
+    control_sub: Subscriber<Control>,
+    health: Health,
+    last_beat: Option<Instant>,
+    stop: bool,
+    land: bool,
+}
+
+impl ServiceContext {
+    /// Installs the signal handler, loads the config, opens the bus as `process_name`
+    /// and sends a first heartbeat. `agent` is the planner's agent id, if any.
+    pub fn start(
+        kind: ProcessKind,
+        process_name: &str,
+        agent: Option<usize>,
+        args: &ServiceArgs,
+    ) -> Result<Self, ServiceError> {
+        let shutdown = Shutdown::install()?;
+        brswarm_msgs::init_iceoryx_log_level();
+        let config = RunConfig::load(&args.config, &args.set)?;
+        let bus = Bus::open(&args.run_id, process_name)?;
+        let health_pub = bus.publisher(topic::HEALTH)?;
+        let control_sub = bus.subscriber(topic::CONTROL)?;
+        let mut health = Health::new(kind);
+        health.agent = agent.map_or(Health::NO_AGENT, |a| a as u32);
+        let mut ctx = Self {
+            config,
+            bus,
+            shutdown,
+            health_pub,
+            control_sub,
+            health,
+            last_beat: None,
+            stop: false,
+            land: false,
+        };
+        ctx.heartbeat()?;
+        Ok(ctx)
+    }
+
+    /// Publishes a heartbeat if [`HEARTBEAT_PERIOD`] has passed since the last one.
+    pub fn heartbeat(&mut self) -> Result<(), ServiceError> {
+        if self.last_beat.is_some_and(|t| t.elapsed() < HEARTBEAT_PERIOD) {
+            return Ok(());
+        }
+        self.beat_now()
+    }
+
+    /// Publishes a heartbeat now.
+    pub fn beat_now(&mut self) -> Result<(), ServiceError> {
+        self.health.header = self.bus.header(self.health.header.cycle);
+        self.health.heartbeat += 1;
+        self.health_pub.publish(&self.health)?;
+        self.last_beat = Some(Instant::now());
+        Ok(())
+    }
+
+    /// Mutable access to the heartbeat payload (errors, deadline misses, message, cycle).
+    pub fn health_mut(&mut self) -> &mut Health {
+        &mut self.health
+    }
+
+    /// Reads pending control commands; true when the process should stop
+    /// (a `stop` command, or SIGINT/SIGTERM).
+    pub fn should_stop(&mut self) -> Result<bool, ServiceError> {
+        self.poll_control()?;
+        Ok(self.stop || self.shutdown.is_requested())
+    }
+
+    /// True once a `land` (or `stop`) command arrived, or a signal.
+    pub fn should_land(&mut self) -> Result<bool, ServiceError> {
+        self.poll_control()?;
+        Ok(self.land || self.stop || self.shutdown.is_requested())
+    }
+
+    fn poll_control(&mut self) -> Result<(), ServiceError> {
+        while let Some(c) = self.control_sub.try_receive()? {
+            match c.command() {
+                Ok(Command::Stop) => self.stop = true,
+                Ok(Command::Land) => self.land = true,
+                Ok(Command::Start) | Err(_) => {}
+            }
+        }
+        Ok(())
+    }
+}

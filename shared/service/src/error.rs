@@ -1,0 +1,15 @@
+//! Errors of the service scaffolding.
+
+/// Why a service could not start or keep running its scaffolding.
+#[derive(Debug, thiserror::Error)]
+pub enum ServiceError {
+    /// The run config is bad.
+    #[error("config: {0}")]
+    Config(#[from] brswarm_config::ConfigError),
+    /// The bus failed.
+    #[error("bus: {0}")]
+    Bus(#[from] brswarm_msgs::BusError),
+    /// The signal handler could not be installed.
+    #[error("installing the SIGINT/SIGTERM handler: {0}")]
+    Signal(#[from] ctrlc::Error),
+}

@@ -1,0 +1,32 @@
+//! # brswarm-service
+//!
+//! The part every brswarm process shares, so each service's `main` stays a dozen lines:
+//! [`ServiceArgs`] (`--run-id`, `--config`, `--set`), one process-wide signal handler
+//! ([`Shutdown`], SIGINT/SIGTERM through `ctrlc`; iceoryx2's own handler is disabled on
+//! every node and waitset), and a [`ServiceContext`] holding the run's config, its bus,
+//! a `health` heartbeat publisher and a `control` subscriber.
+//!
+//! # Example
+//! ```no_run
+//! use brswarm_msgs::ProcessKind;
+//! use brswarm_service::{ServiceArgs, ServiceContext};
+//! # fn main() -> Result<(), brswarm_service::ServiceError> {
+//! let args = ServiceArgs { run_id: "demo".into(), config: "configs/swap4.toml".into(), set: vec![] };
+//! let mut ctx = ServiceContext::start(ProcessKind::Mocap, "mocap", None, &args)?;
+//! while !ctx.should_stop()? {
+//!     ctx.heartbeat()?;
+//!     std::thread::sleep(std::time::Duration::from_millis(10));
+//! }
+//! # Ok(())
+//! # }
+//! ```
+
+mod args;
+mod context;
+mod error;
+mod shutdown;
+
+pub use args::ServiceArgs;
+pub use context::{HEARTBEAT_PERIOD, ServiceContext};
+pub use error::ServiceError;
+pub use shutdown::Shutdown;
