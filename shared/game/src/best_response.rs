@@ -142,22 +142,25 @@ impl Sampler {
             }
             let mut p = prep.start;
             let mut utility = 0.0f32;
-            for k in 0..self.horizon {
-                let b = &blocks[(k / self.hold) * 3..(k / self.hold) * 3 + 3];
-                p[0] += self.dt_s * b[0];
-                p[1] += self.dt_s * b[1];
-                p[2] += self.dt_s * b[2];
-                utility += self.reward.static_terms(p, prep.goal);
-                let base = k * 3 * no;
-                let (xs, rest) = prep.others[base..base + 3 * no].split_at(no);
-                let (ys, zs) = rest.split_at(no);
-                let mut near = 0u32;
-                for j in 0..no {
-                    let (dx, dy, dz) = (p[0] - xs[j], p[1] - ys[j], p[2] - zs[j]);
-                    near += u32::from(dx * dx + dy * dy + dz * dz < prep.radius2);
+            let mut near = 0u32;
+            for (b, v) in blocks.chunks_exact(3).enumerate() {
+                let (dx, dy, dz) = (self.dt_s * v[0], self.dt_s * v[1], self.dt_s * v[2]);
+                let steps = b * self.hold..((b + 1) * self.hold).min(self.horizon);
+                for k in steps {
+                    p[0] += dx;
+                    p[1] += dy;
+                    p[2] += dz;
+                    utility += self.reward.static_terms(p, prep.goal);
+                    let others = &prep.others[k * 3 * no..(k + 1) * 3 * no];
+                    let (xs, rest) = others.split_at(no);
+                    let (ys, zs) = rest.split_at(no);
+                    for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
+                        let (ex, ey, ez) = (p[0] - x, p[1] - y, p[2] - z);
+                        near += u32::from(ex * ex + ey * ey + ez * ez < prep.radius2);
+                    }
                 }
-                utility -= prep.collision_penalty * near as f32;
             }
+            utility -= prep.collision_penalty * near as f32;
             acc.push(prep.beta * f64::from(utility), &blocks);
         }
         acc
