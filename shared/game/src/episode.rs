@@ -31,6 +31,8 @@ pub struct EpisodeResult {
     pub ibr_converged: Vec<bool>,
     /// The metrics of the executed states.
     pub metrics: EpisodeMetrics,
+    /// Executed steps the obstacle shield cut short (see [`crate::shield`]).
+    pub shield_interventions: usize,
 }
 
 impl Game {
@@ -55,6 +57,7 @@ impl Game {
         let mut profile = Profile::straight_to_goals(&starts, &goals, p.horizon, p.dt_s, p.speed_max_mps);
         let mut ibr_iterations = Vec::with_capacity(p.steps);
         let mut ibr_converged = Vec::with_capacity(p.steps);
+        let mut shield_interventions = 0;
         for step in 0..p.steps {
             let ibr = self.ibr(&positions, profile.clone(), step as u64, seed);
             let executed: Vec<Vector3<f64>> = ibr
@@ -66,7 +69,12 @@ impl Game {
             let next: Vec<Vector3<f64>> = positions
                 .iter()
                 .zip(&executed)
-                .map(|(x, a)| dynamics::step(*x, *a, p.dt_s, p.speed_min_mps, p.speed_max_mps, self.scenario.floor_z_m))
+                .map(|(x, a)| {
+                    let q = dynamics::step(*x, *a, p.dt_s, p.speed_min_mps, p.speed_max_mps, self.scenario.floor_z_m);
+                    let (q, cut) = self.scenario.shield_step(x, q);
+                    shield_interventions += usize::from(cut);
+                    q
+                })
                 .collect();
             ibr_iterations.push(ibr.iterations);
             ibr_converged.push(ibr.converged());
@@ -77,6 +85,6 @@ impl Game {
             states.push(positions.clone());
         }
         let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
-        EpisodeResult { states, ibr_iterations, ibr_converged, metrics }
+        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions }
     }
 }

@@ -36,6 +36,7 @@ pub mod prior;
 pub mod profile;
 pub mod reward;
 pub mod scenario;
+pub mod shield;
 pub mod strategy;
 pub mod stream;
 pub mod weights;

@@ -67,6 +67,20 @@ impl Scenario {
         self.obstacles.iter().position(|o| o.inflated(half).contains_strictly(p))
     }
 
+    /// The executed step `from → to` passed through the [obstacle shield](crate::shield):
+    /// the end position, and whether the shield changed it.
+    pub fn shield_step(&self, from: &Vector3<f64>, to: Vector3<f64>) -> (Vector3<f64>, bool) {
+        if self.obstacles.is_empty() {
+            return (to, false);
+        }
+        let half = self.agent_size_m / 2.0;
+        let inflated: Vec<Aabb> = self.obstacles.iter().map(|o| o.inflated(half)).collect();
+        match crate::shield::shield(*from, to, &inflated) {
+            Some(q) => (q, true),
+            None => (to, false),
+        }
+    }
+
     /// True when the agent box at `p` lies inside the workspace bounds (or there are none).
     pub fn inside_bounds(&self, p: &Vector3<f64>) -> bool {
         let half = self.agent_size_m / 2.0;
