@@ -192,9 +192,8 @@ mod tests {
     use crate::{GameParams, Scenario};
 
     fn head_on(order: IbrOrder) -> crate::EpisodeResult {
-        let mut params = GameParams::default();
-        params.steps = 50;
-        params.ibr.order = order;
+        let params =
+            GameParams { steps: 50, ibr: IbrParams { order, ..IbrParams::default() }, ..GameParams::default() };
         let game = Game::new(Scenario::swap(2, 4.0, 0.3, 0.1, 4000), params).expect("valid");
         game.run_episode(3, |_| {})
     }
@@ -224,8 +223,7 @@ mod tests {
 
     #[test]
     fn episodes_are_deterministic_across_thread_counts() {
-        let mut params = GameParams::default();
-        params.steps = 5;
+        let params = GameParams { steps: 5, ..GameParams::default() };
         let game = Game::new(Scenario::swap(4, 6.0, 0.3, 0.1, 5000), params).expect("valid");
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("pool");
         let two = rayon::ThreadPoolBuilder::new().num_threads(2).build().expect("pool");

@@ -10,15 +10,32 @@ use crate::{ActionSequence, AgentStatus, Header, MAX_AGENTS, StopReason, Traject
 /// The profile the coordinator committed in cycle `header.cycle`, why IBR stopped, and how
 /// every agent's planner did. The bridge executes the first action(s) of each plan.
 ///
-/// Slots `n_agents..MAX_AGENTS` are zero.
+/// `position_m`/`state_valid` are the mocap snapshot the cycle planned from; the last
+/// plan of a run has `finished` set. Slots `n_agents..MAX_AGENTS` are zero.
+///
+/// # Example
+/// ```
+/// use brswarm_msgs::{AgentStatus, Plan};
+/// let mut plan = Plan { n_agents: 2, horizon: 10, iterations: 3, ..Plan::ZERO };
+/// plan.position_m[1] = [0.5, -1.0, 0.3]; // m
+/// plan.state_valid[1] = true;
+/// plan.set_status(0, AgentStatus::Failed);
+/// assert!(!plan.finished);
+/// assert_eq!(plan.status(0), Ok(AgentStatus::Failed));
+/// assert_eq!(plan.status(1), Ok(AgentStatus::Ok));
+/// ```
 #[repr(C)]
 #[derive(ZeroCopySend, Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 #[type_name("brswarm::Plan")]
 pub struct Plan {
     /// Run, cycle and publication time.
     pub header: Header,
-    /// IBR rounds played in the cycle.
+    /// IBR iterations played in the cycle (each started one counts, also one the budget cut
+    /// short; a Gauss-Seidel iteration is one round per agent).
     pub iterations: u32,
+    /// `ibr/round` messages published in the cycle (Jacobi: one per iteration,
+    /// Gauss-Seidel: one per agent and iteration).
+    pub rounds: u32,
     /// Number of agents in the game (≤ [`MAX_AGENTS`]).
     pub n_agents: u32,
     /// Horizon H in steps (≤ [`MAX_HORIZON`](crate::MAX_HORIZON)).
@@ -29,8 +46,14 @@ pub struct Plan {
     pub budget_us: u32,
     /// Why IBR stopped: a [`StopReason`] as `u8` (see [`Plan::stop_reason`]).
     pub stop_reason: u8,
+    /// True on the last plan of the run (every agent at its goal, the flight time over,
+    /// or a stop): the bridge holds, then lands.
+    pub finished: bool,
     /// Per agent: an [`AgentStatus`] as `u8` (see [`Plan::status`]).
     pub status: [u8; MAX_AGENTS],
+    /// Per agent: whether its mocap state in the snapshot was valid (tracked, not stale);
+    /// when false `position_m` is the last valid one.
+    pub state_valid: [bool; MAX_AGENTS],
     /// Per agent: best-response compute time summed over the cycle's rounds, µs.
     pub compute_us: [u32; MAX_AGENTS],
     /// Per agent: rounds whose strategy missed the deadline in this cycle.
@@ -42,6 +65,8 @@ pub struct Plan {
     /// Largest change of any agent's expected trajectory in the last round, metres
     /// (compared with `convergence_tol_m`).
     pub max_move_m: f64,
+    /// Per agent: the position the cycle planned from (mocap snapshot), metres, world frame.
+    pub position_m: [[f64; 3]; MAX_AGENTS],
     /// Committed expected trajectory per agent, metres.
     pub trajectories: [Trajectory; MAX_AGENTS],
     /// Committed expected action sequence per agent, m/s.
@@ -49,21 +74,26 @@ pub struct Plan {
 }
 
 impl Plan {
-    /// All fields zero (stop reason `Converged`, every status `Ok`).
+    /// All fields zero (stop reason `Converged`, every status `Ok`, no valid state, not
+    /// finished).
     pub const ZERO: Self = Self {
         header: Header::ZERO,
         iterations: 0,
+        rounds: 0,
         n_agents: 0,
         horizon: 0,
         cycle_elapsed_us: 0,
         budget_us: 0,
         stop_reason: 0,
+        finished: false,
         status: [0; MAX_AGENTS],
+        state_valid: [false; MAX_AGENTS],
         compute_us: [0; MAX_AGENTS],
         late_rounds: [0; MAX_AGENTS],
         cycle_start_mono_ns: 0,
         snapshot_mono_ns: 0,
         max_move_m: 0.0,
+        position_m: [[0.0; 3]; MAX_AGENTS],
         trajectories: [Trajectory::ZERO; MAX_AGENTS],
         actions: [ActionSequence::ZERO; MAX_AGENTS],
     };
@@ -112,3 +142,51 @@ impl Default for Plan {
 }
 
 impl_payload!(Plan, topic::PLAN);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support as s;
+
+    fn full_plan() -> Plan {
+        let mut plan = Plan { rounds: 60, finished: true, ..s::plan(9) };
+        for i in 0..8 {
+            plan.position_m[i] = [0.25 * i as f64, -0.5, 0.125 * i as f64];
+            plan.state_valid[i] = i != 5;
+        }
+        plan
+    }
+
+    #[test]
+    fn snapshot_and_finished_round_trip_through_postcard() {
+        let plan = full_plan();
+        let bytes = postcard::to_allocvec(&plan).expect("serialises");
+        let back: Plan = postcard::from_bytes(&bytes).expect("decodes");
+        assert_eq!(back, plan);
+        assert!(back.finished);
+        assert_eq!(back.rounds, 60);
+        assert_eq!(back.position_m[3], [0.75, -0.5, 0.375]);
+        assert!(back.state_valid[4] && !back.state_valid[5] && !back.state_valid[8]);
+    }
+
+    #[test]
+    fn zero_is_unfinished_without_valid_state() {
+        assert!(!Plan::ZERO.finished);
+        assert_eq!(Plan::ZERO.rounds, 0);
+        assert_eq!(Plan::ZERO.state_valid, [false; MAX_AGENTS]);
+        assert_eq!(Plan::ZERO.position_m, [[0.0; 3]; MAX_AGENTS]);
+        assert_eq!(Plan::default(), Plan::ZERO);
+    }
+
+    #[test]
+    fn snapshot_and_finished_cross_the_bus() {
+        let run_id = s::TestRun::new("plan-fields");
+        let coordinator = crate::Bus::open(&run_id, "coordinator").expect("bus");
+        let bridge = crate::Bus::open(&run_id, "bridge").expect("bus");
+        let plans = bridge.subscriber(topic::PLAN).expect("sub");
+        let publisher = coordinator.publisher(topic::PLAN).expect("pub");
+        let plan = full_plan();
+        assert_eq!(publisher.publish(&plan).expect("publish"), 1);
+        assert_eq!(plans.wait(core::time::Duration::from_secs(2)).expect("wait"), vec![plan]);
+    }
+}

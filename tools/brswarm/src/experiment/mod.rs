@@ -1,0 +1,250 @@
+//! `brswarm experiment NAME [--quick]`: the paper's simulated experiments (§5), each
+//! a table, a CSV and a figure shaped like the paper's.
+//!
+//! | name | paper | what |
+//! |---|---|---|
+//! | `ego-beta` | R1, Fig. 2a | ego's β swept against others at β = 0.05, 6 and 8 agents |
+//! | `samples-tradeoff` | R3, Fig. 3a | group travelled distance against samples K, per β |
+//! | `convergence` | Fig. 3b | samples needed to converge against β, 4/6/8 agents |
+//! | `min-distance` | R2, Figs. 4, 5 | per-step nearest-other distance at β = 0.1, 4/6/10 agents |
+//!
+//! Without `--quick` the setting follows the paper (K = 5e5 samples per best response,
+//! 50 runs) — days of CPU on 2 cores; the expected wall time is printed before the
+//! start. `--quick` runs in minutes. Parameters are otherwise `GameParams::default()`
+//! (DESIGN §10); seeds are 1..=S. Every experiment writes `<out_dir>/<name>.md`
+//! (settings, definitions, tables, checks against the paper, timing), `<name>.csv`
+//! (the figure's data), `<name>.png`, and `<name>-episodes.csv` (one row per episode).
+//! Results do not depend on the number of threads ([`sweep`]).
+//!
+//! # Example
+//! ```
+//! use brswarm::experiment::{Context, RunContext, samples_tradeoff};
+//! // A tiny configuration: 2 agents, 50 samples, 3 steps, 1 seed.
+//! let mut s = samples_tradeoff::Settings::quick();
+//! s.agents = 2;
+//! s.samples = vec![50];
+//! s.seeds = 1;
+//! s.params.steps = 3;
+//! let dir = tempfile::tempdir().unwrap();
+//! let ctx = Context { out_dir: dir.path().into(), run: RunContext::default(), setting: "doc".into() };
+//! let report = samples_tradeoff::run(&s, &ctx).unwrap();
+//! assert!(report.table_markdown.contains("| 0.05"));
+//! assert!(report.csv_path.exists() && report.plot_path.exists() && report.markdown_path.exists());
+//! ```
+
+pub mod convergence;
+pub mod ego_beta;
+pub mod min_distance;
+pub mod report;
+pub mod samples_tradeoff;
+pub mod stats;
+pub mod sweep;
+pub mod table;
+
+use std::path::PathBuf;
+
+pub use report::{Context, ExperimentReport};
+pub use sweep::RunContext;
+
+/// The experiments, by their command-line names.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[value(rename_all = "kebab-case")]
+pub enum ExperimentName {
+    /// R1, Fig. 2a: the ego's β against a crowd at β = 0.05.
+    EgoBeta,
+    /// R3, Fig. 3a: travelled distance against samples, per β.
+    SamplesTradeoff,
+    /// Fig. 3b: samples needed to converge against β.
+    Convergence,
+    /// R2, Figs. 4 and 5: per-step minimum distances and trajectories.
+    MinDistance,
+}
+
+impl ExperimentName {
+    /// The command-line name, also the output file stem.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::EgoBeta => ego_beta::NAME,
+            Self::SamplesTradeoff => samples_tradeoff::NAME,
+            Self::Convergence => convergence::NAME,
+            Self::MinDistance => min_distance::NAME,
+        }
+    }
+}
+
+/// How to run an experiment.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ExperimentOptions {
+    /// The quick setting (minutes on 2 cores) instead of the paper's.
+    pub quick: bool,
+    /// Output directory (created if absent).
+    pub out_dir: PathBuf,
+    /// Seeds 1..=S instead of the setting's (quick: 2–3, paper: 50).
+    pub seeds: Option<usize>,
+    /// Threads (default: one per core). Results do not depend on it.
+    pub threads: Option<usize>,
+}
+
+/// Runs experiment `name` with a progress bar and the expected wall time on the
+/// terminal, writes its files and returns the report; the caller prints
+/// [`ExperimentReport::printable`] (tables and checks).
+pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<ExperimentReport> {
+    if opts.seeds == Some(0) {
+        anyhow::bail!("--seeds must be at least 1");
+    }
+    if opts.threads == Some(0) {
+        anyhow::bail!("--threads must be at least 1");
+    }
+    let ctx = Context {
+        out_dir: opts.out_dir.clone(),
+        run: RunContext { threads: opts.threads, progress: true },
+        setting: if opts.quick { "quick" } else { "paper" }.into(),
+    };
+    let seeds = |default: usize| opts.seeds.unwrap_or(default);
+    match name {
+        ExperimentName::EgoBeta => {
+            let mut s = if opts.quick { ego_beta::Settings::quick() } else { ego_beta::Settings::paper() };
+            s.seeds = seeds(s.seeds);
+            ego_beta::run(&s, &ctx)
+        }
+        ExperimentName::SamplesTradeoff => {
+            let mut s =
+                if opts.quick { samples_tradeoff::Settings::quick() } else { samples_tradeoff::Settings::paper() };
+            s.seeds = seeds(s.seeds);
+            samples_tradeoff::run(&s, &ctx)
+        }
+        ExperimentName::Convergence => {
+            let mut s = if opts.quick { convergence::Settings::quick() } else { convergence::Settings::paper() };
+            s.seeds = seeds(s.seeds);
+            convergence::run(&s, &ctx)
+        }
+        ExperimentName::MinDistance => {
+            let mut s = if opts.quick { min_distance::Settings::quick() } else { min_distance::Settings::paper() };
+            s.seeds = seeds(s.seeds);
+            min_distance::run(&s, &ctx)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brswarm_game::GameParams;
+
+    fn tiny_params() -> GameParams {
+        let mut p = GameParams { steps: 4, ..GameParams::default() };
+        p.ibr.iterations = 2;
+        p
+    }
+
+    fn ctx(dir: &std::path::Path) -> Context {
+        Context {
+            out_dir: dir.join("out"),
+            run: RunContext { threads: Some(2), progress: false },
+            setting: "test".into(),
+        }
+    }
+
+    fn assert_files(r: &ExperimentReport, extras: usize) {
+        for p in [&r.markdown_path, &r.csv_path, &r.plot_path].into_iter().chain(&r.extra_paths) {
+            let len = std::fs::metadata(p).unwrap_or_else(|e| panic!("{}: {e}", p.display())).len();
+            assert!(len > 0, "{} is empty", p.display());
+        }
+        assert_eq!(r.extra_paths.len(), extras, "{:?}", r.extra_paths);
+        let md = std::fs::read_to_string(&r.markdown_path).expect("markdown");
+        assert!(md.contains(&r.table_markdown), "the document holds the table");
+        assert!(md.contains(&format!("({})", r.plot_path.file_name().and_then(|f| f.to_str()).unwrap_or("?"))));
+    }
+
+    #[test]
+    fn tiny_ego_beta_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = ego_beta::Settings {
+            agents: vec![2, 3],
+            ego_betas: vec![0.01, 0.1],
+            samples: 64,
+            seeds: 2,
+            params: tiny_params(),
+            ..ego_beta::Settings::quick()
+        };
+        let r = ego_beta::run(&s, &ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 8);
+        assert_files(&r, 2);
+        let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
+        assert_eq!(csv.lines().count(), 1 + 4, "{csv}");
+        assert!(csv.starts_with("agents,ego_beta,others_beta,samples,seeds,ego_travelled_mean_m"));
+        assert_eq!(r.table_markdown.lines().count(), 2 + 4);
+    }
+
+    #[test]
+    fn tiny_samples_tradeoff_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = samples_tradeoff::Settings {
+            agents: 2,
+            samples: vec![16, 64],
+            seeds: 2,
+            params: tiny_params(),
+            ..samples_tradeoff::Settings::quick()
+        };
+        let r = samples_tradeoff::run(&s, &ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 2 * 2 * 2);
+        assert_files(&r, 1);
+        assert_eq!(r.notes.len(), 3, "{:?}", r.notes);
+    }
+
+    #[test]
+    fn tiny_convergence_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = convergence::Settings {
+            agents: vec![2, 3],
+            betas: vec![0.05],
+            samples: vec![16, 64],
+            seeds: 1,
+            params: tiny_params(),
+            ..convergence::Settings::quick()
+        };
+        let r = convergence::run(&s, &ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 4);
+        assert_files(&r, 2);
+        assert!(std::fs::read_to_string(&r.markdown_path).expect("md").contains("**Definition.**"));
+    }
+
+    #[test]
+    fn tiny_min_distance_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = min_distance::Settings {
+            agents: vec![2, 3],
+            samples: 64,
+            seeds: 1,
+            snapshots: vec![2, 4],
+            tail_steps: 2,
+            params: tiny_params(),
+            ..min_distance::Settings::quick()
+        };
+        let r = min_distance::run(&s, &ctx(dir.path())).expect("runs");
+        assert_files(&r, 2);
+        // one CSV row per (agents, step, agent): (2 + 3) agents × 5 states
+        let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
+        assert_eq!(csv.lines().count(), 1 + 5 * 5);
+    }
+
+    #[test]
+    fn names_are_kebab_case() {
+        use clap::ValueEnum;
+        let names: Vec<String> = ExperimentName::value_variants()
+            .iter()
+            .map(|v| v.to_possible_value().expect("visible").get_name().to_string())
+            .collect();
+        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance"]);
+        for v in ExperimentName::value_variants() {
+            assert_eq!(v.to_possible_value().expect("visible").get_name(), v.as_str());
+        }
+    }
+
+    #[test]
+    fn zero_seeds_is_an_error() {
+        let opts = ExperimentOptions { quick: true, out_dir: std::env::temp_dir(), seeds: Some(0), threads: None };
+        let err = run(ExperimentName::EgoBeta, &opts).expect_err("0 seeds");
+        assert!(err.to_string().contains("--seeds"));
+    }
+}

@@ -1,0 +1,260 @@
+//! Where an experiment writes, how it runs its sweep, and what it hands back.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::Context as _;
+use brswarm_game::GameParams;
+
+use super::sweep::{Job, RunContext, SweepRun, Throughput, format_duration};
+
+/// How and where one experiment runs.
+#[derive(Debug, Clone)]
+pub struct Context {
+    /// Directory for `<name>.md`, `<name>.csv`, `<name>.png` and extras (created if absent).
+    pub out_dir: PathBuf,
+    /// Threads and progress.
+    pub run: RunContext,
+    /// Which setting this is, for the report: `quick`, `paper`, or anything else.
+    pub setting: String,
+}
+
+impl Context {
+    /// `<out_dir>/<name><suffix>`, e.g. `path("ego-beta", ".csv")`.
+    pub fn path(&self, name: &str, suffix: &str) -> PathBuf {
+        self.out_dir.join(format!("{name}{suffix}"))
+    }
+
+    /// Creates the output directory.
+    pub fn create_out_dir(&self) -> anyhow::Result<()> {
+        std::fs::create_dir_all(&self.out_dir).with_context(|| format!("creating {}", self.out_dir.display()))
+    }
+
+    /// Runs the sweep; with progress on, first prints the expected wall time (from a
+    /// ≈ 0.2 s calibration of the best-response throughput) and afterwards the measured one.
+    pub fn sweep(&self, label: &str, jobs: &[Job]) -> anyhow::Result<Sweep> {
+        let estimate_s = if self.run.progress {
+            let throughput = Throughput::calibrate(&self.run)?;
+            let estimate = throughput.estimate_s(jobs);
+            println!(
+                "{label} ({} setting): {} episodes, expected wall time ≈ {} ({} threads, {:.2e} sample-checks/s)",
+                self.setting,
+                jobs.len(),
+                format_duration(estimate),
+                throughput.threads,
+                throughput.units_per_s
+            );
+            Some(estimate)
+        } else {
+            None
+        };
+        let run = super::sweep::run_jobs(&self.run, label, jobs)?;
+        if self.run.progress {
+            println!(
+                "{label}: {} episodes in {} (mean {:.2} IBR iterations per cycle)",
+                jobs.len(),
+                format_duration(run.wall_s),
+                run.mean_ibr_iterations
+            );
+        }
+        Ok(Sweep { run, estimate_s })
+    }
+}
+
+/// A finished sweep and its prior estimate.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    /// The episodes.
+    pub run: SweepRun,
+    /// The wall time expected before the start (s), when progress was on.
+    pub estimate_s: Option<f64>,
+}
+
+impl Sweep {
+    /// The timing line of the report.
+    pub fn timing_line(&self) -> String {
+        let estimate = self.estimate_s.map(|e| format!(" (expected ≈ {})", format_duration(e))).unwrap_or_default();
+        format!(
+            "{} episodes in {}{estimate}; mean {:.2} IBR iterations per cycle.",
+            self.run.results.len(),
+            format_duration(self.run.wall_s),
+            self.run.mean_ibr_iterations
+        )
+    }
+}
+
+/// What an experiment produced.
+#[derive(Debug, Clone)]
+pub struct ExperimentReport {
+    /// Experiment name (`ego-beta`, ...).
+    pub name: String,
+    /// The result table(s) in markdown, as printed.
+    pub table_markdown: String,
+    /// Checks against the paper's claims, one sentence each, as measured.
+    pub notes: Vec<String>,
+    /// `<out_dir>/<name>.md`: settings, definitions, tables, checks, timing, plot link.
+    pub markdown_path: PathBuf,
+    /// `<out_dir>/<name>.csv`: the data of the figure.
+    pub csv_path: PathBuf,
+    /// `<out_dir>/<name>.png`: the figure.
+    pub plot_path: PathBuf,
+    /// Further files (per-episode CSV, extra figures).
+    pub extra_paths: Vec<PathBuf>,
+    /// Episodes played.
+    pub episodes: usize,
+    /// Wall time of the sweep (s).
+    pub wall_s: f64,
+    /// Wall time expected before the start (s), when progress was on.
+    pub estimated_wall_s: Option<f64>,
+}
+
+impl ExperimentReport {
+    /// The table and the checks, as printed on the terminal.
+    pub fn printable(&self) -> String {
+        let mut out = self.table_markdown.clone();
+        if !self.notes.is_empty() {
+            out.push('\n');
+            for n in &self.notes {
+                let _ = writeln!(out, "- {n}");
+            }
+        }
+        out
+    }
+}
+
+/// A markdown document under construction.
+#[derive(Debug, Clone, Default)]
+pub struct Markdown(pub String);
+
+impl Markdown {
+    /// A document starting with `# title`.
+    pub fn new(title: &str) -> Self {
+        Self(format!("# {title}\n\n"))
+    }
+
+    /// A paragraph.
+    pub fn para(&mut self, text: &str) -> &mut Self {
+        let _ = write!(self.0, "{text}\n\n");
+        self
+    }
+
+    /// A `## heading`.
+    pub fn heading(&mut self, text: &str) -> &mut Self {
+        let _ = write!(self.0, "## {text}\n\n");
+        self
+    }
+
+    /// A bullet list.
+    pub fn bullets(&mut self, items: &[String]) -> &mut Self {
+        for i in items {
+            let _ = writeln!(self.0, "- {i}");
+        }
+        self.0.push('\n');
+        self
+    }
+
+    /// A block of already-rendered markdown (a table).
+    pub fn raw(&mut self, block: &str) -> &mut Self {
+        self.0.push_str(block);
+        self.0.push('\n');
+        self
+    }
+
+    /// An image linked relative to the document.
+    pub fn image(&mut self, alt: &str, path: &Path) -> &mut Self {
+        let file = path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default();
+        let _ = write!(self.0, "![{alt}]({file})\n\n");
+        self
+    }
+
+    /// Writes the document to `path`.
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        std::fs::write(path, &self.0).with_context(|| format!("writing {}", path.display()))
+    }
+}
+
+/// The game parameters in one sentence, for the reports.
+pub fn describe_params(p: &GameParams) -> String {
+    let hold = p.prior.hold_steps(p.horizon);
+    format!(
+        "T = {} steps of dt = {} s, horizon H = {}, prior velocity held {} step{}, IBR ≤ {} iterations ({}{}, \
+         tolerance {} m), speed ≤ {} m/s, goal weight {}, collision penalty {} within {} m, safety distance {} m",
+        p.steps,
+        p.dt_s,
+        p.horizon,
+        hold,
+        if hold == 1 { "" } else { "s" },
+        p.ibr.iterations,
+        p.ibr.order.as_str(),
+        if p.ibr.damping > 0.0 { format!(", damping {}", p.ibr.damping) } else { String::new() },
+        p.ibr.convergence_tol_m,
+        p.speed_max_mps,
+        p.reward.goal_weight,
+        p.reward.collision_penalty,
+        p.reward.collision_radius_m,
+        p.safety_distance_m
+    )
+}
+
+/// Two-sided 95 % critical value of Student's t with `df` degrees of freedom
+/// (table values; between table rows the next smaller df is used, which is conservative).
+pub fn t95(df: usize) -> f64 {
+    const TABLE: [(usize, f64); 16] = [
+        (1, 12.706),
+        (2, 4.303),
+        (3, 3.182),
+        (4, 2.776),
+        (5, 2.571),
+        (6, 2.447),
+        (7, 2.365),
+        (8, 2.306),
+        (9, 2.262),
+        (10, 2.228),
+        (15, 2.131),
+        (20, 2.086),
+        (30, 2.042),
+        (50, 2.009),
+        (100, 1.984),
+        (1000, 1.962),
+    ];
+    TABLE.iter().rev().find(|(d, _)| *d <= df).map_or(f64::INFINITY, |(_, t)| *t)
+}
+
+/// Whether a mean over `n` values with sample std `std` differs from zero at the 95 %
+/// level (two-sided one-sample t-test: |mean| > t95(n − 1) · std / √n). Never with
+/// fewer than two values.
+pub fn clearly_nonzero(mean: f64, std: f64, n: usize) -> bool {
+    n > 1 && mean.abs() > t95(n - 1) * std / (n as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_sentence_names_the_defaults() {
+        let s = describe_params(&GameParams::default());
+        assert!(s.contains("T = 80 steps of dt = 0.2 s"), "{s}");
+        assert!(s.contains("held 10 steps"), "{s}");
+        assert!(s.contains("gauss-seidel"), "{s}");
+    }
+
+    #[test]
+    fn t_test_at_95_percent() {
+        assert!(clearly_nonzero(0.5, 0.2, 4)); // SE 0.1, t = 5 > 3.182
+        assert!(!clearly_nonzero(0.3, 0.2, 4)); // t = 3 < 3.182
+        assert!(!clearly_nonzero(0.09, 0.04, 3)); // t = 3.9 < 4.303
+        assert!(!clearly_nonzero(1.0, 0.0, 1)); // one seed: no spread, no claim
+        assert!(clearly_nonzero(0.1, 0.0, 2)); // no spread at all
+        assert_eq!(t95(12), t95(10)); // between rows: the smaller df, conservative
+        assert_eq!(t95(5000), 1.962);
+        assert_eq!(t95(0), f64::INFINITY);
+    }
+
+    #[test]
+    fn markdown_document() {
+        let mut m = Markdown::new("t");
+        m.para("p").bullets(&["a".into()]).image("fig", Path::new("/x/y/fig.png"));
+        assert_eq!(m.0, "# t\n\np\n\n- a\n\n![fig](fig.png)\n\n");
+    }
+}

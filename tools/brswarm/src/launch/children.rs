@@ -1,0 +1,198 @@
+//! The run's child processes: spawn, supervise, stop.
+
+use std::fs::File;
+use std::os::unix::process::{CommandExt, ExitStatusExt};
+use std::path::PathBuf;
+use std::process::{ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+
+/// How to start one process.
+#[derive(Debug, Clone)]
+pub struct ChildSpec {
+    /// Process name (`planner-2`, `coordinator`, ...).
+    pub name: String,
+    /// The binary.
+    pub program: PathBuf,
+    /// Its arguments.
+    pub args: Vec<String>,
+    /// Where its stdout and stderr go.
+    pub log: Option<PathBuf>,
+}
+
+impl ChildSpec {
+    /// A process `name` running `program`.
+    pub fn new(name: &str, program: PathBuf) -> Self {
+        Self { name: name.to_string(), program, args: Vec::new(), log: None }
+    }
+
+    /// Adds an argument.
+    pub fn arg(mut self, a: impl Into<String>) -> Self {
+        self.args.push(a.into());
+        self
+    }
+
+    /// Sends stdout and stderr to `path`.
+    pub fn log(mut self, path: PathBuf) -> Self {
+        self.log = Some(path);
+        self
+    }
+}
+
+/// A running (or finished) child.
+#[derive(Debug)]
+pub struct Child {
+    /// How it was started.
+    pub spec: ChildSpec,
+    process: std::process::Child,
+    status: Option<ExitStatus>,
+    /// True once the launcher asked it to stop (an exit after that is expected).
+    pub stopping: bool,
+}
+
+impl Child {
+    /// Its PID.
+    pub fn pid(&self) -> u32 {
+        self.process.id()
+    }
+
+    /// Its exit status, once it exited.
+    pub fn exit_status(&self) -> Option<ExitStatus> {
+        self.status
+    }
+
+    fn poll(&mut self) {
+        if self.status.is_none()
+            && let Ok(Some(s)) = self.process.try_wait()
+        {
+            self.status = Some(s);
+        }
+    }
+
+    fn signal(&self, sig: i32) {
+        if self.status.is_none() {
+            // SAFETY: kill(2) on our own child's pid; no memory is touched.
+            unsafe {
+                libc::kill(self.process.id() as i32, sig);
+            }
+        }
+    }
+}
+
+/// All children of a run.
+#[derive(Debug, Default)]
+pub struct Children {
+    list: Vec<Child>,
+}
+
+fn describe(status: ExitStatus) -> String {
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(s)) => format!("killed by signal {s}"),
+        _ => status.to_string(),
+    }
+}
+
+impl Children {
+    /// Starts every process in order. Each gets its own process group (so a terminal
+    /// ctrl-c reaches only the launcher, which then shuts the run down in order) and
+    /// SIGTERM when the launcher dies.
+    pub fn spawn_all(specs: Vec<ChildSpec>) -> anyhow::Result<Self> {
+        let mut me = Self::default();
+        for spec in specs {
+            let mut cmd = std::process::Command::new(&spec.program);
+            cmd.args(&spec.args).stdin(Stdio::null()).process_group(0);
+            if let Some(log) = &spec.log {
+                let f = File::create(log).with_context(|| format!("creating {}", log.display()))?;
+                cmd.stdout(f.try_clone()?).stderr(f);
+            }
+            // SAFETY: prctl is async-signal-safe; it only sets this child's parent-death signal.
+            unsafe {
+                cmd.pre_exec(|| {
+                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+                    Ok(())
+                });
+            }
+            let process = cmd.spawn().with_context(|| {
+                format!(
+                    "starting {} ({}); build the binaries first: cargo build --release --bins",
+                    spec.name,
+                    spec.program.display()
+                )
+            })?;
+            me.list.push(Child { spec, process, status: None, stopping: false });
+        }
+        Ok(me)
+    }
+
+    /// Updates every child's exit status.
+    pub fn poll(&mut self) {
+        for c in &mut self.list {
+            c.poll();
+        }
+    }
+
+    /// The child named `name`.
+    pub fn get(&self, name: &str) -> Option<&Child> {
+        self.list.iter().find(|c| c.spec.name == name)
+    }
+
+    /// Every child.
+    pub fn iter(&self) -> impl Iterator<Item = &Child> {
+        self.list.iter()
+    }
+
+    /// A vital process (recorder, mocap, bridge) that exited before being asked to stop.
+    pub fn first_failed_vital(&self) -> Option<String> {
+        self.list
+            .iter()
+            .filter(|c| matches!(c.spec.name.as_str(), "recorder" | "mocap" | "bridge"))
+            .find_map(|c| c.status.map(|s| format!("{} exited early ({})", c.spec.name, describe(s))))
+    }
+
+    /// Asks every child to stop and waits up to `timeout`; then SIGTERM, then SIGKILL.
+    pub fn wait_all(&mut self, timeout: Duration) {
+        for c in &mut self.list {
+            c.stopping = true;
+        }
+        let deadline = Instant::now() + timeout;
+        for sig in [None, Some(libc::SIGTERM), Some(libc::SIGKILL)] {
+            if let Some(s) = sig {
+                for c in &self.list {
+                    c.signal(s);
+                }
+            }
+            let until = if sig.is_none() { deadline } else { Instant::now() + Duration::from_secs(3) };
+            while Instant::now() < until {
+                self.poll();
+                if self.list.iter().all(|c| c.status.is_some()) {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+    }
+
+    /// Processes that did not end cleanly (non-zero exit or a signal), with why.
+    pub fn failures(&self) -> Vec<String> {
+        self.list
+            .iter()
+            .filter_map(|c| match c.status {
+                Some(s) if !s.success() => Some(format!("{} ({})", c.spec.name, describe(s))),
+                None => Some(format!("{} (still running)", c.spec.name)),
+                _ => None,
+            })
+            .collect()
+    }
+}
+
+impl Drop for Children {
+    fn drop(&mut self) {
+        for c in &mut self.list {
+            c.poll();
+            c.signal(libc::SIGKILL);
+            let _ = c.process.wait();
+        }
+    }
+}

@@ -1,0 +1,31 @@
+//! The `brswarm` command line.
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "brswarm", version, about = "Bounded-rational game-theoretic planning for Crazyflie swarms")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run the whole game in one process (perfect single integrator, as the paper).
+    Sim(brswarm::sim::SimArgs),
+    /// Launch the multi-process stack (default: simulated drones and mocap).
+    Launch(brswarm::launch::LaunchArgs),
+    /// Run one of the paper's experiments: table + plot.
+    Experiment(brswarm::experiment_cli::ExperimentArgs),
+    /// Best-response and IBR throughput figures.
+    Bench(brswarm::bench::BenchArgs),
+}
+
+fn main() -> anyhow::Result<()> {
+    match Cli::parse().command {
+        Command::Sim(a) => brswarm::sim::run(&a).map(|_| ()),
+        Command::Launch(a) => brswarm::launch::run(&a),
+        Command::Experiment(a) => brswarm::experiment_cli::run(&a),
+        Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
+    }
+}

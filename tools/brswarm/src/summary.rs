@@ -1,0 +1,196 @@
+//! The run summary JSON (DESIGN §7.1, a contract), written by `sim`, `launch` and `analyze`.
+
+use std::path::Path;
+
+use anyhow::Context;
+use brswarm_game::{EpisodeMetrics, Game};
+use serde::{Deserialize, Serialize};
+
+/// One agent's line of the summary.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AgentSummary {
+    /// Agent id from 0.
+    pub id: usize,
+    /// Agent name (e.g. `cf1`).
+    pub name: String,
+    /// Rationality level β.
+    pub beta: f64,
+    /// Samples per best response.
+    pub samples: usize,
+    /// Path length (m).
+    pub travelled_m: f64,
+    /// Arrived within the goal tolerance and stayed.
+    pub reached_goal: bool,
+    /// Time from which it stayed at the goal (s), `null` if it never did.
+    pub time_to_goal_s: Option<f64>,
+    /// Distance to the goal at the end (m).
+    pub final_goal_error_m: f64,
+    /// Smallest distance to any other agent (m).
+    pub min_separation_m: f64,
+    /// `launch` only: the coordinator's last status of the agent's planner (`ok`, `late`, `failed`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub status: Option<String>,
+    /// `launch` only, for failed agents: what the drone did at the end, from mocap:
+    /// `landed` (on the floor), `holding` (moved < 5 cm over the last second) or `moving`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub final_state: Option<String>,
+}
+
+/// IBR statistics over the cycles of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct IbrSummary {
+    /// Mean IBR iterations per cycle.
+    pub iterations_mean: f64,
+    /// Fraction of cycles whose IBR stopped by convergence.
+    pub converged_fraction: f64,
+}
+
+/// Cycle timing of a live run (`null` for `sim`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TimingSummary {
+    /// Median cycle wall time (ms).
+    pub cycle_ms_p50: f64,
+    /// 99th percentile cycle wall time (ms).
+    pub cycle_ms_p99: f64,
+    /// Planner replies that missed their iteration deadline, over the run.
+    pub deadline_misses: u64,
+}
+
+/// The summary of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// The config file the run was made from.
+    pub config: String,
+    /// Run seed.
+    pub seed: u64,
+    /// Executed steps.
+    pub steps: usize,
+    /// Step length (s).
+    pub dt_s: f64,
+    /// Per agent, in id order.
+    pub agents: Vec<AgentSummary>,
+    /// Smallest distance between any two agents (m).
+    pub min_separation_m: f64,
+    /// (step, pair) with centre distance below the safety distance.
+    pub collisions: usize,
+    /// (step, agent) with the agent's box inside an obstacle.
+    pub obstacle_penetrations: usize,
+    /// (step, agent) with the agent's box outside the workspace.
+    pub bounds_violations: usize,
+    /// Executed steps the obstacle shield cut short (`sim`; see `brswarm_game::shield`).
+    #[serde(default)]
+    pub shield_interventions: usize,
+    /// IBR statistics.
+    pub ibr: IbrSummary,
+    /// Cycle timing, `null` for `sim`.
+    pub timing: Option<TimingSummary>,
+}
+
+impl Summary {
+    /// The summary of an episode of `game` given its metrics and per-cycle IBR statistics.
+    pub fn new(
+        config: &str,
+        seed: u64,
+        game: &Game,
+        metrics: &EpisodeMetrics,
+        ibr_iterations: &[usize],
+        ibr_converged: &[bool],
+        timing: Option<TimingSummary>,
+    ) -> Self {
+        let agents = game
+            .scenario
+            .agents
+            .iter()
+            .zip(&metrics.agents)
+            .enumerate()
+            .map(|(id, (a, m))| AgentSummary {
+                id,
+                name: a.name.clone(),
+                beta: a.beta,
+                samples: a.samples,
+                travelled_m: m.travelled_m,
+                reached_goal: m.reached_goal,
+                time_to_goal_s: m.time_to_goal_s,
+                final_goal_error_m: m.final_goal_error_m,
+                min_separation_m: m.min_separation_m,
+                status: None,
+                final_state: None,
+            })
+            .collect();
+        let cycles = ibr_iterations.len().max(1) as f64;
+        Self {
+            config: config.to_string(),
+            seed,
+            steps: ibr_iterations.len(),
+            dt_s: game.params.dt_s,
+            agents,
+            min_separation_m: metrics.min_separation_m,
+            collisions: metrics.collisions,
+            obstacle_penetrations: metrics.obstacle_penetrations,
+            bounds_violations: metrics.bounds_violations,
+            shield_interventions: 0,
+            ibr: IbrSummary {
+                iterations_mean: ibr_iterations.iter().sum::<usize>() as f64 / cycles,
+                converged_fraction: ibr_converged.iter().filter(|c| **c).count() as f64 / cycles,
+            },
+            timing,
+        }
+    }
+
+    /// True when every agent reached its goal.
+    pub fn all_reached(&self) -> bool {
+        self.agents.iter().all(|a| a.reached_goal)
+    }
+
+    /// Writes the summary as pretty JSON to `path`.
+    pub fn write_json(&self, path: &Path) -> anyhow::Result<()> {
+        let text = serde_json::to_string_pretty(self).context("encoding the summary")?;
+        std::fs::write(path, text + "\n").with_context(|| format!("writing the summary to {}", path.display()))
+    }
+
+    /// The per-agent table and the totals, as printed by the CLI.
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{:>3} {:<8} {:>6} {:>8} {:>10} {:>7} {:>9} {:>10} {:>9}",
+            "id", "name", "beta", "samples", "travel m", "reached", "t_goal s", "goal err m", "min sep m"
+        );
+        for a in &self.agents {
+            let t = a.time_to_goal_s.map_or_else(|| "-".to_string(), |t| format!("{t:.1}"));
+            let _ = writeln!(
+                s,
+                "{:>3} {:<8} {:>6.3} {:>8} {:>10.3} {:>7} {:>9} {:>10.3} {:>9.3}",
+                a.id,
+                a.name,
+                a.beta,
+                a.samples,
+                a.travelled_m,
+                a.reached_goal,
+                t,
+                a.final_goal_error_m,
+                a.min_separation_m
+            );
+        }
+        let _ = writeln!(
+            s,
+            "min separation {:.3} m, collisions {}, obstacle penetrations {}, bounds violations {}, shield interventions {}, IBR iterations {:.2} (converged {:.0} %)",
+            self.min_separation_m,
+            self.collisions,
+            self.obstacle_penetrations,
+            self.bounds_violations,
+            self.shield_interventions,
+            self.ibr.iterations_mean,
+            100.0 * self.ibr.converged_fraction
+        );
+        if let Some(t) = &self.timing {
+            let _ = writeln!(
+                s,
+                "cycle time p50 {:.1} ms, p99 {:.1} ms, deadline misses {}",
+                t.cycle_ms_p50, t.cycle_ms_p99, t.deadline_misses
+            );
+        }
+        s
+    }
+}
