@@ -37,8 +37,10 @@ impl BridgeBackend {
 /// assert_eq!(b.takeoff_height_m, 0.3);
 /// assert_eq!(b.sim_lag_s, 0.1);
 /// assert_eq!(b.sim_max_accel_mps2, 4.0);
-/// assert_eq!(b.sim_noise_m, 0.002);
+/// assert_eq!(b.sim_noise_m, 0.0005);
 /// assert_eq!(b.sim_rate_hz, 250.0);
+/// assert_eq!(b.max_speed_mps, 1.5);
+/// assert_eq!(b.max_accel_mps2, 3.0);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -58,11 +60,18 @@ pub struct BridgeConfig {
     /// > 0. Default 4.0.
     pub sim_max_accel_mps2: f64,
     /// `bridge.sim_noise_m`: standard deviation of the simulated drones' position
-    /// disturbance per step (m), ≥ 0. Default 0.002.
+    /// disturbance per step (m), ≥ 0. Default 0.0005 (≈ 3 mm hover jitter at 250 Hz).
     pub sim_noise_m: f64,
-    /// `bridge.sim_rate_hz`: integration rate of the simulated drones (Hz), > 0.
+    /// `bridge.sim_rate_hz`: integration rate of the simulated drones (Hz), ≥ 200.
     /// Default 250.0.
     pub sim_rate_hz: f64,
+    /// `bridge.max_speed_mps`: speed limit of every streamed setpoint (m/s), > 0; faster
+    /// velocity setpoints are scaled down (and flagged in `bridge/setpoints`). Default 1.5
+    /// (room above `game.speed_max_mps` for the bridge's blend into a new plan).
+    pub max_speed_mps: f64,
+    /// `bridge.max_accel_mps2`: acceleration limit of every streamed setpoint (m/s²), > 0.
+    /// Default 3.0 (below `sim_max_accel_mps2`, so the drones can follow).
+    pub max_accel_mps2: f64,
 }
 
 impl Default for BridgeConfig {
@@ -73,8 +82,10 @@ impl Default for BridgeConfig {
             takeoff_height_m: 0.3,
             sim_lag_s: 0.1,
             sim_max_accel_mps2: 4.0,
-            sim_noise_m: 0.002,
+            sim_noise_m: 0.0005,
             sim_rate_hz: 250.0,
+            max_speed_mps: 1.5,
+            max_accel_mps2: 3.0,
         }
     }
 }

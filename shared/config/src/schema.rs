@@ -137,6 +137,8 @@ pub const KEYS: &[KeySpec] = &[
     key("bridge.sim_max_accel_mps2", Float),
     key("bridge.sim_noise_m", Float),
     key("bridge.sim_rate_hz", Float),
+    key("bridge.max_speed_mps", Float),
+    key("bridge.max_accel_mps2", Float),
     key("mocap.source", Enum(MOCAP_SOURCES)),
     key("mocap.noise_m", Float),
     key("mocap.latency_ms", Float),

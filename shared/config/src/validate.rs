@@ -354,6 +354,14 @@ impl RunConfig {
         positive("bridge.sim_max_accel_mps2", b.sim_max_accel_mps2)?;
         non_negative("bridge.sim_noise_m", b.sim_noise_m)?;
         positive("bridge.sim_rate_hz", b.sim_rate_hz)?;
+        check(
+            "bridge.sim_rate_hz",
+            b.sim_rate_hz,
+            b.sim_rate_hz >= 200.0,
+            "is too slow: the simulated drones integrate at >= 200 Hz",
+        )?;
+        positive("bridge.max_speed_mps", b.max_speed_mps)?;
+        positive("bridge.max_accel_mps2", b.max_accel_mps2)?;
 
         let m = &self.mocap;
         non_negative("mocap.noise_m", m.noise_m)?;
@@ -555,6 +563,8 @@ mod tests {
             "bridge.sim_max_accel_mps2",
             "mocap.stale_after_ms",
             "bridge.takeoff_height_m",
+            "bridge.max_speed_mps",
+            "bridge.max_accel_mps2",
         ] {
             rejects(&[&format!("{key}=0")], key);
             rejects(&[&format!("{key}=-1")], key);
@@ -570,6 +580,7 @@ mod tests {
         rejects(&["mocap.dropout=-0.01"], "mocap.dropout");
         assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
+        rejects(&["bridge.sim_rate_hz=150"], "bridge.sim_rate_hz");
         let e = rejects(&["launch.cores=[0, 1, 0]"], "launch.cores");
         assert!(e.to_string().contains("core 0 is listed twice"), "{e}");
         rejects(&["launch.run_dir="], "launch.run_dir");

@@ -171,7 +171,7 @@ mod tests {
 
     #[test]
     fn zero_is_unfinished_without_valid_state() {
-        assert!(!Plan::ZERO.finished);
+        const { assert!(!Plan::ZERO.finished) };
         assert_eq!(Plan::ZERO.rounds, 0);
         assert_eq!(Plan::ZERO.state_valid, [false; MAX_AGENTS]);
         assert_eq!(Plan::ZERO.position_m, [[0.0; 3]; MAX_AGENTS]);

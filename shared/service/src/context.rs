@@ -44,17 +44,8 @@ impl ServiceContext {
         let control_sub = bus.subscriber(topic::CONTROL)?;
         let mut health = Health::new(kind);
         health.agent = agent.map_or(Health::NO_AGENT, |a| a as u32);
-        let mut ctx = Self {
-            config,
-            bus,
-            shutdown,
-            health_pub,
-            control_sub,
-            health,
-            last_beat: None,
-            stop: false,
-            land: false,
-        };
+        let mut ctx =
+            Self { config, bus, shutdown, health_pub, control_sub, health, last_beat: None, stop: false, land: false };
         ctx.heartbeat()?;
         Ok(ctx)
     }

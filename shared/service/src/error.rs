@@ -4,10 +4,10 @@
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
     /// The run config is bad.
-    #[error("config: {0}")]
+    #[error(transparent)]
     Config(#[from] brswarm_config::ConfigError),
     /// The bus failed.
-    #[error("bus: {0}")]
+    #[error(transparent)]
     Bus(#[from] brswarm_msgs::BusError),
     /// The signal handler could not be installed.
     #[error("installing the SIGINT/SIGTERM handler: {0}")]

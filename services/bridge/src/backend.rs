@@ -1,0 +1,135 @@
+//! What the bridge needs from the drones: the backend trait.
+
+use nalgebra::Vector3;
+
+use crate::{BackendError, Setpoint};
+
+/// Where a drone is in its flight, as its backend knows it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum DronePhase {
+    /// On the floor, motors off.
+    Landed,
+    /// Climbing to the take-off height.
+    TakingOff,
+    /// Airborne: following streamed setpoints or holding a position.
+    Flying,
+    /// Descending to the floor.
+    Landing,
+}
+
+impl DronePhase {
+    /// Lower-case name, as in logs.
+    pub const fn as_str(self) -> &'static str {
+        match self {
+            Self::Landed => "landed",
+            Self::TakingOff => "taking-off",
+            Self::Flying => "flying",
+            Self::Landing => "landing",
+        }
+    }
+
+    /// True while the drone is off the floor or about to be (not `Landed`).
+    pub const fn is_airborne(self) -> bool {
+        !matches!(self, Self::Landed)
+    }
+}
+
+/// The true state of a drone, for backends that know it (simulation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrueState {
+    /// Position, m, world frame.
+    pub position_m: Vector3<f64>,
+    /// Velocity, m/s, world frame.
+    pub velocity_m_s: Vector3<f64>,
+}
+
+/// The drones behind the bridge: simulated ([`SimBackend`](crate::SimBackend)) or real
+/// (Crazyswarm2 over ROS 2 DDS, later).
+///
+/// The bridge drives a backend from one thread: it calls [`Backend::poll`] often (at
+/// least at the setpoint rate), streams full-state setpoints at `bridge.setpoint_hz` to
+/// the drones it is tracking with, and uses the high-level commands for the rest.
+/// Agents are indices `0..agent_count()` in the scenario's order (`cfN` names).
+///
+/// Contract (checked by [`conformance`](crate::conformance) for every backend):
+/// - `send_setpoints` takes one entry per drone; `None` sends nothing to that drone. A
+///   drone that is not [`DronePhase::Flying`] ignores setpoints: a setpoint never makes a
+///   landed drone take off.
+/// - `hold(agent, p)` makes the drone hover at `p` *without further setpoints* until the
+///   next setpoint or command (Crazyswarm2: `notify_setpoints_stop`, then `go_to`; the
+///   firmware's 1 s setpoint watchdog must not fire).
+/// - `land(agent)` descends to the floor at ≤ 0.5 m/s and stops the motors; the drone
+///   reports `Landing`, then `Landed`, and stays down until `takeoff`.
+/// - `takeoff(agent, height)` lifts a landed drone to `height_m`, then it is `Flying`
+///   and holds there; a flying drone is not affected.
+/// - Bad arguments (unknown agent, wrong slice length, NaN) are errors, never panics.
+///
+/// Implementations may batch the commands of one poll period into broadcasts (the
+/// `/all/` services of Crazyswarm2).
+pub trait Backend {
+    /// The backend's config spelling: `"sim"`, `"crazyswarm2"`.
+    fn name(&self) -> &'static str;
+
+    /// Number of drones.
+    fn agent_count(&self) -> usize;
+
+    /// Advances the backend to `now_s` (bridge clock, s): the simulation integrates up
+    /// to it; a real backend exchanges messages with its drones.
+    fn poll(&mut self, now_s: f64) -> Result<(), BackendError>;
+
+    /// Streams one setpoint per drone (`setpoints.len() == agent_count()`).
+    fn send_setpoints(&mut self, setpoints: &[Option<Setpoint>]) -> Result<(), BackendError>;
+
+    /// Hovers drone `agent` at `position_m` (m) without further setpoints.
+    fn hold(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError>;
+
+    /// Lands drone `agent`: down to the floor at ≤ 0.5 m/s, motors off.
+    fn land(&mut self, agent: usize) -> Result<(), BackendError>;
+
+    /// Takes a landed drone `agent` off to `height_m` (m, world z); no effect on a drone
+    /// in the air.
+    fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError>;
+
+    /// The flight phase of drone `agent` (`Landed` for an unknown agent).
+    fn phase(&self, agent: usize) -> DronePhase;
+
+    /// The true state of drone `agent`, if the backend knows it (simulation only).
+    fn true_state(&self, agent: usize) -> Option<TrueState>;
+
+    /// The simulation step counter, if the backend is a simulation (it publishes
+    /// `sim/truth` when it advances).
+    fn sim_step(&self) -> Option<u64>;
+}
+
+impl<B: Backend + ?Sized> Backend for Box<B> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn agent_count(&self) -> usize {
+        (**self).agent_count()
+    }
+    fn poll(&mut self, now_s: f64) -> Result<(), BackendError> {
+        (**self).poll(now_s)
+    }
+    fn send_setpoints(&mut self, setpoints: &[Option<Setpoint>]) -> Result<(), BackendError> {
+        (**self).send_setpoints(setpoints)
+    }
+    fn hold(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        (**self).hold(agent, position_m)
+    }
+    fn land(&mut self, agent: usize) -> Result<(), BackendError> {
+        (**self).land(agent)
+    }
+    fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
+        (**self).takeoff(agent, height_m)
+    }
+    fn phase(&self, agent: usize) -> DronePhase {
+        (**self).phase(agent)
+    }
+    fn true_state(&self, agent: usize) -> Option<TrueState> {
+        (**self).true_state(agent)
+    }
+    fn sim_step(&self) -> Option<u64> {
+        (**self).sim_step()
+    }
+}

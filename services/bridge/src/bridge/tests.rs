@@ -1,0 +1,326 @@
+//! The bridge core against the sim backend: following, holding, landing, clamping.
+
+use super::*;
+use crate::SimBackend;
+use brswarm_config::RunConfig;
+use brswarm_msgs::Header;
+
+const MS: u64 = 1_000_000;
+
+fn config(agents: usize) -> RunConfig {
+    let mut c = RunConfig::default();
+    c.scenario.agents = agents;
+    c.scenario.diameter_m = 2.0;
+    c.bridge.sim_noise_m = 0.0;
+    c
+}
+
+fn bridge_of(c: &RunConfig) -> Bridge<SimBackend> {
+    let backend = SimBackend::from_config(c).expect("sim backend");
+    Bridge::new(backend, BridgeParams::from_config(c), 0).expect("bridge")
+}
+
+/// A plan with every agent flying at `velocities[i]` from its true position now.
+fn plan_from_truth(b: &Bridge<SimBackend>, cycle: u64, now_ns: u64, velocities: &[Vector3<f64>]) -> Plan {
+    let n = b.agent_count();
+    let mut plan = Plan { n_agents: n as u32, horizon: 10, snapshot_mono_ns: now_ns, ..Plan::ZERO };
+    plan.header.cycle = cycle;
+    for (i, v) in velocities.iter().enumerate().take(n) {
+        let p0 = b.backend().true_state(i).expect("a drone").position_m;
+        for k in 0..10 {
+            plan.actions[i].actions[k] = (*v).into();
+            plan.trajectories[i].points[k] = (p0 + v * (0.2 * (k + 1) as f64)).into();
+        }
+    }
+    plan
+}
+
+/// Runs the bridge like the service: poll every 4 ms, setpoints every 20 ms, and a plan
+/// from `make_plan` every 100 ms while it returns one.
+fn fly(
+    b: &mut Bridge<SimBackend>,
+    from_ns: u64,
+    to_ns: u64,
+    mut make_plan: impl FnMut(&Bridge<SimBackend>, u64, u64) -> Option<Plan>,
+    mut each_tick: impl FnMut(&Bridge<SimBackend>, &BridgeSetpoints),
+) {
+    let mut out = BridgeSetpoints::ZERO;
+    let mut t = from_ns;
+    while t < to_ns {
+        t += 4 * MS;
+        if t.is_multiple_of(100 * MS)
+            && let Some(plan) = make_plan(b, t / (100 * MS), t)
+        {
+            b.on_plan(&plan, t + 5 * MS); // arrives 5 ms after the snapshot
+        }
+        b.poll(t).expect("poll");
+        if t.is_multiple_of(20 * MS) {
+            b.tick(t, &mut out).expect("tick");
+            each_tick(b, &out);
+        }
+    }
+}
+
+#[test]
+fn follows_plans_and_streams_every_period() {
+    let c = config(3);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(0.0, -0.4, 0.1), Vector3::zeros()];
+    let starts = b.params().starts.clone();
+    let mut ticks = 0;
+    fly(
+        &mut b,
+        0,
+        3000 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |_, out| {
+            ticks += 1;
+            if out.seq >= 4 {
+                // from the first plan (at 0.1 s) on
+                assert!(out.sent[..3].iter().all(|s| *s), "seq {}: {:?}", out.seq, out.sent);
+            }
+            assert_eq!(out.clamps[..3], [0, 0, 0]);
+        },
+    );
+    assert_eq!(ticks, 150);
+    for i in 0..3 {
+        assert_eq!(b.mode(i), Some(AgentMode::Tracking));
+        let p = b.backend().true_state(i).expect("drone").position_m;
+        // Plans run from 0.1 s on; every plan starts where the drone is, so the time the
+        // drone needed to speed up (< 0.5 s) is not made up.
+        let d = p - starts[i];
+        let along = if v[i].norm() > 0.0 { d.dot(&v[i]) / v[i].norm() } else { 0.0 };
+        assert!(along >= v[i].norm() * 2.4 && along <= v[i].norm() * 2.9 + 0.02, "agent {i} moved {d:?}");
+        assert!(
+            (d - v[i].try_normalize(1e-12).unwrap_or_default() * along).norm() < 0.02,
+            "agent {i} off its line: {d:?}"
+        );
+        let vel = b.backend().true_state(i).expect("drone").velocity_m_s;
+        assert!((vel - v[i]).norm() < 0.05, "agent {i} velocity {vel:?}");
+    }
+    assert_eq!(b.errors(), 0);
+    assert_eq!(b.cycle(), 30);
+    assert_eq!(b.state(), BridgeState::Flying);
+    assert_eq!(b.status_message(), "flying: tracking 3");
+}
+
+#[test]
+fn a_stale_plan_holds_and_a_fresh_one_resumes() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.6, 0.0, 0.0), Vector3::zeros()];
+    fly(&mut b, 0, 1000 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
+    // The coordinator goes quiet: after 3 cycle periods (0.3 s) the drones hold.
+    let mut held_at = None;
+    fly(
+        &mut b,
+        1000 * MS,
+        2500 * MS,
+        |_, _, _| None,
+        |b, out| {
+            if held_at.is_none() && matches!(b.mode(0), Some(AgentMode::Holding { .. })) {
+                held_at = Some(out.seq);
+                assert!(!out.sent[0] && !out.sent[1], "nothing is streamed while holding");
+            }
+        },
+    );
+    let held_at = held_at.expect("the drones held");
+    // last plan at 1.0 s (+5 ms), hold once older than 0.3 s: the tick at 1.32 s (seq 65)
+    assert!((64..=66).contains(&held_at), "held at tick {held_at}");
+    assert!(matches!(b.mode(0), Some(AgentMode::Holding { reason: HoldReason::StalePlan, .. })));
+    let p = b.backend().true_state(0).expect("drone");
+    assert!(p.velocity_m_s.norm() < 0.03, "the drone stopped: {:?}", p.velocity_m_s);
+    let x_hold = p.position_m.x;
+    let moved = x_hold - b.params().starts[0].x;
+    assert!(moved > 0.6 * 1.0 && moved < 0.6 * 1.4, "held after {moved} m");
+    // A plan again: tracking resumes from the hold point without a jump.
+    let mut first = true;
+    fly(
+        &mut b,
+        2500 * MS,
+        3500 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |b, out| {
+            if out.sent[0] && first {
+                first = false;
+                let p0 = nalgebra::Vector3::from(out.position_m[0]);
+                assert!((p0.x - x_hold).abs() < 0.02, "resumed at {p0:?}, held at {x_hold}");
+                assert!(nalgebra::Vector3::from(out.velocity_m_s[0]).norm() < 0.2);
+            }
+            let _ = b;
+        },
+    );
+    assert_eq!(b.mode(0), Some(AgentMode::Tracking));
+    assert!(b.backend().true_state(0).expect("drone").position_m.x > x_hold + 0.3);
+}
+
+#[test]
+fn a_failed_agent_holds_one_second_then_lands() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(-0.5, 0.0, 0.0)];
+    let mut failed_from_ns = None;
+    let mut landing_seen_ns = None;
+    fly(
+        &mut b,
+        0,
+        4000 * MS,
+        |b, cycle, t| {
+            let mut plan = plan_from_truth(b, cycle, t, &v);
+            if t >= 1000 * MS {
+                plan.set_status(1, AgentStatus::Failed);
+            }
+            Some(plan)
+        },
+        |b, out| {
+            let t = out.seq * 20 * MS;
+            if failed_from_ns.is_none() && matches!(b.mode(1), Some(AgentMode::Holding { .. })) {
+                failed_from_ns = Some(t);
+            }
+            if landing_seen_ns.is_none() && b.mode(1).is_some_and(|m| m.is_down_or_going_down()) {
+                landing_seen_ns = Some(t);
+            }
+        },
+    );
+    let held = failed_from_ns.expect("agent 1 held");
+    let landing = landing_seen_ns.expect("agent 1 landed");
+    let hold_s = (landing - held) as f64 * 1e-9;
+    assert!((hold_s - 1.0).abs() < 0.03, "held {hold_s} s before landing");
+    assert_eq!(b.mode(1), Some(AgentMode::Landed));
+    assert_eq!(b.backend().phase(1), DronePhase::Landed);
+    assert_eq!(b.backend().true_state(1).expect("drone").position_m.z, 0.0);
+    assert_eq!(b.mode(0), Some(AgentMode::Tracking), "the others fly on");
+}
+
+#[test]
+fn land_addresses_agents_and_stop_lands_everyone() {
+    let c = config(3);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.3, 0.0, 0.0); 3];
+    fly(&mut b, 0, 500 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
+    let mut land = Control::new(Header::ZERO, 1, Command::Land);
+    land.agents_mask = 0b010;
+    b.on_control(&land).expect("land");
+    assert_eq!(b.mode(1), Some(AgentMode::Landing));
+    fly(
+        &mut b,
+        500 * MS,
+        2500 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |_, out| {
+            assert!(!out.sent[1], "nothing streamed to a landing drone");
+        },
+    );
+    assert_eq!(b.mode(1), Some(AgentMode::Landed), "a plan does not revive a landed drone");
+    assert_eq!(b.mode(0), Some(AgentMode::Tracking));
+    assert_eq!(b.status_message(), "flying: tracking 2, landed 1");
+
+    b.on_control(&Control::new(Header::ZERO, 2, Command::Stop)).expect("stop");
+    assert_eq!(b.state(), BridgeState::Landing);
+    fly(&mut b, 2500 * MS, 4500 * MS, |_, _, _| None, |_, _| {});
+    assert_eq!(b.state(), BridgeState::Landed);
+    assert_eq!(b.airborne_count(), 0);
+    assert_eq!(b.status_message(), "landed: landed 3");
+    // Start does not lift drones that were told to land.
+    b.on_control(&Control::new(Header::ZERO, 3, Command::Start)).expect("start");
+    assert!((0..3).all(|i| b.backend().phase(i) == DronePhase::Landed));
+}
+
+#[test]
+fn start_takes_off_a_drone_found_on_the_floor() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    b.backend_mut().land(0).expect("land");
+    fly(&mut b, 0, 2000 * MS, |_, _, _| None, |_, _| {});
+    assert_eq!(b.backend().phase(0), DronePhase::Landed);
+    // a plan for a drone on the floor waits for its take-off
+    let plan = plan_from_truth(&b, 1, 2000 * MS, &[Vector3::new(0.5, 0.0, 0.0), Vector3::zeros()]);
+    assert_eq!(b.on_plan(&plan, 2000 * MS), 1);
+    assert_eq!(b.mode(0), Some(AgentMode::Waiting));
+    b.on_control(&Control::new(Header::ZERO, 1, Command::Start)).expect("start");
+    fly(&mut b, 2000 * MS, 4000 * MS, |_, _, _| None, |_, _| {});
+    assert_eq!(b.backend().phase(0), DronePhase::Flying);
+    assert!((b.backend().true_state(0).expect("drone").position_m.z - 0.3).abs() < 0.02);
+}
+
+#[test]
+fn setpoints_stay_inside_the_geofence_and_clamps_are_counted() {
+    let mut c = config(2);
+    c.workspace.min_m = Some([-1.5, -1.5, 0.0]);
+    c.workspace.max_m = Some([1.5, 1.5, 1.0]);
+    let mut b = bridge_of(&c);
+    let fence = b.params().limits.geofence;
+    assert_eq!(fence.max_m.x, 1.5 - 0.0625);
+    // agent 0 starts at (1, 0, 0.3) and is planned straight through the +x wall
+    let v = [Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()];
+    let (mut clamped_ticks, mut position_clamps) = (0, 0);
+    fly(
+        &mut b,
+        0,
+        3000 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |b, out| {
+            let p = nalgebra::Vector3::from(out.position_m[0]);
+            assert!(fence.contains(&p), "setpoint {p:?} outside the fence");
+            if out.clamps[0] != 0 {
+                clamped_ticks += 1;
+            }
+            if out.clamps[0] & BridgeSetpoints::CLAMP_POSITION != 0 {
+                position_clamps += 1;
+                assert!(out.velocity_m_s[0][0] <= 0.0, "no feed-forward through the wall");
+            }
+            let x = b.backend().true_state(0).expect("drone").position_m.x;
+            // The reference stops at the fence; braking from 0.8 m/s with a 0.1 s acceleration
+            // lag the drone overshoots it by ≈ 3 cm, inside the half-agent margin (6.25 cm).
+            assert!(x < fence.max_m.x + 0.04, "the drone left the fence: x = {x}");
+            assert_eq!(out.clamps[1], 0);
+        },
+    );
+    // The plan points are moved onto the fence first, so the reference itself leaves it
+    // only by a hair while it stops there: few position clamps.
+    assert!(position_clamps >= 1, "{position_clamps} position clamps");
+    assert_eq!(b.clamp_count(0), clamped_ticks);
+    assert_eq!(b.clamp_count(1), 0);
+    assert!(b.status_message().contains(&format!("clamps {clamped_ticks}")), "{}", b.status_message());
+}
+
+#[test]
+fn bad_plans_are_counted_and_ignored() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.5, 0.0, 0.0), Vector3::zeros()];
+    let good = plan_from_truth(&b, 1, 100 * MS, &v);
+    assert_eq!(b.on_plan(&good, 100 * MS), 2);
+    let end_before = b.reference(0).expect("agent").end_m();
+    // older or duplicate: ignored silently
+    assert_eq!(b.on_plan(&good, 110 * MS), 0);
+    assert_eq!(b.errors(), 0);
+    // NaN point for agent 0, unknown status for agent 1
+    let mut bad = plan_from_truth(&b, 2, 200 * MS, &v);
+    bad.trajectories[0].points[4][2] = f64::NAN;
+    bad.status[1] = 9;
+    assert_eq!(b.on_plan(&bad, 200 * MS), 0);
+    assert_eq!(b.errors(), 2);
+    assert_eq!(b.reference(0).expect("agent").end_m(), end_before, "the old reference is kept");
+    assert!(b.last_error().is_some_and(|e| e.contains("unknown status 9")), "{:?}", b.last_error());
+    // fewer agents than the bridge: the ones present are used, the mismatch counted
+    let mut short = plan_from_truth(&b, 3, 300 * MS, &v);
+    short.n_agents = 1;
+    assert_eq!(b.on_plan(&short, 300 * MS), 1);
+    assert_eq!(b.errors(), 3);
+    // absurd sizes do not index out of bounds
+    let huge = Plan { n_agents: u32::MAX, horizon: u32::MAX, snapshot_mono_ns: 400 * MS, ..short };
+    assert_eq!(b.on_plan(&huge, 400 * MS), 2);
+    // an unknown command is counted
+    let odd = Control { command: 77, ..Control::ZERO };
+    b.on_control(&odd).expect("not fatal");
+    assert_eq!(b.errors(), 5);
+}
+
+#[test]
+fn the_agent_count_must_match_the_backend() {
+    let c = config(3);
+    let backend = SimBackend::from_config(&config(2)).expect("sim");
+    let err = Bridge::new(backend, BridgeParams::from_config(&c), 0).unwrap_err();
+    assert!(err.to_string().contains("3 agents") && err.to_string().contains("2 drones"), "{err}");
+}

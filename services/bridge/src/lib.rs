@@ -1,0 +1,67 @@
+//! # brswarm-bridge
+//!
+//! The Crazyswarm bridge (DESIGN §3): turns each agent's committed [`Plan`](brswarm_msgs::Plan)
+//! into a smooth position/velocity/acceleration [`Reference`], streams it as full-state
+//! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`], clamped to the [`Geofence`] and
+//! the speed and acceleration limits ([`SetpointLimits`]), and decides when drones hold
+//! and land ([`Bridge`]).
+//!
+//! Backends: `sim` ([`SimBackend`]: simulated Crazyflies with a PD + feed-forward
+//! controller, lagged and limited acceleration, speed limit, seeded noise; they start
+//! airborne at the scenario's starts and publish `sim/truth`), and `crazyswarm2` (ROS 2
+//! DDS; not built yet: the service exits with a clear error). Every backend passes the
+//! same [`conformance`] suite.
+//!
+//! Everything but [`run`] is free of IPC and testable in-process.
+//!
+//! # Example
+//! ```
+//! use brswarm_bridge::{PlanTrack, Reference, SetpointLimits, Geofence};
+//! use nalgebra::Vector3;
+//! // A plan 1 m/s along x from the origin, points every 0.2 s, arriving at t = 0.1 s.
+//! let points = (0..=10).map(|k| Vector3::new(0.2 * k as f64, 0.0, 0.3)).collect();
+//! let track = PlanTrack { t0_s: 0.0, dt_s: 0.2, points };
+//! let mut reference = Reference::hover(Vector3::new(0.0, 0.0, 0.3));
+//! reference.replan(0.1, &track, 0.3);
+//! let limits = SetpointLimits { geofence: Geofence::new(None, Some(0.0), 0.125), max_speed_mps: 1.5, max_accel_mps2: 3.0 };
+//! let (setpoint, clamps) = limits.clamp(&reference.sample(1.0));
+//! assert!((setpoint.position_m.x - 1.0).abs() < 1e-12 && clamps == 0);
+//! ```
+
+#![warn(missing_docs)]
+
+mod agent_mode;
+mod backend;
+mod bridge;
+pub mod conformance;
+mod error;
+mod geofence;
+mod limits;
+mod params;
+mod plan_track;
+mod quintic;
+mod reference;
+mod service;
+mod setpoint;
+mod sim_backend;
+mod sim_drone;
+mod truth;
+
+pub use agent_mode::{AgentMode, BridgeState, HoldReason};
+pub use backend::{Backend, DronePhase, TrueState};
+pub use bridge::Bridge;
+pub use error::{BackendError, BridgeError, PlanError};
+pub use geofence::Geofence;
+pub use limits::SetpointLimits;
+pub use params::{BridgeParams, FAILED_HOLD_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use plan_track::PlanTrack;
+pub use quintic::QuinticSegment;
+pub use reference::{REPLAN_BLEND_S, Reference};
+pub use service::{EXIT_LINGER, PROCESS_NAME, make_backend, run, run_with};
+pub use setpoint::Setpoint;
+pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};
+pub use sim_drone::{
+    DAMPING_RATIO, LAG_FREQUENCY_PRODUCT, LAND_SPEED_MPS, MAX_NATURAL_FREQUENCY_RAD_S, SIM_MAX_SPEED_MPS, SimDrone,
+    SimDroneParams, TOUCHDOWN_M,
+};
+pub use truth::{fill_truth, truth_every_steps};

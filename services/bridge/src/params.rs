@@ -1,0 +1,79 @@
+//! The bridge's parameters, from the run config.
+
+use brswarm_config::RunConfig;
+use nalgebra::Vector3;
+
+use crate::{Geofence, REPLAN_BLEND_S, SetpointLimits};
+
+/// A plan older than this many cycle periods (`coordinator.cycle_hz`) is stale: its
+/// drones hold position.
+pub const STALE_PLAN_CYCLES: f64 = 3.0;
+/// How long a drone whose planner failed holds position before it lands, s.
+pub const FAILED_HOLD_S: f64 = 1.0;
+/// Longest a shutdown waits for the drones to land, s.
+pub const LAND_TIMEOUT_S: f64 = 30.0;
+
+/// Everything the bridge core needs to know about the run.
+///
+/// # Example
+/// ```
+/// use brswarm_bridge::BridgeParams;
+/// let p = BridgeParams::from_config(&brswarm_config::RunConfig::default());
+/// assert_eq!(p.setpoint_hz, 50.0);
+/// assert_eq!(p.dt_s, 0.2);
+/// assert!((p.stale_after_s - 0.3).abs() < 1e-12); // 3 cycles at 10 Hz
+/// assert_eq!(p.failed_hold_s, 1.0);
+/// assert_eq!(p.blend_s, 0.3);
+/// assert_eq!(p.takeoff_height_m, 0.3);
+/// assert_eq!((p.limits.max_speed_mps, p.limits.max_accel_mps2), (1.5, 3.0));
+/// assert_eq!(p.limits.geofence.min_m.z, 0.0625); // floor + half the 0.125 m agent
+/// assert_eq!(p.starts.len(), 6);
+/// ```
+#[derive(Debug, Clone, PartialEq)]
+pub struct BridgeParams {
+    /// Setpoints per second per drone, Hz (`bridge.setpoint_hz`, default 50).
+    pub setpoint_hz: f64,
+    /// Time between a plan's points, s (`game.dt_s`, default 0.2).
+    pub dt_s: f64,
+    /// Age of the last plan after which a drone holds, s ([`STALE_PLAN_CYCLES`] /
+    /// `coordinator.cycle_hz`, default 0.3).
+    pub stale_after_s: f64,
+    /// Hold time of a failed agent's drone before it lands, s (default [`FAILED_HOLD_S`]).
+    pub failed_hold_s: f64,
+    /// Time to blend into a new plan, s (default [`REPLAN_BLEND_S`] = 0.3).
+    pub blend_s: f64,
+    /// Take-off height, m (`bridge.takeoff_height_m`, default 0.3).
+    pub takeoff_height_m: f64,
+    /// Geofence and setpoint limits (`[workspace]`, `scenario.agent_size_m`,
+    /// `bridge.max_speed_mps`, `bridge.max_accel_mps2`).
+    pub limits: SetpointLimits,
+    /// Start position of every agent, m (the scenario's; the initial hover points).
+    pub starts: Vec<Vector3<f64>>,
+}
+
+impl BridgeParams {
+    /// The parameters of a (validated) run config.
+    pub fn from_config(config: &RunConfig) -> Self {
+        let scenario = config.scenario();
+        let b = &config.bridge;
+        Self {
+            setpoint_hz: b.setpoint_hz,
+            dt_s: config.game.dt_s,
+            stale_after_s: STALE_PLAN_CYCLES / config.coordinator.cycle_hz,
+            failed_hold_s: FAILED_HOLD_S,
+            blend_s: REPLAN_BLEND_S,
+            takeoff_height_m: b.takeoff_height_m,
+            limits: SetpointLimits {
+                geofence: Geofence::new(scenario.bounds, scenario.floor_z_m, scenario.agent_size_m),
+                max_speed_mps: b.max_speed_mps,
+                max_accel_mps2: b.max_accel_mps2,
+            },
+            starts: scenario.agents.iter().map(|a| a.start).collect(),
+        }
+    }
+
+    /// Setpoint period, s.
+    pub fn setpoint_period_s(&self) -> f64 {
+        1.0 / self.setpoint_hz
+    }
+}

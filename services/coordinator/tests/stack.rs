@@ -1,0 +1,244 @@
+//! The coordinator against planner threads and a simulated world on a real iceoryx2 bus.
+
+mod support;
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use brswarm_coordinator::{CoordinatorError, CoordinatorOptions, FailReason, RunEnd, StartupNeeds};
+use brswarm_msgs::{AgentStatus, StopReason};
+use brswarm_planner::PlannerOptions;
+use support::*;
+
+const THREE_AGENTS: &str = "
+[scenario]
+agents = 3
+diameter_m = 2.0
+[game]
+samples = 2000
+steps = 20
+ibr_order = \"ORDER\"
+[coordinator]
+iteration_deadline_ms = 30
+";
+
+fn config(order: &str) -> String {
+    THREE_AGENTS.replace("ORDER", order)
+}
+
+#[test]
+fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
+    let run = TestRun::new("gs");
+    let path = run.config(&config("gauss-seidel"));
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
+    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
+    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
+        .join()
+        .expect("coordinator thread")
+        .expect("coordinator runs");
+    let log = world.join().expect("world");
+    send_stop(&run.id);
+    let answered: u64 = planners.into_iter().map(|p| p.join().expect("planner").answered).sum();
+    stop.store(true, Ordering::Relaxed);
+
+    assert!(matches!(report.end, RunEnd::GoalsReached | RunEnd::FlightTimeOver), "{:?}", report.end);
+    assert!(report.failed.is_empty(), "{:?}", report.failed);
+    // 20 steps × 0.2 s at 10 Hz: at most 40 cycles, then the final plan
+    assert!(report.cycles.len() >= 10 && report.cycles.len() <= 41, "{}", report.cycles.len());
+    let last = log.plans.last().expect("plans");
+    assert!(last.finished);
+    assert_eq!(log.plans.iter().filter(|p| p.finished).count(), 1);
+    assert_eq!(log.plans.len(), report.cycles.len() + 1, "every plan arrived");
+    for (k, p) in log.plans.iter().enumerate() {
+        assert_eq!(p.header.cycle, k as u64, "consecutive cycles");
+        assert_eq!(p.n_agents, 3);
+        assert!(p.state_valid[..3].iter().all(|v| *v));
+        assert!(p.position_m[0][2] > 0.0, "snapshot positions are in the plan");
+    }
+    for p in &log.plans[..log.plans.len() - 1] {
+        assert!(p.iterations >= 1, "{p:?}");
+        let full = p.stop_reason() != Ok(StopReason::BudgetExhausted);
+        assert!(p.rounds <= 3 * p.iterations && p.rounds + 3 > 3 * p.iterations, "{p:?}");
+        assert!(!full || p.rounds == 3 * p.iterations, "{p:?}");
+        assert!(p.cycle_elapsed_us <= p.budget_us + 5_000, "{} > {}", p.cycle_elapsed_us, p.budget_us);
+        assert!((0..3).all(|i| p.status(i) != Ok(AgentStatus::Failed)));
+    }
+    let rounds: u32 = log.plans.iter().map(|p| p.rounds).sum();
+    assert_eq!(log.rounds as u32, rounds, "the recorder saw every round");
+    let late: u32 = report.cycles.iter().map(|c| c.late_rounds).sum();
+    assert!(u64::from(rounds - late) <= answered, "every accepted strategy was sent");
+    assert!(late * 20 <= rounds, "few late rounds on an idle machine: {late} of {rounds}");
+    let min_sep = report.cycles.iter().map(|c| c.min_separation_m).fold(f64::INFINITY, f64::min);
+    assert!(min_sep > 0.25, "{min_sep}");
+}
+
+#[test]
+fn jacobi_asks_everyone_in_one_round_per_iteration() {
+    let run = TestRun::new("jacobi");
+    let path = run.config(&config("jacobi").replace("steps = 20", "steps = 5"));
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
+    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
+    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
+        .join()
+        .expect("coordinator thread")
+        .expect("coordinator runs");
+    let log = world.join().expect("world");
+    send_stop(&run.id);
+    for p in planners {
+        p.join().expect("planner");
+    }
+    assert_eq!(report.end, RunEnd::FlightTimeOver);
+    for p in &log.plans[..log.plans.len() - 1] {
+        assert_eq!(p.rounds, p.iterations, "{p:?}");
+    }
+}
+
+#[test]
+fn a_slow_planner_is_late_a_silent_one_fails_a_leaving_one_fails() {
+    let run = TestRun::new("faults");
+    let toml = "
+[scenario]
+agents = 4
+diameter_m = 3.0
+[game]
+samples = 1000
+steps = 10
+ibr_order = \"jacobi\"
+[coordinator]
+iteration_deadline_ms = 15
+dead_after = 3
+";
+    let path = run.config(toml);
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
+    let normal = spawn_planner(run.args(&path), 0, PlannerOptions::default());
+    let slow_options = PlannerOptions { inject_delay: Duration::from_millis(25), ..PlannerOptions::default() };
+    let slow = spawn_planner(run.args(&path), 1, slow_options);
+    let silent = spawn_scripted_planner(run.args(&path), 2, None, Ending::Linger, stop.clone());
+    let leaving = spawn_scripted_planner(run.args(&path), 3, Some(4), Ending::Leave, stop.clone());
+    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
+        .join()
+        .expect("coordinator thread")
+        .expect("coordinator runs");
+    let log = world.join().expect("world");
+    send_stop(&run.id);
+    stop.store(true, Ordering::Relaxed);
+    normal.join().expect("planner 0");
+    let slow = slow.join().expect("planner 1");
+    assert_eq!(silent.join().expect("planner 2"), 0);
+    assert!(leaving.join().expect("planner 3") >= 5);
+
+    let failed: Vec<usize> = report.failed.iter().map(|(i, _)| *i).collect();
+    assert!(failed.contains(&2) && failed.contains(&3) && !failed.contains(&0) && !failed.contains(&1), "{report:?}");
+    let reason = |i: usize| report.failed.iter().find(|(j, _)| *j == i).map(|(_, r)| *r);
+    assert_eq!(reason(2), Some(FailReason::Silent { cycles: 3 }));
+    assert!(matches!(reason(3), Some(FailReason::NodeGone | FailReason::Silent { .. })), "{:?}", reason(3));
+    // the silent planner fails after exactly dead_after cycles and is held from then on
+    let first_failed = log.plans.iter().position(|p| p.status(2) == Ok(AgentStatus::Failed)).expect("failed");
+    assert_eq!(first_failed, 2, "cycles 0, 1, 2 silent: failed in the plan of cycle 2");
+    let after = &log.plans[first_failed];
+    assert!(after.actions[2].actions[..10].iter().all(|a| *a == [0.0; 3]), "held");
+    assert!(log.plans[first_failed..].iter().all(|p| p.status(2) == Ok(AgentStatus::Failed)));
+    // the slow planner answers, but late: Late, never Failed
+    assert!(slow.answered > 0);
+    let late_plans = log.plans.iter().filter(|p| p.status(1) == Ok(AgentStatus::Late)).count();
+    assert!(late_plans >= log.plans.len() / 2, "{late_plans} of {}", log.plans.len());
+    assert!(log.plans.iter().all(|p| p.status(1) != Ok(AgentStatus::Failed)));
+    assert!(log.plans.iter().all(|p| p.status(0) != Ok(AgentStatus::Failed)));
+    // once failed, planners are no longer asked: late counts only for planner 1 then
+    let tail = &log.plans[log.plans.len() - 3..log.plans.len() - 1];
+    assert!(tail.iter().all(|p| p.late_rounds[2] == 0 && p.late_rounds[3] == 0), "{tail:?}");
+}
+
+#[test]
+fn a_stop_ends_the_run_with_a_finished_plan() {
+    let run = TestRun::new("stop");
+    let path = run.config(&config("gauss-seidel").replace("steps = 20", "steps = 200"));
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
+    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
+    let coordinator = spawn_coordinator(run.args(&path), CoordinatorOptions::default());
+    std::thread::sleep(Duration::from_millis(1500));
+    send_stop(&run.id);
+    let report = coordinator.join().expect("coordinator thread").expect("coordinator runs");
+    let log = world.join().expect("world");
+    for p in planners {
+        p.join().expect("planner");
+    }
+    assert_eq!(report.end, RunEnd::Stopped);
+    assert!(!report.cycles.is_empty());
+    assert!(log.plans.last().expect("plans").finished);
+}
+
+#[test]
+fn start_up_times_out_naming_who_is_missing() {
+    let run = TestRun::new("startup");
+    let path = run.config(&config("gauss-seidel"));
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
+    let planner = spawn_planner(run.args(&path), 1, PlannerOptions::default());
+    let options = CoordinatorOptions { startup_timeout: Duration::from_secs(2), ..CoordinatorOptions::default() };
+    let err = spawn_coordinator(run.args(&path), options).join().expect("thread").unwrap_err();
+    stop.store(true, Ordering::Relaxed);
+    send_stop(&run.id);
+    world.join().expect("world");
+    planner.join().expect("planner");
+    let CoordinatorError::StartupTimeout { missing, .. } = &err else { panic!("{err}") };
+    assert_eq!(missing[0], "heartbeat of planner-0, planner-2", "{err}");
+    assert!(err.to_string().contains("ibr/round subscribers (2 of 4)"), "{err}");
+}
+
+#[test]
+fn start_up_needs_can_be_relaxed_for_partial_stacks() {
+    let needs = StartupNeeds { planners: 2, bridge: false, mocap: true, recorder: false };
+    assert_eq!((needs.round_subscribers(), needs.plan_subscribers()), (2, 0));
+}
+
+const CHILD_ENV: &str = "BRSWARM_COORDINATOR_DYING_PLANNER";
+
+/// Child side of `a_killed_planner_is_found_dead`: answer cycles 0..=3, then SIGKILL.
+#[test]
+#[ignore = "helper: run in a child process by a_killed_planner_is_found_dead"]
+fn child_planner_that_dies() {
+    let Ok(spec) = std::env::var(CHILD_ENV) else { return };
+    let Some((run_id, config)) = spec.split_once('|') else { return };
+    let args = brswarm_service::ServiceArgs { run_id: run_id.into(), config: config.into(), set: Vec::new() };
+    let stop = Arc::new(AtomicBool::new(false));
+    spawn_scripted_planner(args, 1, Some(3), Ending::Die, stop).join().expect("planner");
+    unreachable!("the planner SIGKILLs the process");
+}
+
+#[test]
+fn a_killed_planner_is_found_dead() {
+    let run = TestRun::new("killed");
+    let path = run.config(&config("gauss-seidel").replace("agents = 3", "agents = 2"));
+    let (starts, dt) = starts(&path);
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
+    let planner = spawn_planner(run.args(&path), 0, PlannerOptions::default());
+    let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
+        .args(["--exact", "child_planner_that_dies", "--ignored", "--nocapture"])
+        .env(CHILD_ENV, format!("{}|{}", run.id, path.display()))
+        .spawn()
+        .expect("child runs");
+    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
+        .join()
+        .expect("coordinator thread")
+        .expect("coordinator runs");
+    assert!(!child.wait().expect("child").success(), "the child kills itself");
+    let log = world.join().expect("world");
+    send_stop(&run.id);
+    planner.join().expect("planner 0");
+    assert_eq!(report.failed, vec![(1, FailReason::NodeDied)], "{report:?}");
+    let failed_at = log.plans.iter().position(|p| p.status(1) == Ok(AgentStatus::Failed)).expect("failed");
+    assert!((4..=6).contains(&failed_at), "found dead in the cycle after its death: {failed_at}");
+    assert!(log.plans.last().expect("plans").finished);
+}

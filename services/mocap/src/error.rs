@@ -1,0 +1,38 @@
+//! Errors of the mocap service and its sources.
+
+/// A pose source failed or is not available.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SourceError {
+    /// The configured source is not implemented yet.
+    #[error("mocap.source = \"{source_name}\" is not built yet (only \"sim\" is); use --set mocap.source=sim")]
+    NotBuilt {
+        /// The source's config spelling.
+        source_name: &'static str,
+    },
+    /// A parameter is out of range (the config's validation should have caught it).
+    #[error("{source_name} source: {key} = {value} is invalid: {why}")]
+    BadParameter {
+        /// The source's name.
+        source_name: &'static str,
+        /// The config key.
+        key: &'static str,
+        /// The value, as text.
+        value: String,
+        /// What is wrong.
+        why: &'static str,
+    },
+}
+
+/// Why the mocap service stopped with an error.
+#[derive(Debug, thiserror::Error)]
+pub enum MocapError {
+    /// The service scaffolding failed (config, bus, signal handler).
+    #[error(transparent)]
+    Service(#[from] brswarm_service::ServiceError),
+    /// The bus failed.
+    #[error(transparent)]
+    Bus(#[from] brswarm_msgs::BusError),
+    /// The pose source failed.
+    #[error(transparent)]
+    Source(#[from] SourceError),
+}

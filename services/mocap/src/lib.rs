@@ -1,0 +1,60 @@
+//! # brswarm-mocap
+//!
+//! The mocap service (DESIGN §3): a pose [`Source`] delivers [`Frame`]s of rigid bodies;
+//! the [`Tracker`] maps bodies to agents by name ([`BodyMap`]), filters each agent's
+//! track ([`BodyFilter`]: alpha-beta velocity estimate, outlier rejection, stale
+//! detection) and fills `mocap/state`.
+//!
+//! Sources (`mocap.source`): `sim` ([`SimSource`]: the bridge's `sim/truth` with
+//! latency, Gaussian noise and seeded dropouts); `natnet`, `poses` and `replay` are not
+//! built yet (the service exits with a clear error). Every source passes the same
+//! [`conformance`] suite.
+//!
+//! Everything but [`run`] is free of IPC and testable in-process.
+//!
+//! # Example
+//! ```
+//! use brswarm_mocap::{FilterParams, SimSource, SimSourceParams, Source, Frame, Tracker};
+//! use brswarm_msgs::{MocapState, SimTruth};
+//! let params = SimSourceParams { noise_m: 0.0, latency_ms: 0.0, dropout: 0.0, rate_hz: 100.0, seed: 1 };
+//! let mut source = SimSource::new(params, vec!["cf1".into()]).unwrap();
+//! let mut tracker = Tracker::new(vec!["cf1".into()], FilterParams::new(100.0));
+//! tracker.set_body_names(source.body_names());
+//! let (mut frame, mut state) = (Frame::default(), MocapState::ZERO);
+//! for k in 0..50u64 {
+//!     let now = k * 10_000_000;
+//!     let mut truth = SimTruth { n_agents: 1, ..SimTruth::ZERO };
+//!     truth.header.mono_ns = now;
+//!     truth.position_m[0] = [0.005 * k as f64, 0.0, 0.3]; // 0.5 m/s
+//!     truth.valid[0] = true;
+//!     source.on_sim_truth(&truth);
+//!     if source.poll_frame(now, &mut frame).unwrap() {
+//!         tracker.process(&frame, &mut state);
+//!     }
+//! }
+//! assert!(state.valid[0]);
+//! assert!((state.velocity_m_s[0][0] - 0.5).abs() < 1e-6);
+//! ```
+
+#![warn(missing_docs)]
+
+mod body_filter;
+mod body_map;
+pub mod conformance;
+mod error;
+mod frame;
+mod service;
+mod sim_source;
+mod source;
+mod tracker;
+
+pub use body_filter::{
+    ALPHA, BodyFilter, FilterParams, OUTLIER_SLACK_M, OUTLIER_SPEED_MPS, TrackState, Update, beta_for_alpha,
+};
+pub use body_map::BodyMap;
+pub use error::{MocapError, SourceError};
+pub use frame::{BodySample, Frame};
+pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
+pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
+pub use source::Source;
+pub use tracker::{Tracker, TrackerStats};

@@ -1,0 +1,65 @@
+//! Where poses come from: the source trait.
+
+use brswarm_msgs::SimTruth;
+
+use crate::{Frame, SourceError};
+
+/// A pose source: the sim (noisy, late, lossy `sim/truth`), OptiTrack NatNet, ROS 2
+/// `/poses` or a replayed recording (`mocap.source`).
+///
+/// The service polls it from one thread: after [`Source::poll_frame`] returns a frame it
+/// is filtered and published as `mocap/state`; between frames the service sleeps until
+/// [`Source::next_frame_due_ns`]. Bodies are identified by index into
+/// [`Source::body_names`] and mapped to agents by name.
+///
+/// Contract (checked by [`conformance`](crate::conformance) for every source): frames
+/// come at the source's rate with increasing numbers and capture times not after the
+/// poll time; tracked positions are the true ones within the source's noise; a body
+/// out of view is reported untracked (never a stale position marked tracked); nothing
+/// panics on any input.
+pub trait Source {
+    /// The source's config spelling: `"sim"`, `"natnet"`, `"poses"`, `"replay"`.
+    fn name(&self) -> &'static str;
+
+    /// Rigid-body names, indexed by [`BodySample::body`](crate::BodySample::body).
+    fn body_names(&self) -> &[String];
+
+    /// When the next frame is expected, `CLOCK_MONOTONIC` ns (`None`: as soon as possible).
+    fn next_frame_due_ns(&self) -> Option<u64>;
+
+    /// Writes the next frame into `frame` if one is ready at `now_ns` (`CLOCK_MONOTONIC`
+    /// ns); `Ok(false)` when none is.
+    fn poll_frame(&mut self, now_ns: u64, frame: &mut Frame) -> Result<bool, SourceError>;
+
+    /// True when the source reads the bridge's `sim/truth` (the service then subscribes
+    /// and hands every sample to [`Source::on_sim_truth`]).
+    fn wants_sim_truth(&self) -> bool {
+        false
+    }
+
+    /// A `sim/truth` sample (only called when [`Source::wants_sim_truth`]).
+    fn on_sim_truth(&mut self, truth: &SimTruth) {
+        let _ = truth;
+    }
+}
+
+impl<S: Source + ?Sized> Source for Box<S> {
+    fn name(&self) -> &'static str {
+        (**self).name()
+    }
+    fn body_names(&self) -> &[String] {
+        (**self).body_names()
+    }
+    fn next_frame_due_ns(&self) -> Option<u64> {
+        (**self).next_frame_due_ns()
+    }
+    fn poll_frame(&mut self, now_ns: u64, frame: &mut Frame) -> Result<bool, SourceError> {
+        (**self).poll_frame(now_ns, frame)
+    }
+    fn wants_sim_truth(&self) -> bool {
+        (**self).wants_sim_truth()
+    }
+    fn on_sim_truth(&mut self, truth: &SimTruth) {
+        (**self).on_sim_truth(truth)
+    }
+}

@@ -1,0 +1,290 @@
+//! One agent's best-response engine: the game, its random streams and its threads.
+
+use std::time::{Duration, Instant};
+
+use brswarm_config::RunConfig;
+use brswarm_game::{Game, StreamKey};
+use brswarm_msgs::{IbrRound, IbrStrategy};
+use rayon::{ThreadPool, ThreadPoolBuilder};
+
+use crate::{PlannerError, RoundError, affinity, profile_wire, strategy_wire};
+
+/// How a planner runs: threads, core, test hooks.
+///
+/// # Example
+/// ```
+/// let o = brswarm_planner::PlannerOptions::default();
+/// assert_eq!(o.threads, 1);
+/// assert_eq!(o.core, None);
+/// assert_eq!(o.inject_delay, std::time::Duration::ZERO);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct PlannerOptions {
+    /// Best-response threads (rayon pool), ≥ 1. Default 1. Results are bit-identical for
+    /// any count.
+    pub threads: usize,
+    /// Pin the calling thread and the first pool thread to this core, the further pool
+    /// threads to the next allowed cores ([`affinity::worker_cores`]). Default `None`: no
+    /// pinning.
+    pub core: Option<usize>,
+    /// **Test hook**: sleep this long after computing a best response and before
+    /// publishing it, to make the planner miss deadlines on purpose. Default zero.
+    pub inject_delay: Duration,
+}
+
+impl Default for PlannerOptions {
+    fn default() -> Self {
+        Self { threads: 1, core: None, inject_delay: Duration::ZERO }
+    }
+}
+
+/// Agent `agent`'s planner: answers IBR rounds with its bounded-rational best response.
+///
+/// Stateless between rounds: the answer to a round depends only on the round and on the
+/// stream key (run seed, agent, cycle, iteration), so any recorded round can be
+/// recomputed bit-identically (and equals `Game::best_response` offline).
+///
+/// # Example
+/// ```
+/// use brswarm_config::RunConfig;
+/// use brswarm_game::{Profile, StreamKey};
+/// use brswarm_msgs::IbrRound;
+/// use brswarm_planner::{Planner, PlannerOptions, profile_wire};
+/// let config = RunConfig::from_toml_str_with_sets("", "inline", &["scenario.agents=2".into(), "game.samples=2000".into()]).unwrap();
+/// let planner = Planner::new(&config, 1, PlannerOptions::default()).unwrap();
+/// let game = config.game().unwrap();
+/// let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+/// let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+/// let profile = Profile::straight_to_goals(&starts, &goals, 10, 0.2, 1.0);
+/// let mut round = IbrRound { n_agents: 2, horizon: 10, iteration: 4, ..IbrRound::ZERO };
+/// round.header.cycle = 3;
+/// round.set_respond(1, true);
+/// profile_wire::write_positions(&starts, &mut round.position_m);
+/// profile_wire::write_profile(&profile, &mut round.trajectories, &mut round.actions);
+/// let reply = planner.respond(&round).unwrap();
+/// let offline = game.best_response(1, starts[1], &profile, StreamKey { seed: 1, agent: 1, cycle: 3, iteration: 4 });
+/// assert_eq!(brswarm_planner::strategy_wire::strategy_actions(&reply), offline.actions);
+/// assert_eq!((reply.agent, reply.header.cycle, reply.iteration), (1, 3, 4));
+/// ```
+pub struct Planner {
+    game: Game,
+    agent: usize,
+    seed: u64,
+    pool: ThreadPool,
+    options: PlannerOptions,
+}
+
+impl Planner {
+    /// The planner of `agent` in the game of `config`: validates the config, pins the
+    /// calling thread if `options.core` is set, and starts the pool (pinned likewise).
+    pub fn new(config: &RunConfig, agent: usize, options: PlannerOptions) -> Result<Self, PlannerError> {
+        Self::from_game(config.game()?, config.seed(), agent, options)
+    }
+
+    /// As [`Planner::new`], from a game and run seed.
+    pub fn from_game(game: Game, seed: u64, agent: usize, options: PlannerOptions) -> Result<Self, PlannerError> {
+        let agents = game.scenario.len();
+        if agent >= agents {
+            return Err(PlannerError::AgentOutOfRange { agent, agents });
+        }
+        if options.threads == 0 {
+            return Err(PlannerError::NoThreads);
+        }
+        let cores = match options.core {
+            Some(core) => {
+                let allowed = affinity::allowed_cores()?;
+                let cores = affinity::worker_cores(&allowed, core, options.threads)?;
+                affinity::pin_current_thread(core)?;
+                Some(cores)
+            }
+            None => None,
+        };
+        let pool = ThreadPoolBuilder::new()
+            .num_threads(options.threads)
+            .thread_name(move |k| format!("planner-{agent}-br-{k}"))
+            .build()?;
+        if let Some(cores) = cores {
+            for result in pool.broadcast(|ctx| affinity::pin_current_thread(cores[ctx.index() % cores.len()])) {
+                result?;
+            }
+        }
+        Ok(Self { game, agent, seed, pool, options })
+    }
+
+    /// The agent this planner serves.
+    pub fn agent(&self) -> usize {
+        self.agent
+    }
+
+    /// The game (every agent's β and samples, the reward, the prior).
+    pub fn game(&self) -> &Game {
+        &self.game
+    }
+
+    /// The options it runs with.
+    pub fn options(&self) -> PlannerOptions {
+        self.options
+    }
+
+    /// This agent's rationality level β_i.
+    pub fn beta(&self) -> f64 {
+        self.game.scenario.agents[self.agent].beta
+    }
+
+    /// This agent's samples per best response N_i.
+    pub fn samples(&self) -> usize {
+        self.game.scenario.agents[self.agent].samples
+    }
+
+    /// Checks that `round` asks this agent and fits the game.
+    pub fn check(&self, round: &IbrRound) -> Result<(), RoundError> {
+        let (cycle, iteration) = (round.header.cycle, round.iteration);
+        if !round.should_respond(self.agent) {
+            return Err(RoundError::NotAsked { cycle, iteration, agent: self.agent, mask: round.respond_mask });
+        }
+        let expected = self.game.scenario.len();
+        if round.n_agents as usize != expected {
+            return Err(RoundError::AgentCount { cycle, iteration, got: round.n_agents, expected });
+        }
+        let h = self.game.params.horizon;
+        if round.horizon as usize != h {
+            return Err(RoundError::Horizon { cycle, iteration, got: round.horizon, expected: h });
+        }
+        let finite = |p: &[f64; 3]| p.iter().all(|x| x.is_finite());
+        if !finite(&round.position_m[self.agent]) {
+            return Err(RoundError::NotFinite { cycle, iteration, of: self.agent, what: "position" });
+        }
+        for j in (0..expected).filter(|&j| j != self.agent) {
+            if !round.trajectories[j].points[..h].iter().all(finite) {
+                return Err(RoundError::NotFinite { cycle, iteration, of: j, what: "trajectory" });
+            }
+        }
+        Ok(())
+    }
+
+    /// The best response to `round` against the others' trajectories in it, from this
+    /// agent's snapshot position, with stream key (seed, agent, cycle, iteration). The
+    /// reply's header carries the round's run and cycle; re-stamp it before publishing.
+    /// `compute_us` is the wall time of the computation (without the injected delay).
+    pub fn respond(&self, round: &IbrRound) -> Result<IbrStrategy, RoundError> {
+        self.check(round)?;
+        let start = Instant::now();
+        let (positions, profile) = profile_wire::round_profile(round);
+        let key = StreamKey {
+            seed: self.seed,
+            agent: self.agent as u32,
+            cycle: round.header.cycle,
+            iteration: round.iteration,
+        };
+        let strategy = self.pool.install(|| self.game.best_response(self.agent, positions[self.agent], &profile, key));
+        let compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
+        Ok(strategy_wire::strategy_message(
+            &strategy,
+            round.header,
+            round.iteration,
+            self.agent as u32,
+            self.beta(),
+            compute_us,
+        ))
+    }
+}
+
+impl core::fmt::Debug for Planner {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.debug_struct("Planner")
+            .field("agent", &self.agent)
+            .field("seed", &self.seed)
+            .field("options", &self.options)
+            .finish_non_exhaustive()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use brswarm_game::Profile;
+
+    fn config(agents: usize) -> RunConfig {
+        RunConfig::from_toml_str_with_sets(
+            "",
+            "test",
+            &[format!("scenario.agents={agents}"), "game.samples=3000".into(), "agent.1.beta=0.02".into()],
+        )
+        .expect("valid config")
+    }
+
+    fn round(game: &Game, agent: usize) -> IbrRound {
+        let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+        let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+        let profile = Profile::straight_to_goals(&starts, &goals, 10, 0.2, 1.0);
+        let mut r = IbrRound { n_agents: starts.len() as u32, horizon: 10, iteration: 2, ..IbrRound::ZERO };
+        r.header.cycle = 5;
+        r.set_respond(agent, true);
+        profile_wire::write_positions(&starts, &mut r.position_m);
+        profile_wire::write_profile(&profile, &mut r.trajectories, &mut r.actions);
+        r
+    }
+
+    #[test]
+    fn per_agent_beta_and_samples_are_used() {
+        let c = config(3);
+        let p = Planner::new(&c, 1, PlannerOptions::default()).expect("planner");
+        assert_eq!((p.beta(), p.samples()), (0.02, 3000));
+        let reply = p.respond(&round(p.game(), 1)).expect("answer");
+        assert_eq!(reply.beta, 0.02);
+        assert_eq!(reply.samples, 3000);
+        assert!(reply.ess >= 1.0 && reply.ess <= 3000.0);
+        assert_eq!(reply.horizon, 10);
+    }
+
+    #[test]
+    fn replies_do_not_depend_on_threads() {
+        let c = config(3);
+        let one = Planner::new(&c, 2, PlannerOptions::default()).expect("planner");
+        let two = Planner::new(&c, 2, PlannerOptions { threads: 2, ..PlannerOptions::default() }).expect("planner");
+        let r = round(one.game(), 2);
+        let (a, b) = (one.respond(&r).expect("a"), two.respond(&r).expect("b"));
+        assert_eq!(a.actions, b.actions);
+        assert_eq!(a.trajectory, b.trajectory);
+        assert_eq!((a.ess, a.kl_bits, a.log_z), (b.ess, b.kl_bits, b.log_z));
+    }
+
+    #[test]
+    fn bad_rounds_are_refused_with_reasons() {
+        let c = config(3);
+        let p = Planner::new(&c, 0, PlannerOptions::default()).expect("planner");
+        let good = round(p.game(), 0);
+        assert!(matches!(p.respond(&round(p.game(), 1)), Err(RoundError::NotAsked { agent: 0, .. })));
+        let mut r = good;
+        r.n_agents = 4;
+        assert!(matches!(p.respond(&r), Err(RoundError::AgentCount { got: 4, expected: 3, .. })));
+        let mut r = good;
+        r.horizon = 12;
+        assert!(matches!(p.respond(&r), Err(RoundError::Horizon { got: 12, expected: 10, .. })));
+        let mut r = good;
+        r.position_m[0][1] = f64::NAN;
+        assert!(matches!(p.respond(&r), Err(RoundError::NotFinite { of: 0, what: "position", .. })));
+        let mut r = good;
+        r.trajectories[2].points[9][2] = f64::INFINITY;
+        let e = p.respond(&r).unwrap_err();
+        assert_eq!(e.to_string(), "round (cycle 5, iteration 2): agent 2's trajectory is not finite");
+        // the other agents' trajectories beyond the horizon, and its own, are not used
+        let mut r = good;
+        r.trajectories[2].points[10][2] = f64::NAN;
+        r.trajectories[0].points[0][0] = f64::NAN;
+        assert!(p.respond(&r).is_ok());
+    }
+
+    #[test]
+    fn bad_options_are_refused() {
+        let c = config(2);
+        assert!(matches!(
+            Planner::new(&c, 2, PlannerOptions::default()),
+            Err(PlannerError::AgentOutOfRange { agent: 2, agents: 2 })
+        ));
+        let none = PlannerOptions { threads: 0, ..PlannerOptions::default() };
+        assert!(matches!(Planner::new(&c, 0, none), Err(PlannerError::NoThreads)));
+        let far = PlannerOptions { core: Some(4096), ..PlannerOptions::default() };
+        assert!(matches!(Planner::new(&c, 0, far), Err(PlannerError::CoreUnavailable { core: 4096, .. })));
+    }
+}

@@ -1,0 +1,185 @@
+//! The `brswarm-planner` binary as the launcher runs it: a real process on a real bus.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command as Process, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use brswarm_config::RunConfig;
+use brswarm_game::Profile;
+use brswarm_msgs::{Bus, Command, Control, IbrRound, ProcessKind, monotonic_ns, topic};
+use brswarm_planner::{Planner, PlannerOptions, affinity, profile_wire};
+
+struct Run {
+    id: String,
+    _dir: tempfile::TempDir,
+    config: PathBuf,
+}
+
+impl Run {
+    fn new(test: &str) -> Self {
+        static COUNTER: AtomicU32 = AtomicU32::new(0);
+        let id = format!("planner-bin-{test}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
+        let dir = tempfile::tempdir().expect("temp dir");
+        let config = dir.path().join("run.toml");
+        std::fs::write(&config, "[scenario]\nagents = 3\n[game]\nsamples = 4000\n[agent.1]\nbeta = 0.05\n")
+            .expect("config");
+        Self { id, _dir: dir, config }
+    }
+
+    fn planner(&self, extra: &[&str]) -> PlannerChild {
+        let child = Process::new(env!("CARGO_BIN_EXE_brswarm-planner"))
+            .args(["--run-id", &self.id, "--config"])
+            .arg(&self.config)
+            .args(extra)
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("planner starts");
+        PlannerChild(child)
+    }
+}
+
+/// The planner child; killed if a test fails before it exits.
+struct PlannerChild(Child);
+
+impl Drop for PlannerChild {
+    fn drop(&mut self) {
+        if self.0.try_wait().ok().flatten().is_none() {
+            let _ = self.0.kill();
+            let _ = self.0.wait();
+        }
+    }
+}
+
+impl Drop for Run {
+    fn drop(&mut self) {
+        for _ in 0..50 {
+            if Bus::remove_run_leftovers(&self.id).unwrap_or(true) {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+fn round_for(config: &Path, agent: usize, cycle: u64, iteration: u32) -> IbrRound {
+    let game = RunConfig::load(config, &[]).expect("config").game().expect("game");
+    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+    let profile = Profile::straight_to_goals(&starts, &goals, 10, 0.2, 1.0);
+    let mut r = IbrRound { n_agents: 3, horizon: 10, iteration, ..IbrRound::ZERO };
+    r.header.cycle = cycle;
+    r.deadline_mono_ns = monotonic_ns() + 10_000_000_000;
+    r.set_respond(agent, true);
+    profile_wire::write_positions(&starts, &mut r.position_m);
+    profile_wire::write_profile(&profile, &mut r.trajectories, &mut r.actions);
+    r
+}
+
+fn wait_exit(child: &mut Child) -> std::process::ExitStatus {
+    let began = Instant::now();
+    loop {
+        if let Some(status) = child.try_wait().expect("wait") {
+            return status;
+        }
+        assert!(began.elapsed() < Duration::from_secs(10), "planner did not exit");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Starts the test side of the bus and waits until the planner beats and subscribes.
+fn connect(
+    run: &Run,
+    agent: u32,
+) -> (Bus, brswarm_msgs::Publisher<IbrRound>, brswarm_msgs::Subscriber<brswarm_msgs::IbrStrategy>) {
+    let bus = Bus::open(&run.id, "test-coordinator").expect("bus");
+    let health = bus.subscriber(topic::HEALTH).expect("sub");
+    let strategies = bus.subscriber(topic::IBR_STRATEGY).expect("sub");
+    let rounds = bus.publisher(topic::IBR_ROUND).expect("pub");
+    let began = Instant::now();
+    // The first heartbeat goes out before the planner is configured; wait for one that
+    // names its β and sample budget.
+    let mut described = false;
+    while !described || rounds.subscriber_count() < 1 {
+        assert!(began.elapsed() < Duration::from_secs(20), "planner did not come up");
+        for h in health.wait(Duration::from_millis(100)).expect("wait") {
+            if h.kind() == Ok(ProcessKind::Planner) && h.agent == agent && h.message().contains("N=4000") {
+                described = true;
+                if agent == 1 {
+                    assert!(h.message().contains("β=0.05"), "{}", h.message());
+                }
+            }
+        }
+    }
+    (bus, rounds, strategies)
+}
+
+#[test]
+fn the_binary_answers_bit_identically_and_exits_0_on_sigterm() {
+    let run = Run::new("sigterm");
+    let core = affinity::allowed_cores().expect("cores")[0].to_string();
+    let mut child = run.planner(&["--agent", "1", "--threads", "2", "--core", &core]);
+    let (_bus, rounds, strategies) = connect(&run, 1);
+
+    let round = round_for(&run.config, 1, 12, 3);
+    rounds.publish(&round).expect("publish");
+    let got = strategies.wait(Duration::from_secs(5)).expect("wait");
+    assert_eq!(got.len(), 1);
+    let config = RunConfig::load(&run.config, &[]).expect("config");
+    let offline =
+        Planner::new(&config, 1, PlannerOptions::default()).expect("planner").respond(&round).expect("answer");
+    let reply = got[0];
+    assert_eq!((reply.agent, reply.header.cycle, reply.iteration), (1, 12, 3));
+    assert_eq!(reply.actions, offline.actions, "bit-identical to the offline best response");
+    assert_eq!(reply.trajectory, offline.trajectory);
+    assert_eq!(
+        (reply.ess, reply.kl_bits, reply.log_z, reply.samples, reply.beta),
+        (offline.ess, offline.kl_bits, offline.log_z, 4000, 0.05)
+    );
+    assert!(reply.compute_us > 0);
+
+    // a round for somebody else is not answered
+    rounds.publish(&round_for(&run.config, 0, 13, 0)).expect("publish");
+    assert!(strategies.wait(Duration::from_millis(300)).expect("wait").is_empty());
+
+    // SAFETY: kill(2) with SIGTERM on the child we started.
+    unsafe {
+        libc::kill(child.0.id() as i32, libc::SIGTERM);
+    }
+    assert!(wait_exit(&mut child.0).success());
+}
+
+#[test]
+fn the_injected_delay_holds_the_reply_and_control_stop_ends_the_binary() {
+    let run = Run::new("delay");
+    let mut child = run.planner(&["--agent", "2", "--inject-delay-ms", "150"]);
+    let (bus, rounds, strategies) = connect(&run, 2);
+    let round = round_for(&run.config, 2, 0, 0);
+    let sent = Instant::now();
+    rounds.publish(&round).expect("publish");
+    let got = strategies.wait(Duration::from_secs(5)).expect("wait");
+    assert_eq!(got.len(), 1);
+    assert!(sent.elapsed() >= Duration::from_millis(150), "{:?}", sent.elapsed());
+    assert!(got[0].compute_us < 150_000, "the delay is not compute time");
+
+    // a round whose deadline passed is not answered
+    let mut expired = round_for(&run.config, 2, 1, 0);
+    expired.deadline_mono_ns = monotonic_ns();
+    rounds.publish(&expired).expect("publish");
+    assert!(strategies.wait(Duration::from_millis(300)).expect("wait").is_empty());
+
+    let control = bus.publisher(topic::CONTROL).expect("pub");
+    control.publish(&Control::new(bus.header(0), 1, Command::Stop)).expect("stop");
+    assert!(wait_exit(&mut child.0).success());
+}
+
+#[test]
+fn a_bad_agent_is_refused_with_a_clear_error() {
+    let run = Run::new("bad-agent");
+    let mut child = run.planner(&["--agent", "9"]);
+    let status = wait_exit(&mut child.0);
+    assert!(!status.success());
+    let mut err = String::new();
+    std::io::Read::read_to_string(child.0.stderr.as_mut().expect("stderr"), &mut err).expect("stderr");
+    assert!(err.contains("--agent 9 is out of range: the run has 3 agents"), "{err}");
+}

@@ -1,0 +1,143 @@
+//! The thread that owns the MCAP file, fed by a bounded queue, so compression and disk never
+//! stall the receiving loop.
+
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+use std::sync::Arc;
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError};
+use std::thread::JoinHandle;
+use std::time::Duration;
+
+use brswarm_record::{ChannelId, McapRecorder, RecordError, RecorderStats};
+
+use crate::{RecorderError, RecorderProgress};
+
+/// How often an idle writer checks whether the open chunk is due for flushing.
+const IDLE_POLL: Duration = Duration::from_millis(100);
+
+/// Spare encode buffers kept for reuse.
+const POOL: usize = 256;
+
+/// What the receiving loop hands the writer.
+pub(crate) enum WriterCommand {
+    /// One postcard-encoded sample.
+    Message {
+        /// Its channel.
+        channel: ChannelId,
+        /// Receive time, ns since the Unix epoch.
+        log_time_ns: u64,
+        /// The sample header's wall time.
+        publish_time_ns: u64,
+        /// Postcard bytes (returned to the pool once written).
+        data: Vec<u8>,
+    },
+    /// Write the stats and the summary, then exit.
+    Finish {
+        /// Samples known lost per channel.
+        dropped: Vec<(ChannelId, u64)>,
+        /// Extra stats keys.
+        extra: BTreeMap<String, String>,
+    },
+}
+
+/// The receiving side's handle on the writer thread.
+pub(crate) struct WriterThread {
+    queue: SyncSender<WriterCommand>,
+    pool: Receiver<Vec<u8>>,
+    thread: JoinHandle<Result<RecorderStats, RecordError>>,
+    /// Times the queue was full and the receiving loop had to wait for the writer.
+    pub(crate) backpressure: u64,
+}
+
+impl WriterThread {
+    /// Moves `recorder` to a new thread that writes what [`send`](Self::send) queues (at most
+    /// `capacity` commands in flight).
+    pub(crate) fn spawn(
+        recorder: McapRecorder<BufWriter<File>>,
+        capacity: usize,
+        progress: Arc<RecorderProgress>,
+    ) -> Result<Self, RecorderError> {
+        let (queue, commands) = mpsc::sync_channel(capacity);
+        let (give_back, pool) = mpsc::sync_channel(POOL);
+        let thread = std::thread::Builder::new()
+            .name("recorder-writer".into())
+            .spawn(move || write_loop(recorder, commands, give_back, progress))
+            .map_err(RecorderError::Spawn)?;
+        Ok(Self { queue, pool, thread, backpressure: 0 })
+    }
+
+    /// An empty buffer to encode a sample into (reused when the writer gave one back).
+    pub(crate) fn buffer(&self) -> Vec<u8> {
+        let mut buf = self.pool.try_recv().unwrap_or_default();
+        buf.clear();
+        buf
+    }
+
+    /// Queues `command`; waits (counting [`backpressure`](Self::backpressure)) when the queue
+    /// is full.
+    pub(crate) fn send(&mut self, command: WriterCommand) -> Result<(), RecorderError> {
+        match self.queue.try_send(command) {
+            Ok(()) => Ok(()),
+            Err(TrySendError::Full(command)) => {
+                self.backpressure += 1;
+                self.queue.send(command).map_err(|_| RecorderError::WriterGone)
+            }
+            Err(TrySendError::Disconnected(_)) => Err(RecorderError::WriterGone),
+        }
+    }
+
+    /// Finishes the file (after everything queued) and returns its stats.
+    pub(crate) fn finish(
+        mut self,
+        dropped: Vec<(ChannelId, u64)>,
+        mut extra: BTreeMap<String, String>,
+    ) -> Result<RecorderStats, RecorderError> {
+        extra.insert("writer_backpressure".into(), self.backpressure.to_string());
+        // A writer that already failed has hung up: its own error is the one to report.
+        let _ = self.send(WriterCommand::Finish { dropped, extra });
+        self.join()
+    }
+
+    /// Waits for the thread (after a failure to queue) and returns its result.
+    pub(crate) fn join(self) -> Result<RecorderStats, RecorderError> {
+        drop(self.queue);
+        match self.thread.join() {
+            Ok(Ok(stats)) => Ok(stats),
+            Ok(Err(e)) => Err(e.into()),
+            Err(_) => Err(RecorderError::WriterPanicked),
+        }
+    }
+}
+
+fn write_loop(
+    mut recorder: McapRecorder<BufWriter<File>>,
+    commands: Receiver<WriterCommand>,
+    give_back: SyncSender<Vec<u8>>,
+    progress: Arc<RecorderProgress>,
+) -> Result<RecorderStats, RecordError> {
+    loop {
+        match commands.recv_timeout(IDLE_POLL) {
+            Ok(WriterCommand::Message { channel, log_time_ns, publish_time_ns, data }) => {
+                recorder.write(channel, log_time_ns, publish_time_ns, &data)?;
+                progress.add_written(1);
+                let _ = give_back.try_send(data);
+            }
+            Ok(WriterCommand::Finish { dropped, extra }) => {
+                for (channel, n) in dropped {
+                    recorder.add_dropped(channel, n)?;
+                }
+                recorder.stats_mut().extra.extend(extra);
+                return recorder.finish_file();
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                recorder.flush_if_due()?;
+            }
+            Err(RecvTimeoutError::Disconnected) => {
+                // The receiving loop failed before finishing: keep what we have.
+                recorder.stats_mut().extra.insert("stop_reason".into(), "receiver-failed".into());
+                return recorder.finish_file();
+            }
+        }
+    }
+}

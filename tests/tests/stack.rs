@@ -1,0 +1,156 @@
+//! The multi-process stack end to end: `brswarm launch` starts real OS processes that
+//! talk over iceoryx2 and record to MCAP. Small sample counts keep CI fast.
+
+use std::time::Duration;
+
+use brswarm_e2e::*;
+
+/// A 4-agent swap small enough for CI: 3 m circle, 2000 samples, 8 s flight at most.
+fn small_swap(scratch: &Scratch) -> Vec<String> {
+    vec![scratch.run_dir_set(), "scenario.diameter_m=3.0".into(), "game.samples=2000".into(), "game.steps=50".into()]
+}
+
+const RUN_TIMEOUT: Duration = Duration::from_secs(90);
+
+fn summary_of(scratch: &Scratch, run_id: &str) -> serde_json::Value {
+    read_json(&scratch.path("runs").join(run_id).join("summary.json"))
+}
+
+fn assert_all_reached_without_collision(s: &serde_json::Value) {
+    assert_eq!(s["collisions"], 0, "{s:#}");
+    assert!(s["min_separation_m"].as_f64().expect("min_separation_m") > 0.25, "{s:#}");
+    for a in s["agents"].as_array().expect("agents") {
+        assert_eq!(a["reached_goal"], true, "agent {} did not reach its goal: {s:#}", a["name"]);
+    }
+}
+
+#[test]
+fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let run_id = "e2e-swap4";
+    let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
+    // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder.
+    let procs = poll_until(Duration::from_secs(20), || {
+        let p = run_processes(run_id);
+        (p.iter().filter(|p| p.exe == "brswarm-planner").count() == 4 && p.len() == 8).then_some(p)
+    })
+    .unwrap_or_else(|| panic!("expected 4 planners + 4 services, saw {:?}", run_processes(run_id)));
+    let planners: Vec<&RunProcess> = procs.iter().filter(|p| p.exe == "brswarm-planner").collect();
+    let pids: std::collections::BTreeSet<u32> = planners.iter().map(|p| p.pid).collect();
+    assert_eq!(pids.len(), 4, "each planner has its own PID: {planners:?}");
+    for p in &planners {
+        assert!(!p.cpus_allowed.contains(',') && !p.cpus_allowed.contains('-'), "planner pinned to one core: {p:?}");
+    }
+    for exe in ["brswarm-mocap", "brswarm-coordinator", "brswarm-bridge", "brswarm-recorder"] {
+        assert!(procs.iter().any(|p| p.exe == exe), "{exe} runs: {procs:?}");
+    }
+    let out = wait_output(child, RUN_TIMEOUT);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "launch failed: {stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let s = summary_of(&scratch, run_id);
+    assert_all_reached_without_collision(&s);
+    assert!(s["timing"]["cycle_ms_p50"].as_f64().is_some(), "{s:#}");
+    let mcap = scratch.path("runs").join(run_id).join("run.mcap");
+    assert!(stdout.contains(&mcap.display().to_string()), "prints the MCAP path: {stdout}");
+    let counts = mcap_counts(&mcap);
+    for topic in
+        ["mocap/state", "ibr/round", "ibr/strategy", "plan", "sim/truth", "bridge/setpoints", "health", "control"]
+    {
+        assert!(counts.get(topic).copied().unwrap_or(0) > 0, "{topic} recorded: {counts:?}");
+    }
+}
+
+#[test]
+fn two_launches_in_parallel_do_not_interfere() {
+    let _rt = realtime_lock();
+    let (a, b) = (Scratch::new(), Scratch::new());
+    // Two agents each so both stacks fit on two cores at once.
+    let sets = |s: &Scratch| {
+        let mut v = small_swap(s);
+        v.push("scenario.agents=2".into());
+        v
+    };
+    let ca = spawn_launch("configs/swap4.toml", &sets(&a), &[], "e2e-par-a");
+    let cb = spawn_launch("configs/swap4.toml", &sets(&b), &[], "e2e-par-b");
+    let (oa, ob) = (wait_output(ca, RUN_TIMEOUT), wait_output(cb, RUN_TIMEOUT));
+    assert!(oa.status.success(), "{}", String::from_utf8_lossy(&oa.stderr));
+    assert!(ob.status.success(), "{}", String::from_utf8_lossy(&ob.stderr));
+    for (s, id) in [(&a, "e2e-par-a"), (&b, "e2e-par-b")] {
+        let sum = summary_of(s, id);
+        assert_eq!(sum["agents"].as_array().map(Vec::len), Some(2), "{sum:#}");
+        assert_all_reached_without_collision(&sum);
+    }
+}
+
+#[test]
+fn a_killed_planner_is_marked_failed_its_drone_holds_or_lands_and_the_others_arrive() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let run_id = "e2e-kill";
+    let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
+    let victim = poll_until(Duration::from_secs(20), || {
+        run_processes(run_id)
+            .into_iter()
+            .find(|p| p.exe == "brswarm-planner" && p.cmdline.windows(2).any(|w| w[0] == "--agent" && w[1] == "2"))
+    })
+    .expect("planner 2 starts");
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: kill(2) of a process this test's launch started.
+    unsafe { libc::kill(victim.pid as i32, libc::SIGKILL) };
+    let out = wait_output(child, RUN_TIMEOUT);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "a failed planner makes the launch fail");
+    assert!(stderr.contains("planner-2"), "the failure names the process: {stderr}");
+    let s = summary_of(&scratch, run_id);
+    let agents = s["agents"].as_array().expect("agents");
+    assert_eq!(agents[2]["status"], "failed", "{s:#}");
+    for (i, a) in agents.iter().enumerate() {
+        if i != 2 {
+            assert_eq!(a["reached_goal"], true, "agent {i}: {s:#}");
+        }
+    }
+    assert_eq!(s["collisions"], 0, "{s:#}");
+    assert!(
+        agents[2]["final_state"] == "holding" || agents[2]["final_state"] == "landed",
+        "the failed drone holds or lands: {s:#}"
+    );
+}
+
+#[test]
+fn a_slow_planner_is_counted_late_and_cycles_keep_their_budget() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let run_id = "e2e-slow";
+    let child = spawn_launch(
+        "configs/swap4.toml",
+        &small_swap(&scratch),
+        &["--planner-arg", "1:--inject-delay-ms=150"],
+        run_id,
+    );
+    let out = wait_output(child, RUN_TIMEOUT);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let s = summary_of(&scratch, run_id);
+    assert!(s["timing"]["deadline_misses"].as_u64().expect("deadline_misses") > 0, "{s:#}");
+    // The budget is 90 ms of a 100 ms cycle by default; allow scheduling slack.
+    let p99 = s["timing"]["cycle_ms_p99"].as_f64().expect("cycle_ms_p99");
+    assert!(p99 <= 100.0, "cycle p99 {p99} ms exceeds the cycle: {s:#}");
+    assert_eq!(s["collisions"], 0, "{s:#}");
+}
+
+#[test]
+fn ctrl_c_mid_run_exits_zero_with_a_finalized_recording() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let run_id = "e2e-sigint";
+    let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
+    poll_until(Duration::from_secs(20), || (run_processes(run_id).len() == 8).then_some(())).expect("stack starts");
+    std::thread::sleep(Duration::from_secs(2));
+    // SAFETY: kill(2) of our own child.
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let out = wait_output(child, Duration::from_secs(40));
+    assert!(out.status.success(), "ctrl-c exits 0: {}", String::from_utf8_lossy(&out.stderr));
+    let counts = mcap_counts(&scratch.path("runs").join(run_id).join("run.mcap"));
+    assert!(counts.get("plan").copied().unwrap_or(0) > 0, "{counts:?}");
+    assert!(run_processes(run_id).is_empty(), "every process of the run ended");
+}
