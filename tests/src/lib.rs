@@ -113,8 +113,15 @@ pub struct RunProcess {
     pub exe: String,
     /// Full command line.
     pub cmdline: Vec<String>,
-    /// `Cpus_allowed_list` from `/proc/<pid>/status`.
+    /// `Cpus_allowed_list` from `/proc/<pid>/status` (the main thread).
     pub cpus_allowed: String,
+    /// `Cpus_allowed_list` of every thread (`/proc/<pid>/task/*/status`).
+    pub thread_cpus: Vec<String>,
+}
+
+fn read_cpus_allowed(status_path: &Path) -> String {
+    let status = std::fs::read_to_string(status_path).unwrap_or_default();
+    status.lines().find_map(|l| l.strip_prefix("Cpus_allowed_list:")).map(|s| s.trim().to_string()).unwrap_or_default()
 }
 
 /// Every live process whose command line carries `--run-id <run_id>`.
@@ -134,13 +141,11 @@ pub fn run_processes(run_id: &str) -> Vec<RunProcess> {
             .first()
             .map(|c| Path::new(c).file_name().map_or(c.clone(), |f| f.to_string_lossy().into_owned()))
             .unwrap_or_default();
-        let status = std::fs::read_to_string(e.path().join("status")).unwrap_or_default();
-        let cpus_allowed = status
-            .lines()
-            .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
-            .map(|s| s.trim().to_string())
+        let cpus_allowed = read_cpus_allowed(&e.path().join("status"));
+        let thread_cpus = std::fs::read_dir(e.path().join("task"))
+            .map(|tasks| tasks.flatten().map(|t| read_cpus_allowed(&t.path().join("status"))).collect())
             .unwrap_or_default();
-        out.push(RunProcess { pid, exe, cmdline, cpus_allowed });
+        out.push(RunProcess { pid, exe, cmdline, cpus_allowed, thread_cpus });
     }
     out
 }

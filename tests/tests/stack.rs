@@ -30,18 +30,21 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let scratch = Scratch::new();
     let run_id = "e2e-swap4";
     let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
-    // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder.
+    // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder,
+    // and each planner's best-response thread pinned to the core it was given.
+    let pinned = |p: &RunProcess| {
+        let core = p.cmdline.windows(2).find(|w| w[0] == "--core").map(|w| w[1].clone());
+        core.is_some_and(|c| p.thread_cpus.iter().any(|t| *t == c))
+    };
     let procs = poll_until(Duration::from_secs(20), || {
         let p = run_processes(run_id);
-        (p.iter().filter(|p| p.exe == "brswarm-planner").count() == 4 && p.len() == 8).then_some(p)
+        let planners: Vec<&RunProcess> = p.iter().filter(|p| p.exe == "brswarm-planner").collect();
+        (planners.len() == 4 && p.len() == 8 && planners.iter().all(|p| pinned(p))).then_some(p)
     })
-    .unwrap_or_else(|| panic!("expected 4 planners + 4 services, saw {:?}", run_processes(run_id)));
+    .unwrap_or_else(|| panic!("expected 4 pinned planners + 4 services, saw {:?}", run_processes(run_id)));
     let planners: Vec<&RunProcess> = procs.iter().filter(|p| p.exe == "brswarm-planner").collect();
     let pids: std::collections::BTreeSet<u32> = planners.iter().map(|p| p.pid).collect();
     assert_eq!(pids.len(), 4, "each planner has its own PID: {planners:?}");
-    for p in &planners {
-        assert!(!p.cpus_allowed.contains(',') && !p.cpus_allowed.contains('-'), "planner pinned to one core: {p:?}");
-    }
     for exe in ["brswarm-mocap", "brswarm-coordinator", "brswarm-bridge", "brswarm-recorder"] {
         assert!(procs.iter().any(|p| p.exe == exe), "{exe} runs: {procs:?}");
     }
