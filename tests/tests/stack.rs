@@ -34,7 +34,7 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     // and each planner's best-response thread pinned to the core it was given.
     let pinned = |p: &RunProcess| {
         let core = p.cmdline.windows(2).find(|w| w[0] == "--core").map(|w| w[1].clone());
-        core.is_some_and(|c| p.thread_cpus.iter().any(|t| *t == c))
+        core.is_some_and(|c| p.thread_cpus.contains(&c))
     };
     let procs = poll_until(Duration::from_secs(20), || {
         let p = run_processes(run_id);
