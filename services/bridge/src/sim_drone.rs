@@ -39,7 +39,7 @@ pub const LAG_FREQUENCY_PRODUCT: f64 = 0.5;
 /// ```
 /// use brswarm_bridge::SimDroneParams;
 /// let p = SimDroneParams::from_config(&brswarm_config::RunConfig::default());
-/// assert_eq!((p.lag_s, p.max_accel_mps2, p.noise_m, p.rate_hz), (0.1, 4.0, 0.002, 250.0));
+/// assert_eq!((p.lag_s, p.max_accel_mps2, p.noise_m, p.rate_hz), (0.1, 4.0, 0.0005, 250.0));
 /// assert_eq!(p.natural_frequency_rad_s, 5.0);
 /// assert_eq!((p.kp(), p.kd()), (25.0, 9.0));
 /// assert_eq!(p.max_speed_mps, 3.0);
@@ -55,7 +55,7 @@ pub struct SimDroneParams {
     /// Speed limit, m/s (default [`SIM_MAX_SPEED_MPS`] = 3.0).
     pub max_speed_mps: f64,
     /// Standard deviation of the position disturbance per step and axis, m
-    /// (`bridge.sim_noise_m`, default 0.002).
+    /// (`bridge.sim_noise_m`, default 0.0005).
     pub noise_m: f64,
     /// Integration rate, Hz (`bridge.sim_rate_hz`, default 250).
     pub rate_hz: f64,

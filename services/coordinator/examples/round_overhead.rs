@@ -2,7 +2,7 @@
 //! simulated world on a real iceoryx2 bus, for a few seconds of flight.
 //!
 //! ```text
-//! cargo run --release -p brswarm-coordinator --example round_overhead -- [AGENTS] [SAMPLES] [ORDER] [THREADS] [STEPS]
+//! cargo run --release -p brswarm-coordinator --example round_overhead -- [AGENTS] [SAMPLES] [ORDER] [THREADS] [STEPS] [DAMPING]
 //! ```
 //! e.g. `6 1 jacobi 1` (tiny best responses: the per-round overhead) or
 //! `6 20000 gauss-seidel 2` (swap6 at 20000 samples). Prints per-cycle IBR time,
@@ -26,9 +26,12 @@ fn main() {
     let order = arg(3, "jacobi");
     let threads: usize = arg(4, "1").parse().expect("THREADS is a count");
     let steps: usize = arg(5, "10").parse().expect("STEPS is a count");
+    let damping: f64 = arg(6, "0").parse().expect("DAMPING is a number in [0, 1)");
     let run = TestRun::new("overhead");
+    // With SAMPLES = 1 the best responses are noise and never converge: every cycle plays
+    // all its iterations and the time per round is the stack's overhead.
     let path = run.config(&format!(
-        "[scenario]\nagents = {agents}\n[game]\nsamples = {samples}\nsteps = {steps}\nibr_order = \"{order}\"\nconvergence_tol_m = 0.0\n[coordinator]\niteration_deadline_ms = 45\n"
+        "[scenario]\nagents = {agents}\n[game]\nsamples = {samples}\nsteps = {steps}\nibr_order = \"{order}\"\nibr_damping = {damping:?}\n"
     ));
     let (starts, dt) = starts(&path);
     let stop = Arc::new(AtomicBool::new(false));

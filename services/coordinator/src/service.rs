@@ -5,8 +5,8 @@ use std::time::{Duration, Instant};
 use brswarm_config::CoordinatorConfig;
 use brswarm_game::{Game, Profile, dynamics};
 use brswarm_msgs::{
-    AgentStatus, Bus, Command, Control, Health, IbrRound, IbrStrategy, MocapState, NodeLiveness, Plan, ProcessKind,
-    Publisher, StopReason, Subscriber, monotonic_ns, topic,
+    AgentStatus, Bus, Health, IbrRound, IbrStrategy, MocapState, NodeLiveness, Plan, ProcessKind, Publisher,
+    StopReason, Subscriber, monotonic_ns, topic,
 };
 use brswarm_planner::strategy_wire::strategy_actions;
 use brswarm_service::ServiceContext;
@@ -88,7 +88,6 @@ struct Ports {
     mocap: Subscriber<MocapState>,
     strategies: Subscriber<IbrStrategy>,
     health: Subscriber<Health>,
-    control: Subscriber<Control>,
     rounds: Publisher<IbrRound>,
     plans: Publisher<Plan>,
 }
@@ -132,7 +131,6 @@ impl Coordinator {
             mocap: bus.subscriber(topic::MOCAP_STATE)?,
             strategies: bus.subscriber(topic::IBR_STRATEGY)?,
             health: bus.subscriber(topic::HEALTH)?,
-            control: bus.subscriber(topic::CONTROL)?,
             rounds: bus.publisher(topic::IBR_ROUND)?,
             plans: bus.publisher(topic::PLAN)?,
         };
@@ -156,7 +154,6 @@ impl Coordinator {
         }
         let waitset = self.ctx.bus.waitset()?;
         let _strategy_guard = ports.strategies.attach(&waitset)?;
-        let _control_guard = ports.control.attach(&waitset)?;
         self.cycles(&ports, &waitset, &mut state)
     }
 
@@ -167,7 +164,6 @@ impl Coordinator {
         let mut gate = StartupGate::new(needs);
         let waitset = self.ctx.bus.waitset()?;
         let _health_guard = ports.health.attach(&waitset)?;
-        let _control_guard = ports.control.attach(&waitset)?;
         let began = Instant::now();
         let mut beats = Vec::with_capacity(64);
         loop {
@@ -184,7 +180,7 @@ impl Coordinator {
             if gate.ready() {
                 return Ok(true);
             }
-            if stop_requested(&mut self.ctx, ports, state)? {
+            if stop_requested(&mut self.ctx, state)? {
                 return Ok(false);
             }
             let waited = began.elapsed();
@@ -276,7 +272,7 @@ impl Coordinator {
             state.snapshot.expire(monotonic_ns(), stale_ns);
             let active = state.book.active();
             let elapsed_s = start.saturating_sub(t0) as f64 * 1e-9;
-            let end = if stop_requested(&mut self.ctx, ports, state)? {
+            let end = if stop_requested(&mut self.ctx, state)? {
                 Some(RunEnd::Stopped)
             } else {
                 let (p, tol) = (&state.snapshot.positions, game.params.goal_tolerance_m);
@@ -306,7 +302,7 @@ impl Coordinator {
                 }
                 let Some(deadline) = cycle.open_deadline_ns() else { continue };
                 Self::sleep_until(waitset, deadline)?;
-                stop_requested(&mut self.ctx, ports, state)?;
+                stop_requested(&mut self.ctx, state)?;
                 state.strategies.clear();
                 ports.strategies.drain_into(&mut state.strategies)?;
                 for s in &state.strategies {
@@ -389,7 +385,7 @@ impl Coordinator {
             let next = state.clock.next_start_ns().unwrap_or(0);
             while !state.stop && monotonic_ns() < next {
                 Self::sleep_until(waitset, next)?;
-                stop_requested(&mut self.ctx, ports, state)?;
+                stop_requested(&mut self.ctx, state)?;
                 ports.strategies.drain_with(|s| state.book.heard(s.agent as usize))?;
                 ports.health.drain_with(|_| {})?;
                 self.ctx.heartbeat()?;
@@ -399,13 +395,10 @@ impl Coordinator {
     }
 }
 
-/// True once `control` said stop or a signal arrived (drains `control`).
-fn stop_requested(ctx: &mut ServiceContext, ports: &Ports, state: &mut RunState) -> Result<bool, CoordinatorError> {
-    ports.control.drain_with(|c| {
-        if c.command() == Ok(Command::Stop) {
-            state.stop = true;
-        }
-    })?;
+/// True once `control` said stop or a signal arrived. `control` is read through the
+/// service context (one subscriber per process: the service allows MAX_AGENTS + 4); the
+/// coordinator wakes at least every [`MAX_SLEEP`] to look.
+fn stop_requested(ctx: &mut ServiceContext, state: &mut RunState) -> Result<bool, CoordinatorError> {
     if ctx.should_stop()? {
         state.stop = true;
     }

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use brswarm_msgs::{Command, Control, IbrRound, IbrStrategy, ProcessKind, Publisher, monotonic_ns, topic};
+use brswarm_msgs::{IbrRound, IbrStrategy, ProcessKind, Publisher, monotonic_ns, topic};
 use brswarm_service::ServiceContext;
 use iceoryx2::prelude::CallbackProgression;
 
@@ -60,25 +60,22 @@ impl PlannerService {
 
     /// Serves rounds until `control` says stop or SIGINT/SIGTERM arrives.
     ///
-    /// Sleeps in a WaitSet on `ibr/round` and `control` (never busy-polls). Of several
+    /// Sleeps in a WaitSet on `ibr/round` (never busy-polls), waking at least every
+    /// [`IDLE_WAKE`] to beat and to read `control` and the signal flag. Of several
     /// waiting rounds that ask this agent only the newest is answered; a round whose
     /// deadline passed before it was read is skipped (both count as deadline misses in
     /// `health`). A malformed round is counted as an error and not answered.
     pub fn run(mut self) -> Result<PlannerReport, PlannerError> {
         let rounds = self.ctx.bus.subscriber(topic::IBR_ROUND)?;
-        let control = self.ctx.bus.subscriber(topic::CONTROL)?;
         let strategies = self.ctx.bus.publisher(topic::IBR_STRATEGY)?;
         let waitset = self.ctx.bus.waitset()?;
         let _round_guard = rounds.attach(&waitset)?;
-        let _control_guard = control.attach(&waitset)?;
         let mut report = PlannerReport::default();
         let mut pending: Vec<IbrRound> = Vec::with_capacity(8);
-        let mut commands: Vec<Control> = Vec::with_capacity(4);
         loop {
-            commands.clear();
-            control.drain_into(&mut commands)?;
-            let stop = commands.iter().any(|c| c.command() == Ok(Command::Stop));
-            if stop || self.ctx.should_stop()? {
+            // `control` is read through the service context (one subscriber per process:
+            // the service allows MAX_AGENTS + 4), at least every IDLE_WAKE.
+            if self.ctx.should_stop()? {
                 return Ok(report);
             }
             self.ctx.heartbeat()?;

@@ -16,8 +16,12 @@
 //! 3. **real time**: the mix at its real rate for a few seconds, with the process CPU time
 //!    (recorder + the light publisher).
 //!
+//! `--keep DIR` copies the end-to-end recordings into DIR (e.g. to check them with the
+//! python `mcap` reader).
+//!
 //! ```text
-//! cargo run --release -p brswarm-recorder --example throughput -- [--seconds 30] [--order jacobi|gauss-seidel|both] [--compression zstd|lz4|none] [--realtime-seconds 5]
+//! cargo run --release -p brswarm-recorder --example throughput -- [--seconds 30] [--order jacobi|gauss-seidel|both]
+//!     [--compression zstd|lz4|none] [--realtime-seconds 5] [--keep DIR]
 //! ```
 
 use std::io::Cursor;
@@ -299,11 +303,14 @@ fn writer_only(order: Order, seconds: u64, compression: Option<Compression>) -> 
         recorder.add_channel(&ChannelSpec::of::<BridgeSetpoints>("bridge/setpoints"))?,
         recorder.add_channel(&ChannelSpec::of::<Health>("health"))?,
     ];
-    let cycles: Vec<Vec<Vec<Sample>>> = (0..seconds * CYCLE_HZ).map(|k| mix.cycle(k)).collect();
-    let start = Instant::now();
+    // Generate one second of the mix at a time (a whole Gauss-Seidel run would not fit in
+    // memory) and time only the writing.
+    let mut wall = Duration::ZERO;
     let mut t = 0;
-    for bursts in &cycles {
-        for sample in bursts.iter().flatten() {
+    for second in 0..seconds {
+        let cycles: Vec<Vec<Vec<Sample>>> = (0..CYCLE_HZ).map(|k| mix.cycle(second * CYCLE_HZ + k)).collect();
+        let start = Instant::now();
+        for sample in cycles.iter().flatten().flatten() {
             t += 1;
             match sample {
                 Sample::Round(m) => recorder.write_value(c[0], t, m.header.wall_ns, m.as_ref())?,
@@ -315,13 +322,15 @@ fn writer_only(order: Order, seconds: u64, compression: Option<Compression>) -> 
                 Sample::Health(m) => recorder.write_value(c[6], t, m.header.wall_ns, m.as_ref())?,
             }
         }
+        wall += start.elapsed();
     }
+    let start = Instant::now();
     let (stats, file) = recorder.finish()?;
     Ok(Figures {
         messages: stats.messages_total(),
         raw_bytes: stats.bytes_total(),
         file_bytes: file.into_inner().len() as u64,
-        wall: start.elapsed(),
+        wall: wall + start.elapsed(),
         simulated_s: seconds as f64,
     })
 }
@@ -370,6 +379,7 @@ fn end_to_end(
     compression: CompressionArg,
     dir: &Path,
     realtime: bool,
+    keep: Option<&Path>,
 ) -> Result<(Figures, f64, u64)> {
     let run_id = format!("bench-rec-{}-{}-{}", std::process::id(), order.name(), realtime);
     let config = dir.join(format!("{run_id}.toml"));
@@ -405,19 +415,30 @@ fn end_to_end(
     let beats = bus.subscriber(topic::HEALTH)?;
     let mut own_beats = 0u64;
     let mut mix = Mix::new(order);
-    let cycles: Vec<Vec<Vec<Sample>>> = (0..seconds * CYCLE_HZ).map(|k| mix.cycle(k)).collect();
     let base = progress.received();
     let mut published = 0;
+    let mut generating = Duration::ZERO;
+    let mut generating_cpu = 0.0;
+    let mut cycles = Vec::new();
     let cpu0 = process_cpu_s();
     let start = Instant::now();
-    for (k, bursts) in cycles.iter().enumerate() {
+    for k in 0..seconds * CYCLE_HZ {
+        if k % CYCLE_HZ == 0 {
+            // One second of the mix at a time; generation time is not the recorder's.
+            let (t, cpu) = (Instant::now(), process_cpu_s());
+            cycles = (k..k + CYCLE_HZ).map(|c| mix.cycle(c)).collect();
+            cycles.reverse();
+            generating += t.elapsed();
+            generating_cpu += process_cpu_s() - cpu;
+        }
+        let Some(bursts) = cycles.pop() else { bail!("one second of the mix has {CYCLE_HZ} cycles") };
         if realtime {
-            let due = Duration::from_nanos(k as u64 * 1_000_000_000 / CYCLE_HZ);
+            let due = Duration::from_nanos(k * 1_000_000_000 / CYCLE_HZ) + generating;
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
         }
-        for burst in bursts {
+        for burst in &bursts {
             published += publish(burst, &publishers)?;
             // Keep < 64 samples outstanding per subscriber: nothing may be overwritten.
             loop {
@@ -428,6 +449,9 @@ fn end_to_end(
                 if expected.saturating_sub(progress.received()) <= 24 {
                     break;
                 }
+                if recorder.is_finished() {
+                    bail!("the recorder stopped early: {:?}", recorder.join().map(|r| r.err()));
+                }
                 std::thread::yield_now();
             }
         }
@@ -436,13 +460,21 @@ fn end_to_end(
         while let Some(h) = beats.try_receive()? {
             own_beats += u64::from(h.kind() == Ok(ProcessKind::Recorder));
         }
+        if recorder.is_finished() {
+            bail!("the recorder stopped early: {:?}", recorder.join().map(|r| r.err()));
+        }
         std::thread::sleep(Duration::from_micros(200));
     }
-    let wall = start.elapsed();
-    let cpu = process_cpu_s() - cpu0;
+    let wall = start.elapsed() - generating;
+    let cpu = process_cpu_s() - cpu0 - generating_cpu;
     control.publish(&Control::new(bus.header(0), 1, Command::Stop))?;
     let outcome = recorder.join().map_err(|_| anyhow::anyhow!("recorder panicked"))??;
     let file_bytes = std::fs::metadata(&output).context("the recording")?.len();
+    if let Some(keep) = keep {
+        std::fs::create_dir_all(keep)?;
+        let kept = keep.join(format!("{}-{}.mcap", order.name(), if realtime { "realtime" } else { "fast" }));
+        std::fs::copy(&output, &kept).with_context(|| format!("copying the recording to {}", kept.display()))?;
+    }
     drop((publishers, control, beats, bus));
     let _ = Bus::remove_run_leftovers(&run_id);
     let figures = Figures {
@@ -461,6 +493,7 @@ fn main() -> Result<()> {
     let mut realtime_seconds = 5;
     let mut orders = vec![Order::Jacobi, Order::GaussSeidel];
     let mut compression = CompressionArg::Zstd;
+    let mut keep: Option<std::path::PathBuf> = None;
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
         let mut value = || args.next().with_context(|| format!("{a} needs a value"));
@@ -483,6 +516,7 @@ fn main() -> Result<()> {
                     other => bail!("--compression {other:?}: zstd, lz4 or none"),
                 }
             }
+            "--keep" => keep = Some(value()?.into()),
             other => bail!("unknown argument {other:?}"),
         }
     }
@@ -493,11 +527,12 @@ fn main() -> Result<()> {
     for order in orders {
         println!("mix {} ({} msg/s of run):", order.name(), messages_per_second(order));
         writer_only(order, seconds, compression.codec())?.print("writer");
-        let (figures, _, lost) = end_to_end(order, seconds, compression, dir.path(), false)?;
+        let (figures, _, lost) = end_to_end(order, seconds, compression, dir.path(), false, keep.as_deref())?;
         figures.print("end-to-end");
         println!("  {:<11} lost {lost}", "");
         if realtime_seconds > 0 {
-            let (figures, cpu, lost) = end_to_end(order, realtime_seconds, compression, dir.path(), true)?;
+            let (figures, cpu, lost) =
+                end_to_end(order, realtime_seconds, compression, dir.path(), true, keep.as_deref())?;
             println!(
                 "  real time   {:.0} msg/s for {:.1} s: process CPU {:.1}% of one core (recorder + publisher), lost {lost}",
                 figures.messages as f64 / figures.wall.as_secs_f64(),

@@ -53,9 +53,10 @@ impl RecorderArgs {
 /// `--compression`: how chunks are compressed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 pub enum CompressionArg {
-    /// zstd (default): ≈ 1.3× smaller files than lz4.
+    /// zstd (default): measured as fast as lz4 end to end (the receive path is the limit)
+    /// with files 1.3× (Jacobi) to 2.7× (Gauss-Seidel) smaller.
     Zstd,
-    /// lz4: about twice as fast to write.
+    /// lz4.
     Lz4,
     /// Uncompressed chunks.
     None,

@@ -78,7 +78,7 @@ pub enum DecodeError {
         /// The unsupported type.
         type_name: String,
     },
-    /// The schema nests deeper than [`MAX_DEPTH`](crate::dynamic::MAX_DEPTH).
+    /// The schema nests deeper than [`MAX_DEPTH`](crate::MAX_DEPTH).
     #[error("schema nests deeper than {max_depth} levels at byte {offset}")]
     TooDeep {
         /// Byte offset when the limit was hit.

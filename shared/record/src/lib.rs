@@ -50,20 +50,20 @@
 mod channel_id;
 mod channel_spec;
 mod decode_error;
-pub mod dynamic;
+mod dynamic;
 mod error;
 mod mcap_recorder;
 mod recorder_options;
 mod recorder_stats;
 mod recording;
-pub mod recover;
+mod recover;
 mod run_metadata;
 mod schema_data;
 
 pub use channel_id::ChannelId;
 pub use channel_spec::ChannelSpec;
 pub use decode_error::DecodeError;
-pub use dynamic::decode_dynamic;
+pub use dynamic::{MAX_DEPTH, decode_dynamic};
 pub use error::RecordError;
 pub use mcap_recorder::McapRecorder;
 pub use recorder_options::{Compression, RecorderOptions};

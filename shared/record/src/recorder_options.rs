@@ -17,8 +17,8 @@ pub use mcap::Compression;
 /// ```
 #[derive(Debug, Clone)]
 pub struct RecorderOptions {
-    /// Chunk compression. Default `Some(Zstd)`; `Lz4` writes about twice as fast, `None`
-    /// stores chunks raw.
+    /// Chunk compression. Default `Some(Zstd)`: on our payload mix lz4 writes only ≈ 1.1×
+    /// faster with 1.2–2.6× bigger files; `None` stores chunks raw.
     pub compression: Option<Compression>,
     /// Compression level; 0 = the codec's default (zstd 3). Default 0.
     pub compression_level: u32,

@@ -95,7 +95,16 @@ impl RecoveryReport {
 }
 
 /// Reads the (possibly unfinished) MCAP file `input` and writes a finalised copy to `output`
-/// (which must not exist), keeping every complete chunk. See the [module docs](self).
+/// (which must not exist), keeping every complete chunk.
+///
+/// A recorder killed mid-run leaves its complete chunks on disk, then possibly a half-written
+/// chunk whose header still holds the writer's placeholder length, and no summary or footer.
+/// This reads the file record by record with the mcap crate's primitives
+/// (`mcap::parse_record`, `mcap::read::ChunkReader`), never trusting a length beyond the end
+/// of the input; keeps every complete record (schemas, channels, metadata, attachments, and
+/// every message of every chunk whose CRC and compression check out; a corrupt chunk is
+/// skipped); stops at the first truncated record; and writes a finalised copy with summary
+/// and indexes plus a [`RECOVERY_METADATA`] record saying what was kept.
 ///
 /// ```
 /// # fn main() -> Result<(), brswarm_record::RecordError> {
