@@ -91,14 +91,18 @@ fn a_killed_planner_is_marked_failed_its_drone_holds_or_lands_and_the_others_arr
     let _rt = realtime_lock();
     let scratch = Scratch::new();
     let run_id = "e2e-kill";
-    let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
+    let mut sets = small_swap(&scratch);
+    sets.push("game.steps=80".into()); // time to fly around the landed drone
+    let child = spawn_launch("configs/swap4.toml", &sets, &[], run_id);
     let victim = poll_until(Duration::from_secs(20), || {
         run_processes(run_id)
             .into_iter()
             .find(|p| p.exe == "brswarm-planner" && p.cmdline.windows(2).any(|w| w[0] == "--agent" && w[1] == "2"))
     })
     .expect("planner 2 starts");
-    std::thread::sleep(Duration::from_secs(2));
+    // Kill it mid-flight, near the centre: where it then holds and lands is nobody's
+    // goal (a drone landed on another's goal would block that goal, by design).
+    std::thread::sleep(Duration::from_millis(3500));
     // SAFETY: kill(2) of a process this test's launch started.
     unsafe { libc::kill(victim.pid as i32, libc::SIGKILL) };
     let out = wait_output(child, RUN_TIMEOUT);
