@@ -42,10 +42,7 @@ pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {
     let backend = match make_backend(&ctx.config) {
         Ok(b) => b,
         Err(e) => {
-            let health = ctx.health_mut();
-            health.errors += 1;
-            health.set_message(&format!("error: {e}"));
-            ctx.beat_now()?;
+            ctx.report_error(&e)?;
             return Err(e.into());
         }
     };

@@ -38,10 +38,7 @@ pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
     let source = match make_source(&ctx.config) {
         Ok(s) => s,
         Err(e) => {
-            let health = ctx.health_mut();
-            health.errors += 1;
-            health.set_message(&format!("error: {e}"));
-            ctx.beat_now()?;
+            ctx.report_error(&e)?;
             return Err(e.into());
         }
     };

@@ -67,6 +67,14 @@ impl ServiceContext {
         Ok(())
     }
 
+    /// Counts an error, puts `error: <e>` in the heartbeat message and publishes it now,
+    /// so the launcher's log of `health` says why this process is about to stop.
+    pub fn report_error(&mut self, e: &dyn std::fmt::Display) -> Result<(), ServiceError> {
+        self.health.errors += 1;
+        self.health.set_message(&format!("error: {e}"));
+        self.beat_now()
+    }
+
     /// Mutable access to the heartbeat payload (errors, deadline misses, message, cycle).
     pub fn health_mut(&mut self) -> &mut Health {
         &mut self.health
