@@ -175,3 +175,39 @@ pub fn mcap_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
         .map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0)))
         .collect()
 }
+
+/// Copies the recording `input` to `output` (every channel, message and metadata record),
+/// with each `ibr/strategy` message's `ess` replaced by `f(ess)`: a tampered recording for
+/// checking that `brswarm analyze --resim` can fail.
+pub fn rewrite_strategies(input: &Path, output: &Path, f: impl Fn(f64) -> f64) {
+    use brswarm_record::{ChannelSpec, McapRecorder, RecorderOptions, Recording};
+    let recording = Recording::open(input).expect("open the recording");
+    let mut out = McapRecorder::create(output, RecorderOptions::default()).expect("create the copy");
+    for m in recording.metadata().expect("metadata") {
+        if m.name != brswarm_record::STATS_METADATA {
+            out.write_metadata(&m.name, m.metadata).expect("copy metadata");
+        }
+    }
+    let summary = recording.summary();
+    let mut ids = std::collections::BTreeMap::new();
+    for (id, c) in &summary.channels {
+        let (name, encoding, data) =
+            c.schema.as_ref().map_or((String::new(), String::new(), Vec::new()), |s| {
+                (s.name.clone(), s.encoding.clone(), s.data.to_vec())
+            });
+        let mut spec = ChannelSpec::foreign(&c.topic, &name, &encoding, &data, &c.message_encoding);
+        spec.metadata = c.metadata.clone();
+        ids.insert(*id, out.add_channel(&spec).expect("copy channel"));
+    }
+    for m in recording.messages() {
+        let m = m.expect("message");
+        let mut data = m.data.to_vec();
+        if m.channel.topic == "ibr/strategy" {
+            let mut s: brswarm_msgs::IbrStrategy = postcard::from_bytes(&data).expect("strategy");
+            s.ess = f(s.ess);
+            data = postcard::to_allocvec(&s).expect("encode");
+        }
+        out.write(ids[&m.channel.id], m.log_time, m.publish_time, &data).expect("copy message");
+    }
+    out.finish_file().expect("finish the copy");
+}

@@ -34,6 +34,10 @@ pub struct RecorderArgs {
     /// the one `launch.cores` asks for.
     #[arg(long)]
     pub core_assignment: Option<String>,
+    /// The config file the run was launched with (recorded as `config_source`, e.g.
+    /// `configs/swap6.toml`; `--config` is the run folder's effective copy).
+    #[arg(long)]
+    pub config_source: Option<String>,
 }
 
 impl RecorderArgs {
@@ -46,6 +50,7 @@ impl RecorderArgs {
             chunk_kib: 1024,
             flush_interval_ms: 1000,
             core_assignment: None,
+            config_source: None,
         }
     }
 }

@@ -24,6 +24,9 @@
 //! - **Stops** on a `control` stop command (after draining what is pending) or on
 //!   SIGINT/SIGTERM: writes the stats and the summary and exits 0. A SIGKILL leaves every
 //!   closed chunk on disk ([`brswarm_record::recover`]).
+//! - **Foxglove view**: next to the raw channels, the channels of [`brswarm_scene`] (3D
+//!   scene, `/tf`, `/diagnostics`), derived on the writer thread ([`RunRecording`]); the
+//!   config is attached as `config.toml`.
 //! - **Heartbeat** kind `Recorder`: `header.cycle` = messages written, `errors` = samples
 //!   known lost, message [`READY_MESSAGE`]` + counts` once subscribed.
 //!
@@ -45,6 +48,7 @@ mod progress;
 mod receive_clock;
 mod recorded;
 mod recorder_service;
+mod run_recording;
 mod topic_tap;
 mod writer_thread;
 
@@ -56,3 +60,4 @@ pub use progress::RecorderProgress;
 pub use receive_clock::ReceiveClock;
 pub use recorded::Recorded;
 pub use recorder_service::{READY_MESSAGE, RecorderOutcome, StopCause, run, run_with_progress};
+pub use run_recording::{CONFIG_ATTACHMENT, RunRecording};

@@ -10,13 +10,13 @@ use brswarm_msgs::{
     BridgeSetpoints, Bus, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, ProcessKind, SimTruth, TopicId,
     topic,
 };
-use brswarm_record::{ChannelId, McapRecorder, RecorderOptions, RecorderStats, RunMetadata};
+use brswarm_record::{ChannelId, RecorderOptions, RecorderStats, RunMetadata};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceContext};
 use iceoryx2::prelude::CallbackProgression;
 
 use crate::topic_tap::{Sink, Tap, TopicTap};
 use crate::writer_thread::WriterThread;
-use crate::{ReceiveClock, RecorderArgs, RecorderError, RecorderProgress, channel_spec};
+use crate::{ReceiveClock, RecorderArgs, RecorderError, RecorderProgress, RunRecording};
 
 /// Messages in flight between the receiving loop and the writer (≈ 1 s of a 10-agent run;
 /// at most ≈ 50 MB when all of them are 50 KB rounds).
@@ -91,13 +91,11 @@ pub fn run_with_progress(
         ..RecorderOptions::default()
     };
     let clock = ReceiveClock::start();
-    let mut recorder = McapRecorder::create(&args.output, options)?;
-    recorder.write_run_metadata(&run_metadata(args, &ctx.config, clock.start_wall_ns())?)?;
-    let mut channels = Vec::with_capacity(TopicId::ALL.len());
-    for id in TopicId::ALL {
-        channels.push(recorder.add_channel(&channel_spec(id, &ctx.config))?);
-    }
-    recorder.flush()?;
+    let metadata = run_metadata(args, &ctx.config, clock.start_wall_ns())?;
+    let budget_ms = ctx.config.coordinator.cycle_budget_ms;
+    let recorder =
+        RunRecording::create(&args.output, options, &ctx.config, &metadata, budget_ms, clock.start_wall_ns())?;
+    let channels = recorder.raw_channels().to_vec();
     let mut writer = WriterThread::spawn(recorder, WRITER_QUEUE, progress.clone())?;
 
     let received = receive(&mut ctx, &channels, &mut writer, clock, &progress);
@@ -220,6 +218,10 @@ fn run_metadata(args: &RecorderArgs, config: &RunConfig, started_wall_ns: u64) -
     m.versions.insert("postcard-schema".into(), "0.2".into());
     m.extra.insert("config_path".into(), args.service.config.display().to_string());
     m.extra.insert("config_sets".into(), args.service.set.join(" "));
+    if let Some(source) = &args.config_source {
+        m.extra.insert("config_source".into(), source.clone());
+    }
+    m.extra.insert("source".into(), "launch".into());
     m.extra.insert("output".into(), args.output.display().to_string());
     m.extra.insert("recorder_pid".into(), std::process::id().to_string());
     m.extra.insert("agents".into(), config.agent_count().to_string());

@@ -9,9 +9,9 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError
 use std::thread::JoinHandle;
 use std::time::Duration;
 
-use brswarm_record::{ChannelId, McapRecorder, RecordError, RecorderStats};
+use brswarm_record::{ChannelId, RecordError, RecorderStats};
 
-use crate::{RecorderError, RecorderProgress};
+use crate::{RecorderError, RecorderProgress, RunRecording};
 
 /// How often an idle writer checks whether the open chunk is due for flushing.
 const IDLE_POLL: Duration = Duration::from_millis(100);
@@ -54,7 +54,7 @@ impl WriterThread {
     /// Moves `recorder` to a new thread that writes what [`send`](Self::send) queues (at most
     /// `capacity` commands in flight).
     pub(crate) fn spawn(
-        recorder: McapRecorder<BufWriter<File>>,
+        recorder: RunRecording<BufWriter<File>>,
         capacity: usize,
         progress: Arc<RecorderProgress>,
     ) -> Result<Self, RecorderError> {
@@ -111,7 +111,7 @@ impl WriterThread {
 }
 
 fn write_loop(
-    mut recorder: McapRecorder<BufWriter<File>>,
+    mut recorder: RunRecording<BufWriter<File>>,
     commands: Receiver<WriterCommand>,
     give_back: SyncSender<Vec<u8>>,
     progress: Arc<RecorderProgress>,
@@ -119,7 +119,7 @@ fn write_loop(
     loop {
         match commands.recv_timeout(IDLE_POLL) {
             Ok(WriterCommand::Message { channel, log_time_ns, publish_time_ns, data }) => {
-                recorder.write(channel, log_time_ns, publish_time_ns, &data)?;
+                recorder.write_raw(channel, log_time_ns, publish_time_ns, &data)?;
                 progress.add_written(1);
                 let _ = give_back.try_send(data);
             }
@@ -127,7 +127,7 @@ fn write_loop(
                 for (channel, n) in dropped {
                     recorder.add_dropped(channel, n)?;
                 }
-                recorder.stats_mut().extra.extend(extra);
+                recorder.stats_extra().extend(extra);
                 return recorder.finish_file();
             }
             Err(RecvTimeoutError::Timeout) => {
@@ -135,7 +135,7 @@ fn write_loop(
             }
             Err(RecvTimeoutError::Disconnected) => {
                 // The receiving loop failed before finishing: keep what we have.
-                recorder.stats_mut().extra.insert("stop_reason".into(), "receiver-failed".into());
+                recorder.stats_extra().insert("stop_reason".into(), "receiver-failed".into());
                 return recorder.finish_file();
             }
         }

@@ -48,7 +48,18 @@ impl Game {
     /// let r = game.run_episode(1, |_| {});
     /// assert_eq!(r.states.len(), 4);
     /// ```
-    pub fn run_episode(&self, seed: u64, mut on_step: impl FnMut(&StepRecord)) -> EpisodeResult {
+    pub fn run_episode(&self, seed: u64, on_step: impl FnMut(&StepRecord)) -> EpisodeResult {
+        self.run_episode_observed(seed, &mut |_, _| {}, on_step)
+    }
+
+    /// As [`run_episode`](Self::run_episode), also calling `on_response(step, event)` for
+    /// every best response ([`Game::ibr_observed`]).
+    pub fn run_episode_observed(
+        &self,
+        seed: u64,
+        on_response: &mut dyn FnMut(usize, &crate::ResponseEvent<'_>),
+        mut on_step: impl FnMut(&StepRecord),
+    ) -> EpisodeResult {
         let p = &self.params;
         let starts: Vec<Vector3<f64>> = self.scenario.agents.iter().map(|a| a.start).collect();
         let goals: Vec<Vector3<f64>> = self.scenario.agents.iter().map(|a| a.goal).collect();
@@ -59,7 +70,7 @@ impl Game {
         let mut ibr_converged = Vec::with_capacity(p.steps);
         let mut shield_interventions = 0;
         for step in 0..p.steps {
-            let ibr = self.ibr(&positions, profile.clone(), step as u64, seed);
+            let ibr = self.ibr_observed(&positions, profile.clone(), step as u64, seed, &mut |e| on_response(step, e));
             let executed: Vec<Vector3<f64>> = ibr
                 .profile
                 .actions

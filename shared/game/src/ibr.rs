@@ -83,6 +83,21 @@ pub struct IterationRecord {
     pub max_change_m: f64,
 }
 
+/// One best response as IBR played it (see [`Game::ibr_observed`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ResponseEvent<'a> {
+    /// Iteration index from 0.
+    pub iteration: usize,
+    /// The responding agent.
+    pub agent: usize,
+    /// Its turn within the iteration (Gauss-Seidel; 0 for Jacobi, where all answer at once).
+    pub turn: usize,
+    /// The profile it answered.
+    pub input: &'a Profile,
+    /// Its best response.
+    pub strategy: &'a Strategy,
+}
+
 /// The result of IBR for one cycle.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct IbrOutcome {
@@ -133,6 +148,20 @@ impl Game {
 
     /// Runs IBR for cycle `cycle` from `initial` with agents at `positions`.
     pub fn ibr(&self, positions: &[Vector3<f64>], initial: Profile, cycle: u64, seed: u64) -> IbrOutcome {
+        self.ibr_observed(positions, initial, cycle, seed, &mut |_| {})
+    }
+
+    /// As [`ibr`](Self::ibr), calling `on_response` for every best response with the profile
+    /// it answered (for recording rounds, e.g. `brswarm sim --mcap`): in id order after each
+    /// Jacobi iteration, in turn order under Gauss-Seidel.
+    pub fn ibr_observed(
+        &self,
+        positions: &[Vector3<f64>],
+        initial: Profile,
+        cycle: u64,
+        seed: u64,
+        on_response: &mut dyn FnMut(&ResponseEvent<'_>),
+    ) -> IbrOutcome {
         let p = &self.params.ibr;
         let n = self.scenario.len();
         let dt = self.params.dt_s;
@@ -149,6 +178,7 @@ impl Game {
                         .map(|i| self.best_response(i, positions[i], &before, key(i, it)))
                         .collect();
                     for (i, st) in s.iter().enumerate() {
+                        on_response(&ResponseEvent { iteration: it, agent: i, turn: 0, input: &before, strategy: st });
                         profile.set(i, positions[i], damp(&before.actions[i], &st.actions, p.damping), dt);
                     }
                     ((0..n).collect(), s.into_iter().map(Some).collect::<Vec<_>>())
@@ -156,8 +186,9 @@ impl Game {
                 IbrOrder::GaussSeidel => {
                     let order = gauss_seidel_order(seed, cycle, it as u32, n);
                     let mut s: Vec<Option<Strategy>> = vec![None; n];
-                    for &i in &order {
+                    for (turn, &i) in order.iter().enumerate() {
                         let st = self.best_response(i, positions[i], &profile, key(i, it));
+                        on_response(&ResponseEvent { iteration: it, agent: i, turn, input: &profile, strategy: &st });
                         let plan = damp(&profile.actions[i], &st.actions, p.damping);
                         profile.set(i, positions[i], plan, dt);
                         s[i] = Some(st);

@@ -47,7 +47,7 @@ pub use best_response::{BestResponseInput, CHUNK_SAMPLES, Sampler};
 pub use episode::{EpisodeResult, StepRecord};
 pub use error::GameError;
 pub use game::Game;
-pub use ibr::{IbrOrder, IbrOutcome, IbrParams, IbrStop, IterationRecord, gauss_seidel_order};
+pub use ibr::{IbrOrder, IbrOutcome, IbrParams, IbrStop, IterationRecord, ResponseEvent, gauss_seidel_order};
 pub use metrics::{AgentMetrics, EpisodeMetrics};
 pub use params::{GameParams, MAX_AGENTS, MAX_HORIZON};
 pub use prior::PriorParams;

@@ -6,6 +6,7 @@ use postcard_schema::Schema;
 use postcard_schema::schema::owned::OwnedNamedType;
 
 use crate::schema_data::encode_schema;
+use crate::{MESSAGE_ENCODING, SCHEMA_ENCODING};
 
 /// A raw channel to register with [`McapRecorder::add_channel`](crate::McapRecorder::add_channel):
 /// messages are postcard bytes ([`MESSAGE_ENCODING`](crate::MESSAGE_ENCODING)) described by
@@ -32,6 +33,12 @@ pub struct ChannelSpec {
     pub schema_name: String,
     /// The schema record's data: the schema as written by [`encode_schema`].
     pub schema_data: Vec<u8>,
+    /// The schema record's encoding: [`SCHEMA_ENCODING`](crate::SCHEMA_ENCODING) for raw
+    /// channels, `"protobuf"` or `"jsonschema"` for [`foreign`](Self::foreign) ones.
+    pub schema_encoding: String,
+    /// The channel record's message encoding: [`MESSAGE_ENCODING`](crate::MESSAGE_ENCODING) for
+    /// raw channels, `"protobuf"` or `"json"` for [`foreign`](Self::foreign) ones.
+    pub message_encoding: String,
     /// The channel record's metadata (e.g. `expected_rate_hz`). Default empty.
     pub metadata: BTreeMap<String, String>,
 }
@@ -48,6 +55,34 @@ impl ChannelSpec {
             topic: topic.to_owned(),
             schema_name: schema.name.clone(),
             schema_data: encode_schema(schema),
+            schema_encoding: SCHEMA_ENCODING.to_owned(),
+            message_encoding: MESSAGE_ENCODING.to_owned(),
+            metadata: BTreeMap::new(),
+        }
+    }
+
+    /// A channel in another encoding, e.g. a Foxglove schema: `schema_encoding` `"protobuf"`
+    /// (data = a binary `FileDescriptorSet`) with message encoding `"protobuf"`, or
+    /// `"jsonschema"` with `"json"`. [`Recording`](crate::Recording) lists such channels but
+    /// decodes only raw ones.
+    ///
+    /// ```
+    /// let spec = brswarm_record::ChannelSpec::foreign("/diagnostics", "brswarm.Diagnostics", "jsonschema", b"{}", "json");
+    /// assert_eq!((spec.schema_encoding.as_str(), spec.message_encoding.as_str()), ("jsonschema", "json"));
+    /// ```
+    pub fn foreign(
+        topic: &str,
+        schema_name: &str,
+        schema_encoding: &str,
+        schema_data: &[u8],
+        message_encoding: &str,
+    ) -> Self {
+        Self {
+            topic: topic.to_owned(),
+            schema_name: schema_name.to_owned(),
+            schema_data: schema_data.to_vec(),
+            schema_encoding: schema_encoding.to_owned(),
+            message_encoding: message_encoding.to_owned(),
             metadata: BTreeMap::new(),
         }
     }

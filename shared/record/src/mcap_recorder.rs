@@ -10,8 +10,7 @@ use std::time::Instant;
 use serde::Serialize;
 
 use crate::{
-    ChannelId, ChannelSpec, ChannelStats, MESSAGE_ENCODING, RecordError, RecorderOptions, RecorderStats, RunMetadata,
-    SCHEMA_ENCODING, STATS_METADATA,
+    ChannelId, ChannelSpec, ChannelStats, RecordError, RecorderOptions, RecorderStats, RunMetadata, STATS_METADATA,
 };
 
 /// Bytes of a message record besides its data: opcode, length, channel id, sequence, two times.
@@ -142,11 +141,11 @@ impl<W: Write + Seek> McapRecorder<W> {
         let action = || format!("adding channel {}", spec.topic);
         let schema_id = self
             .writer
-            .add_schema(&spec.schema_name, SCHEMA_ENCODING, &spec.schema_data)
+            .add_schema(&spec.schema_name, &spec.schema_encoding, &spec.schema_data)
             .map_err(|e| RecordError::mcap(action(), e))?;
         let mcap_id = self
             .writer
-            .add_channel(schema_id, &spec.topic, MESSAGE_ENCODING, &spec.metadata)
+            .add_channel(schema_id, &spec.topic, &spec.message_encoding, &spec.metadata)
             .map_err(|e| RecordError::mcap(action(), e))?;
         if let Some(index) = self.channels.iter().position(|c| c.mcap_id == mcap_id) {
             return Ok(ChannelId { index, mcap_id });
@@ -157,6 +156,25 @@ impl<W: Write + Seek> McapRecorder<W> {
         let record_bytes = 64 + spec.topic.len() + spec.schema_name.len() + spec.schema_data.len();
         self.grow_chunk(record_bytes as u64);
         Ok(ChannelId { index, mcap_id })
+    }
+
+    /// Attaches a file (e.g. `config.toml`, media type `application/toml`) at `log_time_ns`.
+    /// MCAP puts attachments between chunks: the open chunk is closed first.
+    pub fn attach(&mut self, name: &str, media_type: &str, log_time_ns: u64, data: &[u8]) -> Result<(), RecordError> {
+        if self.open_chunk_bytes > 0 {
+            self.stats.chunks += 1;
+        }
+        self.open_chunk_bytes = 0;
+        self.chunk_opened = None;
+        let attachment = mcap::Attachment {
+            log_time: log_time_ns,
+            create_time: log_time_ns,
+            name: name.to_owned(),
+            media_type: media_type.to_owned(),
+            data: std::borrow::Cow::Borrowed(data),
+        };
+        self.writer.attach(&attachment).map_err(|e| RecordError::mcap(format!("attaching {name}"), e))?;
+        self.close_chunk()
     }
 
     /// Writes one message: postcard bytes `data` on `channel`, with `log_time_ns` (when it

@@ -1,14 +1,16 @@
 //! # brswarm
 //!
 //! The `brswarm` command line as a library: `sim` (the game in one process),
-//! `launch` (the multi-process stack), `experiment` (the paper's experiments),
+//! `launch` (the multi-process stack), `analyze` (post-mortem of a recording), `experiment` (the paper's experiments),
 //! `bench` (throughput figures).
 //! The binary in `main.rs` only parses arguments and calls these.
 
+pub mod analyze;
 pub mod bench;
 pub mod experiment;
 pub mod experiment_cli;
 pub mod launch;
 pub mod plot;
 pub mod sim;
+pub mod sim_recording;
 pub mod summary;

@@ -15,6 +15,8 @@ enum Command {
     Sim(brswarm::sim::SimArgs),
     /// Launch the multi-process stack (default: simulated drones and mocap).
     Launch(brswarm::launch::LaunchArgs),
+    /// Post-mortem of a recorded run: summary, CSV, plots, re-simulation.
+    Analyze(brswarm::analyze::AnalyzeArgs),
     /// Run one of the paper's experiments: table + plot.
     Experiment(brswarm::experiment_cli::ExperimentArgs),
     /// Best-response and IBR throughput figures.
@@ -25,6 +27,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sim(a) => brswarm::sim::run(&a).map(|_| ()),
         Command::Launch(a) => brswarm::launch::run(&a),
+        Command::Analyze(a) => brswarm::analyze::run(&a).map(|_| ()),
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
     }

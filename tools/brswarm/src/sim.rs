@@ -1,5 +1,6 @@
 //! `brswarm sim`: the whole game in one process (perfect single integrator, as the paper).
 
+use std::cell::RefCell;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -7,6 +8,7 @@ use anyhow::Context;
 use brswarm_config::RunConfig;
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::sim_recording::SimRecording;
 use crate::summary::Summary;
 
 /// Options of `brswarm sim`.
@@ -23,6 +25,10 @@ pub struct SimArgs {
     /// Write the summary JSON here.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Also record the episode to this MCAP file (the stack's channels and the Foxglove view;
+    /// the file must not exist).
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -45,7 +51,21 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
     );
     let started = Instant::now();
     let mut min_sep = f64::INFINITY;
-    let result = game.run_episode(seed, |step| {
+    let label = args.config.display().to_string();
+    let recording = match &args.mcap {
+        Some(path) => Some(RefCell::new(SimRecording::create(path, &config, &label, &args.set)?)),
+        None => None,
+    };
+    let last = game.params.steps.saturating_sub(1);
+    let mut on_response = |step: usize, e: &brswarm_game::ResponseEvent<'_>| {
+        if let Some(r) = &recording {
+            r.borrow_mut().response(step, e);
+        }
+    };
+    let result = game.run_episode_observed(seed, &mut on_response, |step| {
+        if let Some(r) = &recording {
+            r.borrow_mut().step(step, step.step == last);
+        }
         for (i, p) in step.next_positions.iter().enumerate() {
             for q in &step.next_positions[i + 1..] {
                 min_sep = min_sep.min((p - q).norm());
@@ -55,15 +75,12 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
         bar.inc(1);
     });
     bar.finish_and_clear();
-    let mut summary = Summary::new(
-        &args.config.display().to_string(),
-        seed,
-        &game,
-        &result.metrics,
-        &result.ibr_iterations,
-        &result.ibr_converged,
-        None,
-    );
+    if let (Some(r), Some(path)) = (recording, &args.mcap) {
+        r.into_inner().finish(result.shield_interventions)?;
+        println!("recording: {}", path.display());
+    }
+    let mut summary =
+        Summary::new(&label, seed, &game, &result.metrics, &result.ibr_iterations, &result.ibr_converged, None);
     summary.shield_interventions = result.shield_interventions;
     print!("{}", summary.table());
     println!("{} steps in {:.1} s", steps, started.elapsed().as_secs_f64());

@@ -126,7 +126,11 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     };
     let cores = planner_cores(&config, n);
     let mut specs = vec![
-        common("recorder", "brswarm-recorder").arg("--output").arg(mcap.display().to_string()),
+        common("recorder", "brswarm-recorder")
+            .arg("--output")
+            .arg(mcap.display().to_string())
+            .arg("--config-source")
+            .arg(args.config.display().to_string()),
         common("mocap", "brswarm-mocap"),
         common("bridge", "brswarm-bridge"),
     ];
@@ -221,32 +225,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     drop(_guard);
     let _ = last_mocap;
 
-    let timing = Some(log.timing());
-    let (states, iterations, converged) = log.episode();
-    let metrics = brswarm_game::EpisodeMetrics::compute(
-        &game.scenario,
-        &states,
-        1.0 / config.coordinator.cycle_hz,
-        game.params.safety_distance_m,
-        game.params.goal_tolerance_m,
-    );
-    let mut summary = Summary::new(
-        &args.config.display().to_string(),
-        config.seed(),
-        &game,
-        &metrics,
-        &iterations,
-        &converged,
-        timing,
-    );
-    summary.dt_s = 1.0 / config.coordinator.cycle_hz;
-    let floor = game.scenario.floor_z_m.unwrap_or(0.0);
-    for (a, status) in summary.agents.iter_mut().zip(log.statuses(n)) {
-        a.status = Some(status.as_str().to_string());
-        if status == AgentStatus::Failed {
-            a.final_state = Some(log.final_state(a.id, config.coordinator.cycle_hz.ceil() as usize, floor).to_string());
-        }
-    }
+    let summary = stack_summary(&args.config.display().to_string(), &config, &log)?;
     let mut failures = children.failures();
     if let Some(f) = fatal {
         failures.insert(0, f);
@@ -257,6 +236,33 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     }
     drop(children);
     Ok(LaunchOutcome { run_id, run_dir, mcap, summary, failures, interrupted })
+}
+
+/// The summary of a stack run from its committed plans: the run summary `launch` prints and
+/// `brswarm analyze` recomputes from the recording (DESIGN §7.1). `dt_s` is the cycle period,
+/// `steps` the cycles; per agent `status` and, for failed agents, `final_state`.
+pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> anyhow::Result<Summary> {
+    let game = config.game()?;
+    let n = game.scenario.len();
+    let timing = Some(log.timing());
+    let (states, iterations, converged) = log.episode();
+    let metrics = brswarm_game::EpisodeMetrics::compute(
+        &game.scenario,
+        &states,
+        1.0 / config.coordinator.cycle_hz,
+        game.params.safety_distance_m,
+        game.params.goal_tolerance_m,
+    );
+    let mut summary = Summary::new(config_label, config.seed(), &game, &metrics, &iterations, &converged, timing);
+    summary.dt_s = 1.0 / config.coordinator.cycle_hz;
+    let floor = game.scenario.floor_z_m.unwrap_or(0.0);
+    for (a, status) in summary.agents.iter_mut().zip(log.statuses(n)) {
+        a.status = Some(status.as_str().to_string());
+        if status == AgentStatus::Failed {
+            a.final_state = Some(log.final_state(a.id, config.coordinator.cycle_hz.ceil() as usize, floor).to_string());
+        }
+    }
+    Ok(summary)
 }
 
 /// `brswarm launch` for the CLI: prints the summary, exits non-zero naming failed processes.
