@@ -191,10 +191,9 @@ pub fn rewrite_strategies(input: &Path, output: &Path, f: impl Fn(f64) -> f64) {
     let summary = recording.summary();
     let mut ids = std::collections::BTreeMap::new();
     for (id, c) in &summary.channels {
-        let (name, encoding, data) =
-            c.schema.as_ref().map_or((String::new(), String::new(), Vec::new()), |s| {
-                (s.name.clone(), s.encoding.clone(), s.data.to_vec())
-            });
+        let (name, encoding, data) = c.schema.as_ref().map_or((String::new(), String::new(), Vec::new()), |s| {
+            (s.name.clone(), s.encoding.clone(), s.data.to_vec())
+        });
         let mut spec = ChannelSpec::foreign(&c.topic, &name, &encoding, &data, &c.message_encoding);
         spec.metadata = c.metadata.clone();
         ids.insert(*id, out.add_channel(&spec).expect("copy channel"));

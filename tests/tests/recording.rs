@@ -17,9 +17,13 @@ const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 fn python() -> Option<String> {
     match std::env::var("BRSWARM_PYTHON") {
         Ok(p) if !p.is_empty() => Some(p),
-        _ if std::env::var_os("CI").is_some() => panic!("BRSWARM_PYTHON is not set under CI: .ci/run must create the venv"),
+        _ if std::env::var_os("CI").is_some() => {
+            panic!("BRSWARM_PYTHON is not set under CI: .ci/run must create the venv")
+        }
         _ => {
-            eprintln!("SKIPPING the python mcap checks: BRSWARM_PYTHON is not set (run .ci/run or set it to a venv python with tests/requirements.txt)");
+            eprintln!(
+                "SKIPPING the python mcap checks: BRSWARM_PYTHON is not set (run .ci/run or set it to a venv python with tests/requirements.txt)"
+            );
             None
         }
     }
@@ -68,7 +72,8 @@ fn python_check(mcap: &Path) -> Option<serde_json::Value> {
     assert_eq!(report["validated"]["/diagnostics"], channels["/diagnostics"]["count"], "every diagnostic validates");
     let attachments = report["attachments"].as_array().expect("attachments");
     assert!(attachments.iter().any(|a| a["name"] == "config.toml"), "{attachments:?}");
-    let metadata: Vec<&str> = report["metadata"].as_array().expect("metadata").iter().filter_map(|m| m.as_str()).collect();
+    let metadata: Vec<&str> =
+        report["metadata"].as_array().expect("metadata").iter().filter_map(|m| m.as_str()).collect();
     assert!(metadata.contains(&"brswarm.run") && metadata.contains(&"brswarm.config"), "{metadata:?}");
     Some(report)
 }
@@ -188,7 +193,8 @@ fn launch_recording_analyzes_to_the_launch_summary_and_python_reads_it() {
     let an_json = scratch.path("an.json");
     let plots = scratch.path("plots");
     let s = |p: &Path| p.display().to_string();
-    let analyzed = brswarm_cmd(&["analyze", &s(&mcap), "--json", &s(&an_json), "--plot", &s(&plots), "--resim", "5:0:1"]);
+    let analyzed =
+        brswarm_cmd(&["analyze", &s(&mcap), "--json", &s(&an_json), "--plot", &s(&plots), "--resim", "5:0:1"]);
     assert_eq!(read_json(&an_json), read_json(&run_dir.join("summary.json")), "analyze == launch summary");
     assert!(String::from_utf8_lossy(&analyzed.stdout).contains("bit-identical"));
     for f in ["trajectories.png", "min_distance.png", "cycle_time.png", "ibr.png"] {
@@ -207,10 +213,9 @@ fn a_recorder_killed_by_sigkill_leaves_a_file_analyze_recovers() {
     let run_id = "e2e-reckill";
     let sets = vec![scratch.run_dir_set(), "game.samples=2000".into(), "game.steps=80".into()];
     let child = spawn_launch("configs/swap4.toml", &sets, &[], run_id);
-    let recorder = poll_until(Duration::from_secs(20), || {
-        run_processes(run_id).into_iter().find(|p| p.exe == "brswarm-recorder")
-    })
-    .expect("the recorder starts");
+    let recorder =
+        poll_until(Duration::from_secs(20), || run_processes(run_id).into_iter().find(|p| p.exe == "brswarm-recorder"))
+            .expect("the recorder starts");
     // Long enough for several closed chunks (a chunk closes at least once a second).
     std::thread::sleep(Duration::from_secs(5));
     // SAFETY: kill(2) of a process this test's launch started.

@@ -91,7 +91,11 @@ fn every_sample_of_every_topic_is_recorded_and_decodes_without_the_types() {
     assert_eq!(outcome.stats.extra["stop_reason"], "control-stop");
 
     let recording = Recording::open(run.output()).expect("a finished file");
-    assert_eq!(recording.channels().count(), TopicId::ALL.len());
+    assert_eq!(recording.channels().count(), TopicId::ALL.len() + brswarm_scene::SceneTopic::ALL.len());
+    for t in brswarm_scene::SceneTopic::ALL {
+        let c = recording.channel(t.topic()).expect("Foxglove channel");
+        assert!(c.schema_name.starts_with("foxglove.") || c.message_encoding == "json", "{}", c.schema_name);
+    }
     for t in TopicId::ALL {
         let c = recording.channel(t.service_name()).expect("channel");
         assert_eq!((c.message_encoding.as_str(), c.schema_encoding.as_str()), ("postcard", "postcard-schema"));

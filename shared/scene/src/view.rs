@@ -256,9 +256,9 @@ impl RunView {
             converged: u8::from(plan.stop_reason() == Ok(brswarm_msgs::StopReason::Converged)),
             deadline_misses: plan.late_rounds[..n].iter().map(|&l| u64::from(l)).sum(),
             min_separation_m: if min_separation_m.is_finite() { min_separation_m } else { 0.0 },
-            ess_min,
-            ess_mean,
-            kl_bits_mean,
+            ess_min: finite_or_zero(ess_min),
+            ess_mean: finite_or_zero(ess_mean),
+            kl_bits_mean: finite_or_zero(kl_bits_mean),
             agents,
         };
         out.push(ViewMessage {
@@ -330,6 +330,11 @@ impl RunView {
             .collect();
         SceneUpdate { deletions: Vec::new(), entities }
     }
+}
+
+/// JSON has no NaN or ∞ (serde_json would write `null`, which the schema rejects).
+fn finite_or_zero(x: f64) -> f64 {
+    if x.is_finite() { x } else { 0.0 }
 }
 
 #[cfg(test)]
