@@ -76,6 +76,10 @@ impl<W: Write + Seek> RunRecording<W> {
         start_ns: u64,
     ) -> Result<Self, RecorderError> {
         let game = config.game()?;
+        let mut metadata = metadata.clone();
+        metadata.versions.insert("brswarm-scene".into(), env!("CARGO_PKG_VERSION").into());
+        metadata.versions.insert("foxglove".into(), "0.30".into());
+        let metadata = &metadata;
         recorder.write_run_metadata(metadata)?;
         recorder.attach(CONFIG_ATTACHMENT, "application/toml", start_ns, metadata.config_toml.as_bytes())?;
         let raw = TopicId::ALL

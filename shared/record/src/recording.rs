@@ -78,6 +78,23 @@ impl Recording<Vec<u8>> {
     }
 }
 
+impl Recording<memmap2::Mmap> {
+    /// Memory-maps the file at `path` and opens it: for big recordings (nothing is read
+    /// until used). The file must not be truncated or rewritten while mapped (our recorder
+    /// only ever appends to a file it is still writing, and `open` refuses unfinished files).
+    pub fn map(path: impl AsRef<Path>) -> Result<Self, RecordError> {
+        let path = path.as_ref();
+        let io = |action: &'static str| {
+            move |source| RecordError::Io { action, path: path.to_path_buf(), source }
+        };
+        let file = std::fs::File::open(path).map_err(io("opening"))?;
+        // SAFETY: the map is read-only; a finished recording is never written again (the
+        // recorder creates files with `create_new` and closes them when finished).
+        let map = unsafe { memmap2::Mmap::map(&file) }.map_err(io("memory-mapping"))?;
+        Self::from_bytes_named(map, &path.display().to_string())
+    }
+}
+
 impl<B: AsRef<[u8]>> Recording<B> {
     /// Opens the MCAP file held in `bytes`.
     pub fn from_bytes(bytes: B) -> Result<Self, RecordError> {

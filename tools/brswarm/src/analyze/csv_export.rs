@@ -149,7 +149,7 @@ pub fn export(run: &RunFile, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
         "end_y_m",
         "end_z_m",
     ])?;
-    for st in &run.strategies {
+    run.strategies(|st| {
         let s = &st.value;
         let h = s.horizon_steps();
         let a0 = s.actions.actions[0];
@@ -172,7 +172,8 @@ pub fn export(run: &RunFile, dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
             end[1],
             end[2],
         ))?;
-    }
+        Ok(true)
+    })?;
     w.flush()?;
     Ok(files)
 }

@@ -108,20 +108,23 @@ fn compare(what: &'static str, a: &[f64], b: &[f64]) -> Comparison {
 
 /// Recomputes the best response `key` of `run` and compares it with the recorded one.
 pub fn resim(run: &RunFile, key: ResimKey) -> anyhow::Result<ResimReport> {
-    let recorded: &IbrStrategy = run
-        .strategies
-        .iter()
-        .map(|t| &t.value)
-        .find(|s| s.header.cycle == key.cycle && s.iteration == key.iteration && s.agent == key.agent)
-        .with_context(|| {
-            format!(
-                "no recorded ibr/strategy of agent {} for cycle {} iteration {} ({} strategies recorded)",
-                key.agent,
-                key.cycle,
-                key.iteration,
-                run.strategies.len()
-            )
-        })?;
+    let mut found: Option<IbrStrategy> = None;
+    let mut seen = 0usize;
+    run.strategies(|t| {
+        seen += 1;
+        let s = t.value;
+        if s.header.cycle == key.cycle && s.iteration == key.iteration && s.agent == key.agent {
+            found = Some(s);
+            return Ok(false);
+        }
+        Ok(true)
+    })?;
+    let recorded = found.with_context(|| {
+        format!(
+            "no recorded ibr/strategy of agent {} for cycle {} iteration {} ({seen} strategies recorded)",
+            key.agent, key.cycle, key.iteration
+        )
+    })?;
     let mut round: Option<IbrRound> = None;
     run.rounds(|r| {
         let v = r.value;

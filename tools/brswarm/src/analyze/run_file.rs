@@ -33,7 +33,7 @@ pub struct Timed<T> {
 /// they are ≈ 50 KB each; [`RunFile::rounds`] streams them).
 pub struct RunFile {
     /// The file.
-    pub recording: Recording<Vec<u8>>,
+    pub recording: Recording<memmap2::Mmap>,
     /// `brswarm.run`.
     pub metadata: RunMetadata,
     /// The effective config (from the metadata's TOML).
@@ -44,8 +44,6 @@ pub struct RunFile {
     pub source: RunSource,
     /// `plan`, in file order.
     pub plans: Vec<Timed<Plan>>,
-    /// `ibr/strategy`, in file order.
-    pub strategies: Vec<Timed<IbrStrategy>>,
     /// `mocap/state`, in file order.
     pub mocap: Vec<Timed<MocapState>>,
     /// `sim/truth`, in file order.
@@ -57,7 +55,7 @@ pub struct RunFile {
 impl RunFile {
     /// Opens and loads `path`.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let recording = Recording::open(path).with_context(|| {
+        let recording = Recording::map(path).with_context(|| {
             format!("opening {} (if the recorder was killed, try `brswarm analyze --recover`)", path.display())
         })?;
         let metadata = recording.run_metadata()?.with_context(|| {
@@ -82,7 +80,6 @@ impl RunFile {
             .unwrap_or(0);
         let mut file = Self {
             plans: Vec::new(),
-            strategies: Vec::new(),
             mocap: Vec::new(),
             truth: Vec::new(),
             recording,
@@ -93,7 +90,6 @@ impl RunFile {
             shield_interventions,
         };
         file.plans = file.load(TopicId::Plan)?;
-        file.strategies = file.load(TopicId::IbrStrategy)?;
         file.mocap = file.load(TopicId::MocapState)?;
         file.truth = file.load(TopicId::SimTruth)?;
         Ok(file)
@@ -109,7 +105,12 @@ impl RunFile {
         Ok(out)
     }
 
-    /// Rounds, streamed: `f` returns `false` to stop.
+    /// Strategies, streamed in file order: `f` returns `false` to stop.
+    pub fn strategies(&self, f: impl FnMut(Timed<IbrStrategy>) -> anyhow::Result<bool>) -> anyhow::Result<()> {
+        self.for_each(TopicId::IbrStrategy, f)
+    }
+
+    /// Rounds, streamed in file order: `f` returns `false` to stop.
     pub fn rounds(&self, f: impl FnMut(Timed<IbrRound>) -> anyhow::Result<bool>) -> anyhow::Result<()> {
         self.for_each(TopicId::IbrRound, f)
     }
