@@ -3,20 +3,25 @@
 //! Samples action sequences from the uniform prior q, rolls each out through the
 //! single integrator, scores it with the utility against the others' predicted
 //! trajectories, and streams the self-normalised weighted mean (no sample storage).
-//! Samples are cut into fixed chunks of [`CHUNK_SAMPLES`], each with its own random
-//! stream; chunks run in parallel (rayon) and are merged in chunk order, so results
-//! are bit-identical for any thread count.
+//! The vectorised [kernel](crate::kernel) runs chunks of [`CHUNK_SAMPLES`] samples;
+//! sample i's random numbers are a counter-based hash of (key, i) ([`CounterRng`]).
+//! Chunks are merged by a binary tree whose shape depends only on the number of
+//! chunks (rayon `join` at every node, or the same tree on one thread), so results are
+//! bit-identical for any thread count and the memory of a best response is
+//! O(log N) accumulators, independent of N otherwise.
 
 use nalgebra::Vector3;
-use rand::Rng;
-use rayon::prelude::*;
 
-use crate::prior::velocity_from_uniforms;
-use crate::stream::unit_f32;
-use crate::{GameParams, RewardModel, Scenario, Strategy, StreamKey, WeightAccumulator, dynamics};
+use crate::kernel::{self, KernelInput};
+use crate::{
+    CounterRng, GameParams, Kernel, RewardModel, Sampling, Scenario, Strategy, StreamKey, WeightAccumulator, dynamics,
+};
 
-/// Samples per random-number chunk (the unit of parallel work).
+/// Samples per chunk (the unit of parallel work and of one kernel call).
 pub const CHUNK_SAMPLES: usize = 2048;
+
+/// Largest number of samples of one best response (sample indices are u32).
+pub const MAX_SAMPLES: usize = u32::MAX as usize;
 
 /// What one best response needs beyond the game itself.
 #[derive(Debug, Clone, Copy)]
@@ -27,7 +32,7 @@ pub struct BestResponseInput<'a> {
     pub goal: Vector3<f64>,
     /// Rationality level β ≥ 0.
     pub beta: f64,
-    /// Samples to draw (≥ 1).
+    /// Samples to draw (1..=[`MAX_SAMPLES`]; more are capped there).
     pub samples: usize,
     /// The other agents' predicted trajectories, each with at least H positions
     /// (position after step k at index k).
@@ -36,7 +41,8 @@ pub struct BestResponseInput<'a> {
     pub key: StreamKey,
 }
 
-/// The best-response sampler of one game: reward, dynamics and prior compiled to f32.
+/// The best-response sampler of one game: reward, dynamics and prior compiled to f32,
+/// and the kernel chosen for this CPU.
 #[derive(Debug, Clone)]
 pub struct Sampler {
     reward: RewardModel,
@@ -47,34 +53,60 @@ pub struct Sampler {
     blocks: usize,
     speed_min: f32,
     speed_max: f32,
+    sampling: Sampling,
+    kernel: Kernel,
+    /// Kronecker steps of [`Sampling::Rqmc`], one per draw (u32 fixed point).
+    alphas: Vec<u32>,
 }
 
 /// Per-best-response data laid out for the kernel.
 struct Prepared {
     start: [f32; 3],
     goal: [f32; 3],
-    beta: f64,
+    beta: f32,
     n_others: usize,
-    /// Others' positions, `[(k * 3 + axis) * n_others + j]`.
-    others: Vec<f32>,
-    radius2: f32,
-    collision_penalty: f32,
+    /// Pair constants per step and other agent (see `KernelInput::pairs`).
+    pairs: Vec<f32>,
+    rng: CounterRng,
+    qmc: Vec<[u32; 2]>,
+    samples: u32,
 }
 
 impl Sampler {
-    /// Compiles the sampler for `scenario` under `params`.
+    /// Compiles the sampler for `scenario` under `params`, on the widest kernel this
+    /// CPU supports ([`Kernel::detect`]).
     pub fn new(scenario: &Scenario, params: &GameParams) -> Self {
         let horizon = params.horizon;
+        let blocks = params.prior.blocks(horizon);
         Self {
             reward: RewardModel::new(scenario, params.reward),
             dt_s: params.dt_s as f32,
             dt_s64: params.dt_s,
             horizon,
             hold: params.prior.hold_steps(horizon),
-            blocks: params.prior.blocks(horizon),
+            blocks,
             speed_min: params.speed_min_mps as f32,
             speed_max: params.speed_max_mps as f32,
+            sampling: params.sampling,
+            kernel: Kernel::detect(),
+            alphas: kronecker_steps(3 * blocks),
         }
+    }
+
+    /// The same sampler on kernel `kernel`, or `None` when this CPU cannot run it.
+    /// Every kernel gives bit-identical results; this is for tests and benchmarks.
+    pub fn with_kernel(&self, kernel: Kernel) -> Option<Self> {
+        kernel.is_available().then(|| Self { kernel, ..self.clone() })
+    }
+
+    /// The kernel this sampler runs on.
+    pub fn kernel(&self) -> Kernel {
+        self.kernel
+    }
+
+    /// The sampling scheme.
+    pub fn sampling(&self) -> Sampling {
+        self.sampling
     }
 
     /// The compiled reward.
@@ -90,87 +122,96 @@ impl Sampler {
     /// The best response, sampling chunks in parallel on the current rayon pool.
     pub fn best_response(&self, input: &BestResponseInput<'_>) -> Strategy {
         let prep = self.prepare(input);
-        let chunks = input.samples.div_ceil(CHUNK_SAMPLES);
-        let parts: Vec<WeightAccumulator> = (0..chunks).into_par_iter().map(|c| self.chunk(&prep, input, c)).collect();
-        self.finish(input, parts)
+        let acc = self.reduce(&prep, 0, chunks(&prep), true);
+        self.finish(input, acc)
     }
 
     /// The best response on the calling thread only (same result as [`Self::best_response`]).
     pub fn best_response_serial(&self, input: &BestResponseInput<'_>) -> Strategy {
         let prep = self.prepare(input);
-        let chunks = input.samples.div_ceil(CHUNK_SAMPLES);
-        let parts: Vec<WeightAccumulator> = (0..chunks).map(|c| self.chunk(&prep, input, c)).collect();
-        self.finish(input, parts)
+        let acc = self.reduce(&prep, 0, chunks(&prep), false);
+        self.finish(input, acc)
     }
 
     fn prepare(&self, input: &BestResponseInput<'_>) -> Prepared {
         let h = self.horizon;
         let n_others = input.others.len();
-        let mut others = vec![0.0f32; h * 3 * n_others];
+        let r = self.reward.params.collision_radius_m;
+        let mut pairs = vec![0.0f32; h * n_others * 4];
         for (j, traj) in input.others.iter().enumerate() {
             for k in 0..h {
                 let p = traj.get(k).or(traj.last()).copied().unwrap_or_else(Vector3::zeros);
-                for axis in 0..3 {
-                    others[(k * 3 + axis) * n_others + j] = p[axis] as f32;
-                }
+                let o = [p.x as f32, p.y as f32, p.z as f32];
+                let c = &mut pairs[(k * n_others + j) * 4..][..4];
+                c[0] = -2.0 * o[0];
+                c[1] = -2.0 * o[1];
+                c[2] = -2.0 * o[2];
+                c[3] = (f64::from(o[0]).powi(2) + f64::from(o[1]).powi(2) + f64::from(o[2]).powi(2) - r * r) as f32;
             }
         }
-        let r = self.reward.params.collision_radius_m as f32;
+        let draws = 3 * self.blocks;
+        let rng = CounterRng::new(&input.key, draws);
+        let qmc = match self.sampling {
+            // the random shift of draw d is the hash of the (unused) sample index u32::MAX
+            Sampling::Rqmc => (0..draws).map(|d| [rng.bits(d, u32::MAX), self.alphas[d]]).collect(),
+            _ => Vec::new(),
+        };
         Prepared {
             start: [input.start.x as f32, input.start.y as f32, input.start.z as f32],
             goal: [input.goal.x as f32, input.goal.y as f32, input.goal.z as f32],
-            beta: input.beta,
+            beta: input.beta.min(f64::from(f32::MAX)) as f32,
             n_others,
-            others,
-            radius2: r * r,
+            pairs,
+            rng,
+            qmc,
+            samples: input.samples.min(MAX_SAMPLES) as u32,
+        }
+    }
+
+    fn kernel_input<'a>(&'a self, prep: &'a Prepared) -> KernelInput<'a> {
+        KernelInput {
+            start: prep.start,
+            goal: prep.goal,
+            beta: prep.beta,
+            dt_s: self.dt_s,
+            horizon: self.horizon,
+            hold: self.hold,
+            blocks: self.blocks,
+            speed_min: self.speed_min,
+            speed_max: self.speed_max,
+            n_others: prep.n_others,
+            pairs: &prep.pairs,
             collision_penalty: self.reward.params.collision_penalty as f32,
+            reward: &self.reward,
+            rng: &prep.rng,
+            sampling: self.sampling,
+            qmc: &prep.qmc,
         }
     }
 
-    /// Samples chunk `c`: draws, rolls out, scores and accumulates its samples.
-    fn chunk(&self, prep: &Prepared, input: &BestResponseInput<'_>, c: usize) -> WeightAccumulator {
-        let n = CHUNK_SAMPLES.min(input.samples - c * CHUNK_SAMPLES);
-        let dim = self.blocks * 3;
-        let mut acc = WeightAccumulator::new(dim);
-        let mut rng = input.key.rng(c as u32);
-        let mut blocks = vec![0.0f32; dim];
-        let no = prep.n_others;
-        for _ in 0..n {
-            for b in blocks.chunks_exact_mut(3) {
-                let u = [unit_f32(rng.next_u32()), unit_f32(rng.next_u32()), unit_f32(rng.next_u32())];
-                b.copy_from_slice(&velocity_from_uniforms(u, self.speed_min, self.speed_max));
+    /// Chunks `lo..hi` merged by the fixed binary tree (split at the midpoint).
+    fn reduce(&self, prep: &Prepared, lo: usize, hi: usize, parallel: bool) -> WeightAccumulator {
+        match hi - lo {
+            0 => WeightAccumulator::new(self.blocks * 3),
+            1 => {
+                let first = (lo * CHUNK_SAMPLES) as u32;
+                let n = (prep.samples - first).min(CHUNK_SAMPLES as u32);
+                kernel::chunk(self.kernel, &self.kernel_input(prep), first, n)
             }
-            let mut p = prep.start;
-            let mut utility = 0.0f32;
-            let mut near = 0u32;
-            for (b, v) in blocks.chunks_exact(3).enumerate() {
-                let (dx, dy, dz) = (self.dt_s * v[0], self.dt_s * v[1], self.dt_s * v[2]);
-                let steps = b * self.hold..((b + 1) * self.hold).min(self.horizon);
-                for k in steps {
-                    p[0] += dx;
-                    p[1] += dy;
-                    p[2] += dz;
-                    utility += self.reward.static_terms(p, prep.goal);
-                    let others = &prep.others[k * 3 * no..(k + 1) * 3 * no];
-                    let (xs, rest) = others.split_at(no);
-                    let (ys, zs) = rest.split_at(no);
-                    for ((x, y), z) in xs.iter().zip(ys).zip(zs) {
-                        let (ex, ey, ez) = (p[0] - x, p[1] - y, p[2] - z);
-                        near += u32::from(ex * ex + ey * ey + ez * ez < prep.radius2);
-                    }
-                }
+            len => {
+                let mid = lo + len / 2;
+                let (mut a, b) = if parallel {
+                    rayon::join(|| self.reduce(prep, lo, mid, true), || self.reduce(prep, mid, hi, true))
+                } else {
+                    (self.reduce(prep, lo, mid, false), self.reduce(prep, mid, hi, false))
+                };
+                a.merge(&b);
+                a
             }
-            utility -= prep.collision_penalty * near as f32;
-            acc.push(prep.beta * f64::from(utility), &blocks);
         }
-        acc
     }
 
-    fn finish(&self, input: &BestResponseInput<'_>, parts: Vec<WeightAccumulator>) -> Strategy {
-        let mut acc = WeightAccumulator::new(self.blocks * 3);
-        for p in &parts {
-            acc.merge(p);
-        }
+    fn finish(&self, input: &BestResponseInput<'_>, acc: WeightAccumulator) -> Strategy {
         let mean = acc.mean();
         let actions: Vec<Vector3<f64>> = (0..self.horizon)
             .map(|k| {
@@ -193,11 +234,7 @@ impl Sampler {
     /// recomputes the chunks and returns the arg-max sample's actions (m/s).
     pub fn best_sample(&self, input: &BestResponseInput<'_>) -> Vec<Vector3<f64>> {
         let prep = self.prepare(input);
-        let chunks = input.samples.div_ceil(CHUNK_SAMPLES);
-        let mut acc = WeightAccumulator::new(self.blocks * 3);
-        for c in 0..chunks {
-            acc.merge(&self.chunk(&prep, input, c));
-        }
+        let acc = self.reduce(&prep, 0, chunks(&prep), false);
         let best = acc.best();
         (0..self.horizon)
             .map(|k| {
@@ -206,12 +243,43 @@ impl Sampler {
             })
             .collect()
     }
+
+    /// Sample `index`'s action sequence (m/s) and its utility as the kernel computes it
+    /// (f32), for tests and analysis.
+    pub fn sample(&self, input: &BestResponseInput<'_>, index: u32) -> (Vec<Vector3<f64>>, f32) {
+        let prep = self.prepare(input);
+        let inp = self.kernel_input(&prep);
+        let vel = kernel::sample_velocities(&inp, index);
+        let u = kernel::sample_utility(&inp, &vel);
+        let actions = (0..self.horizon)
+            .map(|k| {
+                let b = (k / self.hold) * 3;
+                Vector3::new(f64::from(vel[b]), f64::from(vel[b + 1]), f64::from(vel[b + 2]))
+            })
+            .collect();
+        (actions, u)
+    }
+}
+
+fn chunks(prep: &Prepared) -> usize {
+    (prep.samples as usize).div_ceil(CHUNK_SAMPLES)
+}
+
+/// The Kronecker steps α_j = frac(φ_d^−(j+1)) of the R_d sequence in u32 fixed point,
+/// with φ_d the root of x^(d+1) = x + 1 (Roberts 2018), for `d` dimensions.
+fn kronecker_steps(d: usize) -> Vec<u32> {
+    let mut phi = 2.0f64;
+    for _ in 0..64 {
+        phi = (1.0 + phi).powf(1.0 / (d as f64 + 1.0));
+    }
+    (1..=d).map(|j| (phi.powi(-(j as i32)).fract() * 4_294_967_296.0) as u32).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::{Game, GameParams, Scenario};
+    use crate::{Kernel, Sampling};
 
     fn game(n: usize, beta: f64, samples: usize) -> Game {
         Game::new(Scenario::swap(n, 6.0, 1.0, beta, samples), GameParams::default()).expect("valid game")
@@ -312,6 +380,101 @@ mod tests {
         let (small, large) = (rmse(1000), rmse(16_000));
         let ratio = small / large;
         assert!((2.8..5.5).contains(&ratio), "rmse {small} at 1e3, {large} at 1.6e4: ratio {ratio}");
+    }
+
+    /// A 4-agent game with an obstacle, bounds and the floor, prior `hold`, scheme `sampling`.
+    fn rich_game(hold: Option<usize>, sampling: Sampling) -> Game {
+        let mut sc = Scenario::swap(4, 4.0, 0.3, 0.1, 1);
+        sc.obstacles.push(crate::Aabb::new(Vector3::new(-0.4, -0.4, 0.0), Vector3::new(0.4, 0.4, 1.0)));
+        sc.bounds = Some(crate::Aabb::new(Vector3::new(-2.5, -2.5, 0.0), Vector3::new(2.5, 2.5, 1.5)));
+        let mut params = GameParams { horizon: 12, sampling, ..GameParams::default() };
+        params.prior.hold = hold;
+        Game::new(sc, params).expect("valid game")
+    }
+
+    #[test]
+    fn every_kernel_gives_bit_identical_results() {
+        // Same operations in the same order on every path: the vectorised kernels equal
+        // the scalar reference exactly (which is within f32 rounding a fortiori), for every
+        // sampling scheme, hold = H and hold = 1, and a partial last group and chunk.
+        let mut checked = 0;
+        for sampling in Sampling::ALL {
+            for hold in [None, Some(1), Some(5)] {
+                let g = rich_game(hold, sampling);
+                let p = crate::Profile::straight_to_goals(
+                    &g.scenario.agents.iter().map(|a| a.start).collect::<Vec<_>>(),
+                    &g.scenario.agents.iter().map(|a| a.goal).collect::<Vec<_>>(),
+                    12,
+                    0.2,
+                    1.0,
+                );
+                let others = p.others(1);
+                let inp = BestResponseInput {
+                    start: g.scenario.agents[1].start,
+                    goal: g.scenario.agents[1].goal,
+                    beta: 0.05,
+                    samples: 2 * CHUNK_SAMPLES + 37,
+                    others: &others,
+                    key: StreamKey { seed: 9, agent: 1, cycle: 4, iteration: 2 },
+                };
+                let scalar = g.sampler().with_kernel(Kernel::Scalar).expect("scalar runs everywhere");
+                let reference = scalar.best_response_serial(&inp);
+                assert_eq!(reference.samples, inp.samples as u64);
+                for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+                    let s = g.sampler().with_kernel(k).expect("available");
+                    assert_eq!(s.best_response(&inp), reference, "{k:?} {sampling:?} hold {hold:?}");
+                    assert_eq!(s.best_sample(&inp), scalar.best_sample(&inp), "{k:?} {sampling:?} hold {hold:?}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 9);
+        if !Kernel::Avx2.is_available() {
+            eprintln!("note: no AVX2 on this CPU, only the scalar kernel was checked");
+        }
+    }
+
+    #[test]
+    fn kernel_utility_matches_the_f64_reward() {
+        // The kernel's f32 utility of a sample equals the f64 reference utility of the same
+        // action sequence, up to f32 rounding; samples passing within 1e-4 m of the collision
+        // radius (where rounding may flip the step penalty) are skipped.
+        let g = rich_game(Some(3), Sampling::Iid);
+        let o1: Vec<Vector3<f64>> = (0..12).map(|k| Vector3::new(0.3 * k as f64 - 1.5, 0.2, 0.5)).collect();
+        let o2 = vec![Vector3::new(1.0, -0.5, 0.4); 12];
+        let others = [o1.as_slice(), o2.as_slice()];
+        let inp = input(&g, &others, 0.1, 1, 4);
+        let mut compared = 0;
+        for i in 0..300 {
+            let (actions, u) = g.sampler().sample(&inp, i);
+            let traj = crate::dynamics::rollout(inp.start, &actions, 0.2);
+            let boundary =
+                traj.iter().enumerate().any(|(k, p)| others.iter().any(|o| ((o[k] - p).norm() - 1.0).abs() < 1e-4));
+            if boundary {
+                continue;
+            }
+            let want = g.sampler().reward().utility(&traj, &inp.goal, &others);
+            assert!((f64::from(u) - want).abs() <= 1e-4 * want.abs() + 1e-2, "sample {i}: {u} vs {want}");
+            compared += 1;
+        }
+        assert!(compared > 250, "{compared}");
+    }
+
+    #[test]
+    fn antithetic_pairs_cancel_the_prior_mean() {
+        // β = 0: every weight is 1 and the pairs' velocities are opposite, so the mean is ~0
+        // up to the 2^-23 grid offset of the mirrored z, far below iid's 1/(3√N).
+        let g = Game::new(
+            Scenario::swap(1, 6.0, 1.0, 0.0, 1),
+            GameParams { sampling: Sampling::Antithetic, ..GameParams::default() },
+        )
+        .expect("valid game");
+        let s = g.sampler().best_response(&input(&g, &[], 0.0, 10_000, 3));
+        for a in &s.actions {
+            assert!(a.norm() < 1e-5, "{a:?}");
+        }
+        let iid = game(1, 0.0, 1).sampler().best_response(&input(&g, &[], 0.0, 10_000, 3));
+        assert!(iid.actions[0].norm() > 1e-4, "iid is not exact: {:?}", iid.actions[0]);
     }
 
     #[test]

@@ -49,6 +49,9 @@ impl Game {
             if a.samples == 0 {
                 return bad("samples", "0".into(), "must be >= 1");
             }
+            if a.samples > crate::MAX_SAMPLES {
+                return bad("samples", a.samples.to_string(), "must be <= 4294967295");
+            }
         }
         let sampler = Sampler::new(&scenario, &params);
         Ok(Self { scenario, params, sampler })

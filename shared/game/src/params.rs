@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{IbrParams, PriorParams, RewardParams};
+use crate::{IbrParams, PriorParams, RewardParams, Sampling};
 
 /// Largest number of agents a game may have (the stack's fixed message capacity).
 pub const MAX_AGENTS: usize = 16;
@@ -43,6 +43,8 @@ pub struct GameParams {
     pub prior: PriorParams,
     /// Iterated best response.
     pub ibr: IbrParams,
+    /// How best-response samples are drawn from the prior. Default [`Sampling::Iid`].
+    pub sampling: Sampling,
 }
 
 impl Default for GameParams {
@@ -58,6 +60,7 @@ impl Default for GameParams {
             reward: RewardParams::default(),
             prior: PriorParams::default(),
             ibr: IbrParams::default(),
+            sampling: Sampling::Iid,
         }
     }
 }

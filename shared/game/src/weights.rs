@@ -99,6 +99,24 @@ impl WeightAccumulator {
         }
     }
 
+    /// An accumulator from its sums (the kernel's per-chunk result): maximum log-weight
+    /// `m`, S0 = Σ e^{l−m}, S1 = Σ e^{l−m}·l, S2 = Σ e^{2(l−m)}, Σ e^{l−m}·x, the best
+    /// sample and the count.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn from_sums(
+        m: f64,
+        s0: f64,
+        s1: f64,
+        s2: f64,
+        sum: Vec<f64>,
+        best_lw: f64,
+        best: Vec<f32>,
+        n: u64,
+    ) -> Self {
+        debug_assert_eq!(sum.len(), best.len());
+        Self { m, s0, s1, s2, sum, best_lw, best, n }
+    }
+
     /// Samples pushed, including those with non-finite log-weight.
     pub fn count(&self) -> u64 {
         self.n

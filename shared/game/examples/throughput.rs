@@ -1,0 +1,58 @@
+//! Quick best-response throughput on every available kernel:
+//! `cargo run --release -p brswarm-game --example throughput -- [AGENTS] [H] [SAMPLES]`.
+
+use brswarm_game::{BestResponseInput, Game, GameParams, Kernel, Profile, Scenario, StreamKey};
+use std::time::Instant;
+
+fn main() {
+    let arg = |i: usize, d: usize| std::env::args().nth(i).and_then(|s| s.parse().ok()).unwrap_or(d);
+    let (n, h, samples) = (arg(1, 6), arg(2, 20), arg(3, 200_000));
+    let params = GameParams { horizon: h, ..GameParams::default() };
+    let game = Game::new(Scenario::swap(n, 6.0, 0.3, 0.1, samples), params).expect("valid game");
+    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+    let profile = Profile::straight_to_goals(&starts, &goals, h, 0.2, 1.0);
+    let others = profile.others(0);
+    let input = BestResponseInput {
+        start: starts[0],
+        goal: goals[0],
+        beta: 0.1,
+        samples,
+        others: &others,
+        key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
+    };
+    // `throughput A H N KERNEL REPS`: only KERNEL, serial, REPS times (for CPU-time A/B runs)
+    if let Some(name) = std::env::args().nth(4) {
+        let k = Kernel::ALL.into_iter().find(|k| k.as_str() == name).expect("kernel name");
+        let s = game.sampler().with_kernel(k).expect("available");
+        for _ in 0..arg(5, 20) {
+            std::hint::black_box(s.best_response_serial(&input));
+        }
+        return;
+    }
+    for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
+        let s = game.sampler().with_kernel(k).expect("available");
+        for parallel in [false, true] {
+            let best = (0..7)
+                .map(|_| {
+                    let t = Instant::now();
+                    std::hint::black_box(if parallel {
+                        s.best_response(&input)
+                    } else {
+                        s.best_response_serial(&input)
+                    });
+                    t.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min);
+            let ss = (samples * h) as f64 / best;
+            println!(
+                "{:>7} {} thr: {:.2} ms  {:.3e} sample-steps/s  {:.3e} pair-steps/s",
+                k.as_str(),
+                if parallel { rayon::current_num_threads() } else { 1 },
+                best * 1e3,
+                ss,
+                ss * (n - 1) as f64
+            );
+        }
+    }
+}
