@@ -174,17 +174,26 @@ fn chunk_lanes<S: Lanes>(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAcc
         let better = S::and(valid, S::gt(u, umax));
         best = S::select_u(better, idx, best);
         let newmax = S::select(better, u, umax);
-        // Rescale the lane's sums to the new maximum: nd = β(M_old − M_new) ≤ 0.
-        let nd = S::max(S::mul(beta, S::sub(umax, newmax)), floor);
-        let scale = math::exp::<S>(nd);
+        if S::any(better) {
+            // Rescale the lane's sums to the new maximum: nd = β(M_old − M_new) ≤ 0.
+            // (Skipped when no lane's maximum moved: then nd = 0 and the scale is exactly 1.)
+            let nd = S::max(S::mul(beta, S::sub(umax, newmax)), floor);
+            let scale = math::exp::<S>(nd);
+            // s1 = Σ w·(lw − m): shifting m by −nd adds nd·s0 before rescaling.
+            s1 = S::mul(scale, S::add(s1, S::mul(nd, s0)));
+            s0 = S::mul(s0, scale);
+            s2 = S::mul(s2, S::mul(scale, scale));
+            for s in &mut sum[..dim] {
+                *s = S::mul(*s, scale);
+            }
+        }
         let d = S::select(valid, S::max(S::mul(beta, S::sub(u, newmax)), floor), zero);
         let w = S::select(valid, math::exp::<S>(d), zero);
-        // s1 = Σ w·(lw − m): shifting m by −nd adds nd·s0 before rescaling.
-        s1 = S::add(S::mul(scale, S::add(s1, S::mul(nd, s0))), S::mul(w, d));
-        s0 = S::add(S::mul(s0, scale), w);
-        s2 = S::add(S::mul(s2, S::mul(scale, scale)), S::mul(w, w));
+        s1 = S::add(s1, S::mul(w, d));
+        s0 = S::add(s0, w);
+        s2 = S::add(s2, S::mul(w, w));
         for (s, &v) in sum[..dim].iter_mut().zip(&vel[..dim]) {
-            *s = S::add(S::mul(*s, scale), S::mul(w, v));
+            *s = S::add(*s, S::mul(w, v));
         }
         umax = newmax;
         base += LANES as u32;

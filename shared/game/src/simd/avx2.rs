@@ -115,6 +115,12 @@ unsafe impl Lanes for Avx2 {
     }
 
     #[inline(always)]
+    fn any(m: Self::M) -> bool {
+        // SAFETY: AVX checked.
+        unsafe { _mm256_movemask_ps(_mm256_or_ps(m[0], m[1])) != 0 }
+    }
+
+    #[inline(always)]
     fn splat_u(x: u32) -> Self::I {
         // SAFETY: AVX checked.
         unsafe { [_mm256_set1_epi32(x as i32); 2] }

@@ -98,6 +98,11 @@ unsafe impl Lanes for Avx512 {
     }
 
     #[inline(always)]
+    fn any(m: Self::M) -> bool {
+        m != 0
+    }
+
+    #[inline(always)]
     fn splat_u(x: u32) -> Self::I {
         // SAFETY: see `splat`.
         unsafe { _mm512_set1_epi32(x as i32) }

@@ -65,6 +65,8 @@ pub unsafe trait Lanes {
     fn and(a: Self::M, b: Self::M) -> Self::M;
     /// Mask disjunction.
     fn or(a: Self::M, b: Self::M) -> Self::M;
+    /// True when any lane of the mask is set.
+    fn any(m: Self::M) -> bool;
 
     /// All lanes `x`.
     fn splat_u(x: u32) -> Self::I;

@@ -103,6 +103,11 @@ unsafe impl Lanes for Scalar {
     }
 
     #[inline(always)]
+    fn any(m: Self::M) -> bool {
+        m.iter().any(|&m| m)
+    }
+
+    #[inline(always)]
     fn splat_u(x: u32) -> Self::I {
         [x; LANES]
     }
