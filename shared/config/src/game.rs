@@ -1,10 +1,13 @@
 //! `[game]`: the game's numeric parameters (DESIGN §2 and §10).
 
-use brswarm_game::IbrOrder;
+use brswarm_game::{IbrOrder, Sampling};
 use serde::{Deserialize, Serialize};
 
 /// Every IBR order, as the config spells them (`game.ibr_order`).
 pub const IBR_ORDERS: [IbrOrder; 2] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi];
+
+/// Every sampling scheme, as the config spells them (`game.sampling`).
+pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
 
 /// `[game]`: rationality, sampling, horizon, IBR and limits shared by all agents.
 ///
@@ -13,7 +16,7 @@ pub const IBR_ORDERS: [IbrOrder; 2] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi];
 /// # Example
 /// ```
 /// use brswarm_config::GameConfig;
-/// use brswarm_game::IbrOrder;
+/// use brswarm_game::{IbrOrder, Sampling};
 /// let g = GameConfig::default();
 /// assert_eq!(g.beta, 0.1);
 /// assert_eq!(g.samples, 20_000);
@@ -29,6 +32,7 @@ pub const IBR_ORDERS: [IbrOrder; 2] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi];
 /// assert_eq!(g.speed_min_mps, 0.0);
 /// assert_eq!(g.speed_max_mps, 1.0);
 /// assert_eq!(g.seed, 1);
+/// assert_eq!(g.sampling, brswarm_game::Sampling::Iid);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -70,6 +74,12 @@ pub struct GameConfig {
     pub speed_max_mps: f64,
     /// `game.seed`: run seed of every random stream, 0..=2^63−1. Default 1.
     pub seed: u64,
+    /// `game.sampling`: how best-response samples are drawn from the uniform prior:
+    /// `"iid"` (independent, the paper's estimator), `"antithetic"` (pairs with opposite
+    /// directions) or `"rqmc"` (randomised quasi-Monte Carlo, a randomly shifted Kronecker
+    /// sequence). All estimate the same best response; see `docs/sampler.md` for the
+    /// error each reaches per sample. Default `"iid"`.
+    pub sampling: Sampling,
 }
 
 impl Default for GameConfig {
@@ -89,6 +99,7 @@ impl Default for GameConfig {
             speed_min_mps: 0.0,
             speed_max_mps: 1.0,
             seed: 1,
+            sampling: Sampling::Iid,
         }
     }
 }

@@ -230,6 +230,7 @@ impl RunConfig {
                 damping: g.ibr_damping,
                 convergence_tol_m: g.convergence_tol_m,
             },
+            sampling: g.sampling,
         }
     }
 

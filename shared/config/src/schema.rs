@@ -80,6 +80,8 @@ use KeyKind::{Bool, Count, CountList, Enum, Float, Str, Vec3};
 pub const SCENARIO_KINDS: &[&str] = &["swap", "explicit"];
 /// Allowed `game.ibr_order` strings.
 pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi"];
+/// Allowed `game.sampling` strings.
+pub const SAMPLING_NAMES: &[&str] = &["iid", "antithetic", "rqmc"];
 /// Allowed `bridge.backend` strings.
 pub const BRIDGE_BACKENDS: &[&str] = &["sim", "crazyswarm2"];
 /// Allowed `mocap.source` strings.
@@ -107,6 +109,7 @@ pub const KEYS: &[KeySpec] = &[
     key("game.speed_min_mps", Float),
     key("game.speed_max_mps", Float),
     key("game.seed", Count),
+    key("game.sampling", Enum(SAMPLING_NAMES)),
     key("reward.goal_weight", Float),
     key("reward.collision_penalty", Float),
     key("reward.collision_radius_m", Float),
@@ -489,6 +492,11 @@ mod tests {
         use crate::{BridgeBackend, MocapSource, ScenarioKind, game::IBR_ORDERS};
         assert_eq!(SCENARIO_KINDS, ScenarioKind::ALL.map(|k| k.as_str()));
         assert_eq!(IBR_ORDER_NAMES, IBR_ORDERS.map(|k| k.as_str()));
+        assert_eq!(SAMPLING_NAMES, crate::game::SAMPLINGS.map(|k| k.as_str()));
+        for name in SAMPLING_NAMES {
+            let v: brswarm_game::Sampling = Value::String(name.to_string()).try_into().expect("known scheme");
+            assert_eq!(v.as_str(), *name);
+        }
         assert_eq!(BRIDGE_BACKENDS, BridgeBackend::ALL.map(|k| k.as_str()));
         assert_eq!(MOCAP_SOURCES, MocapSource::ALL.map(|k| k.as_str()));
         // and serde spells them the same way

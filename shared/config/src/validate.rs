@@ -62,7 +62,13 @@ fn beta(key: &str, value: f64) -> Result<(), ConfigError> {
 }
 
 fn samples(key: &str, value: usize) -> Result<(), ConfigError> {
-    if value == 0 { Err(ConfigError::invalid(key, 0, "a best response needs at least 1 sample")) } else { Ok(()) }
+    if value == 0 {
+        Err(ConfigError::invalid(key, 0, "a best response needs at least 1 sample"))
+    } else if value > brswarm_game::MAX_SAMPLES {
+        Err(ConfigError::invalid(key, value, "must be <= 4294967295 (sample indices are 32-bit)"))
+    } else {
+        Ok(())
+    }
 }
 
 fn at_least_one(key: &str, value: usize, what: &str) -> Result<(), ConfigError> {
@@ -428,6 +434,8 @@ mod tests {
             rejects(&[&format!("game.beta={v}")], "game.beta");
         }
         rejects(&["game.samples=0"], "game.samples");
+        rejects(&["game.samples=5000000000"], "game.samples");
+        rejects(&["game.sampling=sobol"], "game.sampling");
         rejects(&["game.horizon=0"], "game.horizon");
         let e = rejects(&["game.horizon=65"], "game.horizon");
         assert!(e.to_string().contains("1..=64"), "{e}");

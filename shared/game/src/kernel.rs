@@ -62,9 +62,11 @@ impl Kernel {
         }
     }
 
-    /// f32 lanes per register of this kernel (its arithmetic width).
+    /// f32 lanes per register of this kernel (its arithmetic width; the scalar path's
+    /// plain arrays are compiled to the x86-64 baseline SSE2, 4 lanes, 1 elsewhere).
     pub fn register_lanes(self) -> usize {
         match self {
+            Self::Scalar if cfg!(target_arch = "x86_64") => 4,
             Self::Scalar => 1,
             Self::Avx2 => 8,
             Self::Avx512 => 16,

@@ -1,0 +1,489 @@
+//! `brswarm bench`: best-response kernel, IBR and offline-episode figures against the
+//! targets of the real-time sampler, each also as a fraction of the core's arithmetic
+//! bound, and the estimator's error against N ([`variance`]).
+//!
+//! Per-core figures are measured with the thread's CPU clock (what the core actually
+//! spent, robust to other processes on a shared machine) and with the wall clock; every
+//! figure is the best of `--reps` runs.
+
+pub mod bound;
+pub mod clock;
+pub mod variance;
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use brswarm_game::{BestResponseInput, Game, GameParams, IbrOrder, Kernel, Profile, Sampling, Scenario, StreamKey};
+use serde::Serialize;
+
+use bound::Bound;
+use clock::{Timing, best_of, time};
+
+/// Options of `brswarm bench`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct BenchArgs {
+    /// Samples per best response of the throughput figures.
+    #[arg(long, default_value_t = 200_000)]
+    pub samples: usize,
+    /// Planning horizon H (steps) of the throughput figures.
+    #[arg(long, default_value_t = 20)]
+    pub horizon: usize,
+    /// Samples per agent per IBR iteration of the cycle figure.
+    #[arg(long, default_value_t = 100_000)]
+    pub cycle_samples: usize,
+    /// Repetitions per figure (the best is reported).
+    #[arg(long, default_value_t = 7)]
+    pub reps: usize,
+    /// Skip the paper's full offline episode (≈ 2 min on 2 cores) and shorten the variance study.
+    #[arg(long)]
+    pub quick: bool,
+    /// Core clock for the arithmetic bound (GHz); default: `cpu MHz` of /proc/cpuinfo.
+    #[arg(long)]
+    pub clock_ghz: Option<f64>,
+    /// Full-width (kernel register) floating-point operations the core issues per cycle
+    /// for the arithmetic bound. Default 2 (AMD Zen 1: four 128-bit pipes = two 256-bit
+    /// operations; Intel and later Zen: two 256-bit FP ports).
+    #[arg(long, default_value_t = 2.0)]
+    pub fp_ports: f64,
+    /// Write the figures as JSON here.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+}
+
+/// One best-response throughput figure.
+#[derive(Debug, Clone, Serialize)]
+pub struct ThroughputFigure {
+    /// Agents in the swap (the best response sees `agents − 1` others).
+    pub agents: usize,
+    /// Kernel.
+    pub kernel: String,
+    /// Sampling scheme.
+    pub sampling: String,
+    /// Samples per best response.
+    pub samples: usize,
+    /// Horizon H.
+    pub horizon: usize,
+    /// One thread: sample-steps per CPU-second of the thread.
+    pub sample_steps_per_cpu_s: f64,
+    /// One thread: sample-steps per wall second.
+    pub sample_steps_per_s_1_thread: f64,
+    /// One thread: pair-steps per CPU-second (sample-steps × other agents).
+    pub pair_steps_per_cpu_s: f64,
+    /// All threads: sample-steps per wall second.
+    pub sample_steps_per_s_all_threads: f64,
+    /// Wall-time speed-up of all threads over one.
+    pub thread_scaling: f64,
+    /// Per-core figure as a fraction of the kernel's arithmetic bound.
+    pub fraction_of_bound: f64,
+}
+
+/// One IBR cycle figure.
+#[derive(Debug, Clone, Serialize)]
+pub struct CycleFigure {
+    /// Agents.
+    pub agents: usize,
+    /// Update order.
+    pub order: String,
+    /// IBR iterations (forced: no early convergence).
+    pub iterations: usize,
+    /// Samples per agent per iteration.
+    pub samples: usize,
+    /// Horizon H.
+    pub horizon: usize,
+    /// Wall time on one thread (ms).
+    pub ms_1_thread: f64,
+    /// Wall time on all threads (ms).
+    pub ms_all_threads: f64,
+    /// Implied wall time on 6 and on 16 cores (ms), see [`implied_ms`].
+    pub implied_ms_6_cores: f64,
+    /// See `implied_ms_6_cores`.
+    pub implied_ms_16_cores: f64,
+}
+
+/// The paper's full offline episode.
+#[derive(Debug, Clone, Serialize)]
+pub struct EpisodeFigure {
+    /// Agents.
+    pub agents: usize,
+    /// Samples per best response.
+    pub samples: usize,
+    /// IBR iterations per cycle (forced).
+    pub iterations: usize,
+    /// Executed steps T.
+    pub steps: usize,
+    /// Horizon H.
+    pub horizon: usize,
+    /// Wall time (s).
+    pub wall_s: f64,
+    /// CPU time of all threads (s).
+    pub cpu_s: f64,
+    /// Sample-steps of the episode.
+    pub sample_steps: f64,
+}
+
+/// A target of the issue, measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Target {
+    /// What is measured.
+    pub name: String,
+    /// The measured figure.
+    pub measured: f64,
+    /// The target (None: report only).
+    pub target: Option<f64>,
+    /// Whether the target is met.
+    pub met: Option<bool>,
+    /// Measured / arithmetic bound, where one applies.
+    pub fraction_of_bound: Option<f64>,
+    /// Unit and how it was measured.
+    pub note: String,
+}
+
+/// All figures of a bench run.
+#[derive(Debug, Clone, Serialize)]
+pub struct BenchReport {
+    /// CPU model.
+    pub cpu: String,
+    /// Kernel chosen at run time.
+    pub kernel: String,
+    /// Threads of the rayon pool (all cores).
+    pub threads: usize,
+    /// 1-minute load average before the run (other processes on the machine).
+    pub load_average: Option<f64>,
+    /// The arithmetic bound used.
+    pub bound: Bound,
+    /// The targets.
+    pub targets: Vec<Target>,
+    /// Best-response throughput.
+    pub throughput: Vec<ThroughputFigure>,
+    /// IBR cycle times.
+    pub cycles: Vec<CycleFigure>,
+    /// The full offline episode (None with `--quick`).
+    pub episode: Option<EpisodeFigure>,
+    /// Estimator error against N, at β = 0.1 (the default) and β = 0.01 (a low-β agent).
+    pub variance: Vec<variance::VarianceReport>,
+}
+
+fn swap_game(n: usize, samples: usize, horizon: usize, sampling: Sampling) -> anyhow::Result<Game> {
+    let params = GameParams { horizon, sampling, ..GameParams::default() };
+    Game::new(Scenario::swap(n, 6.0, 0.3, 0.1, samples), params).context("bench game")
+}
+
+/// Implied wall time on `cores` cores of work that takes `t1` on one thread and `t2` on
+/// two: the measured two-core efficiency e = t1 / (2·t2) applied to the chunk-limited
+/// parallelism min(cores, chunks)-style c_eff = chunks / ceil(chunks / cores) of one
+/// best response (IBR runs its best responses one after another in Gauss-Seidel order).
+pub fn implied_ms(t1_ms: f64, t2_ms: f64, chunks: usize, cores: usize) -> f64 {
+    let e = (t1_ms / (2.0 * t2_ms)).min(1.0);
+    let c_eff = chunks as f64 / chunks.div_ceil(cores.max(1)) as f64;
+    t1_ms / (c_eff * e)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn throughput(
+    n: usize,
+    samples: usize,
+    horizon: usize,
+    sampling: Sampling,
+    kernel: Kernel,
+    reps: usize,
+    parallel: bool,
+    bound: &Bound,
+) -> anyhow::Result<ThroughputFigure> {
+    let game = swap_game(n, samples, horizon, sampling)?;
+    let sampler = game.sampler().with_kernel(kernel).context("kernel not available on this CPU")?;
+    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+    let profile = Profile::straight_to_goals(&starts, &goals, horizon, game.params.dt_s, 1.0);
+    let others = profile.others(0);
+    let input = BestResponseInput {
+        start: starts[0],
+        goal: goals[0],
+        beta: 0.1,
+        samples,
+        others: &others,
+        key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
+    };
+    let one: Timing = best_of(reps, || {
+        std::hint::black_box(sampler.best_response_serial(&input));
+    });
+    let all = if parallel {
+        best_of(reps, || {
+            std::hint::black_box(sampler.best_response(&input));
+        })
+    } else {
+        one
+    };
+    let ss = (samples * horizon) as f64;
+    let per_cpu = ss / one.thread_cpu_s.max(1e-12);
+    Ok(ThroughputFigure {
+        agents: n,
+        kernel: kernel.as_str().into(),
+        sampling: sampling.as_str().into(),
+        samples,
+        horizon,
+        sample_steps_per_cpu_s: per_cpu,
+        sample_steps_per_s_1_thread: ss / one.wall_s,
+        pair_steps_per_cpu_s: per_cpu * (n - 1) as f64,
+        sample_steps_per_s_all_threads: ss / all.wall_s,
+        thread_scaling: one.wall_s / all.wall_s,
+        fraction_of_bound: per_cpu / bound.sample_steps_per_s(kernel, n - 1, horizon),
+    })
+}
+
+fn cycle(order: IbrOrder, samples: usize, reps: usize) -> anyhow::Result<CycleFigure> {
+    let mut game = swap_game(6, samples, GameParams::default().horizon, Sampling::Iid)?;
+    game.params.ibr.order = order;
+    game.params.ibr.convergence_tol_m = 0.0;
+    let game = Game::new(game.scenario.clone(), game.params.clone())?;
+    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+    let profile = Profile::straight_to_goals(&starts, &goals, game.params.horizon, game.params.dt_s, 1.0);
+    let run = || {
+        std::hint::black_box(game.ibr(&starts, profile.clone(), 0, 1));
+    };
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().context("one-thread pool")?;
+    let one = pool.install(|| best_of(reps.min(3), run));
+    let all = best_of(reps.min(3), run);
+    let chunks = samples.div_ceil(brswarm_game::CHUNK_SAMPLES);
+    let (t1, t2) = (one.wall_s * 1e3, all.wall_s * 1e3);
+    Ok(CycleFigure {
+        agents: 6,
+        order: order.as_str().into(),
+        iterations: game.params.ibr.iterations,
+        samples,
+        horizon: game.params.horizon,
+        ms_1_thread: t1,
+        ms_all_threads: t2,
+        implied_ms_6_cores: implied_ms(t1, t2, chunks, 6),
+        implied_ms_16_cores: implied_ms(t1, t2, chunks, 16),
+    })
+}
+
+fn episode() -> anyhow::Result<EpisodeFigure> {
+    let (agents, samples) = (10, 500_000);
+    let mut params = GameParams::default();
+    params.ibr.convergence_tol_m = 0.0;
+    let game = Game::new(Scenario::swap(agents, 6.0, 0.3, 0.1, samples), params).context("episode game")?;
+    let (_, t) = time(|| std::hint::black_box(game.run_episode(1, |_| {})));
+    let p = &game.params;
+    Ok(EpisodeFigure {
+        agents,
+        samples,
+        iterations: p.ibr.iterations,
+        steps: p.steps,
+        horizon: p.horizon,
+        wall_s: t.wall_s,
+        cpu_s: t.process_cpu_s,
+        sample_steps: (agents * samples * p.ibr.iterations * p.steps * p.horizon) as f64,
+    })
+}
+
+/// Measures and prints the figures.
+pub fn run(args: &BenchArgs) -> anyhow::Result<BenchReport> {
+    if args.samples == 0 || args.cycle_samples == 0 || args.horizon == 0 {
+        anyhow::bail!("--samples, --cycle-samples and --horizon must be >= 1");
+    }
+    let threads = rayon::current_num_threads();
+    let kernel = Kernel::detect();
+    let load_average = clock::load_average();
+    let bound = Bound::new(args.clock_ghz.or_else(clock::cpu_clock_ghz).unwrap_or(2.0), args.fp_ports);
+    let reps = args.reps.max(1);
+    let (h, n) = (args.horizon, args.samples);
+    let mut tp = Vec::new();
+    for agents in [4usize, 6, 10] {
+        tp.push(throughput(agents, n, h, Sampling::Iid, kernel, reps, true, &bound)?);
+    }
+    if kernel != Kernel::Scalar {
+        tp.push(throughput(6, n, h, Sampling::Iid, Kernel::Scalar, reps.min(3), false, &bound)?);
+    }
+    for sampling in [Sampling::Antithetic, Sampling::Rqmc] {
+        tp.push(throughput(6, n, h, sampling, kernel, reps, false, &bound)?);
+    }
+    let cycles = vec![
+        cycle(IbrOrder::GaussSeidel, args.cycle_samples, reps)?,
+        cycle(IbrOrder::Jacobi, args.cycle_samples, reps)?,
+    ];
+    let episode = if args.quick { None } else { Some(episode()?) };
+    let (ns, vreps): (&[usize], usize) = if args.quick {
+        (&[1_000, 10_000, 100_000], 8)
+    } else {
+        (&[1_000, 3_000, 10_000, 30_000, 100_000, 300_000], 32)
+    };
+    let reference = if args.quick { 1_000_000 } else { 10_000_000 };
+    let variance = vec![variance::run(0.1, reference, ns, vreps)?, variance::run(0.01, reference, ns, vreps)?];
+
+    let six = &tp[1];
+    let gs = &cycles[0];
+    let mut targets = vec![
+        Target {
+            name: format!("sample-steps/s per core, 6 agents, H = {h}"),
+            measured: six.sample_steps_per_cpu_s,
+            target: Some(3e8),
+            met: Some(six.sample_steps_per_cpu_s >= 3e8),
+            fraction_of_bound: Some(six.fraction_of_bound),
+            note: format!("one thread, {} kernel, per CPU-second of the thread", six.kernel),
+        },
+        Target {
+            name: format!("pair-steps/s per core, 6 agents, H = {h}"),
+            measured: six.pair_steps_per_cpu_s,
+            target: Some(1.5e9),
+            met: Some(six.pair_steps_per_cpu_s >= 1.5e9),
+            fraction_of_bound: Some(six.pair_steps_per_cpu_s / bound.pair_steps_per_s(kernel)),
+            note: "pair-step = one sample-step checked against one other agent".into(),
+        },
+        Target {
+            name: format!("thread scaling of one best response on {threads} cores"),
+            measured: six.thread_scaling,
+            target: (threads == 2).then_some(1.8),
+            met: (threads == 2).then_some(six.thread_scaling >= 1.8),
+            fraction_of_bound: Some(six.thread_scaling / threads as f64),
+            note: "wall time, 1 thread / all threads (bound: the thread count)".into(),
+        },
+        Target {
+            name: format!(
+                "6-agent cycle, {} IBR iterations x {:.0e} samples, {threads} cores (ms)",
+                gs.iterations, gs.samples as f64
+            ),
+            measured: gs.ms_all_threads,
+            target: None,
+            met: None,
+            fraction_of_bound: Some(
+                bound.cycle_ms(kernel, 6, gs.samples, gs.iterations, gs.horizon, threads) / gs.ms_all_threads,
+            ),
+            note: format!(
+                "Gauss-Seidel, H = {}; implied {:.1} ms on 6 cores, {:.1} ms on 16",
+                gs.horizon, gs.implied_ms_6_cores, gs.implied_ms_16_cores
+            ),
+        },
+    ];
+    if let Some(e) = &episode {
+        targets.push(Target {
+            name: format!(
+                "paper's offline episode: {} agents, {:.0e} samples, {} iterations, T = {} (s)",
+                e.agents, e.samples as f64, e.iterations, e.steps
+            ),
+            measured: e.wall_s,
+            target: Some(300.0),
+            met: Some(e.wall_s <= 300.0),
+            fraction_of_bound: Some(bound.seconds(kernel, e.agents - 1, e.horizon, e.sample_steps, threads) / e.wall_s),
+            note: format!("wall time on {threads} cores, H = {}, goal: a few minutes", e.horizon),
+        });
+    }
+    let report = BenchReport {
+        cpu: clock::cpu_model().unwrap_or_else(|| "unknown".into()),
+        kernel: kernel.as_str().into(),
+        threads,
+        load_average,
+        bound,
+        targets,
+        throughput: tp,
+        cycles,
+        episode,
+        variance,
+    };
+    print!("{}", report.table());
+    if let Some(path) = &args.json {
+        std::fs::write(path, serde_json::to_string_pretty(&report)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(report)
+}
+
+impl BenchReport {
+    /// The figures as a text table.
+    pub fn table(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let load = self.load_average.map_or("?".into(), |l| format!("{l:.2}"));
+        let _ = writeln!(
+            s,
+            "cpu: {} | kernel: {} | threads: {} | load average before: {load}",
+            self.cpu, self.kernel, self.threads
+        );
+        let _ = writeln!(s, "arithmetic bound: {}", self.bound.describe());
+        let _ = writeln!(s, "\ntargets:");
+        let _ = writeln!(s, "{:<78} {:>11} {:>9} {:>6} {:>9}", "figure", "measured", "target", "met", "of bound");
+        for t in &self.targets {
+            let target = t.target.map_or("-".into(), |x| format!("{x:.3e}"));
+            let met = t.met.map_or("-", |m| if m { "yes" } else { "NO" });
+            let frac = t.fraction_of_bound.map_or("-".into(), |f| format!("{:.0}%", f * 100.0));
+            let _ = writeln!(s, "{:<78} {:>11.3e} {:>9} {:>6} {:>9}", t.name, t.measured, target, met, frac);
+            let _ = writeln!(s, "    {}", t.note);
+        }
+        let _ = writeln!(s, "\nbest response throughput (best of runs; per core = per CPU-second of the thread):");
+        let _ = writeln!(
+            s,
+            "{:>6} {:>7} {:>10} {:>8} {:>3} {:>15} {:>15} {:>15} {:>15} {:>8} {:>8}",
+            "agents",
+            "kernel",
+            "sampling",
+            "N",
+            "H",
+            "ss/s/core cpu",
+            "ss/s 1 thr wall",
+            "pair-s/s/core",
+            "ss/s all thr",
+            "scaling",
+            "of bound"
+        );
+        for f in &self.throughput {
+            let _ = writeln!(
+                s,
+                "{:>6} {:>7} {:>10} {:>8.0e} {:>3} {:>15.3e} {:>15.3e} {:>15.3e} {:>15.3e} {:>8.2} {:>7.0}%",
+                f.agents,
+                f.kernel,
+                f.sampling,
+                f.samples as f64,
+                f.horizon,
+                f.sample_steps_per_cpu_s,
+                f.sample_steps_per_s_1_thread,
+                f.pair_steps_per_cpu_s,
+                f.sample_steps_per_s_all_threads,
+                f.thread_scaling,
+                f.fraction_of_bound * 100.0
+            );
+        }
+        let _ = writeln!(s, "\nIBR cycle (forced iterations, no early stop):");
+        for c in &self.cycles {
+            let _ = writeln!(
+                s,
+                "  {} agents, {:<12} {} it x {:.0e} samples, H = {}: {:.1} ms on 1 thread, {:.1} ms on {}; implied {:.1} ms on 6 cores, {:.1} ms on 16",
+                c.agents,
+                c.order,
+                c.iterations,
+                c.samples as f64,
+                c.horizon,
+                c.ms_1_thread,
+                c.ms_all_threads,
+                self.threads,
+                c.implied_ms_6_cores,
+                c.implied_ms_16_cores
+            );
+        }
+        match &self.episode {
+            Some(e) => {
+                let _ = writeln!(
+                    s,
+                    "\noffline episode: {} agents, {:.0e} samples, {} iterations (forced), T = {}, H = {}: {:.1} s wall, {:.1} s CPU, {:.2e} sample-steps ({:.2e}/s)",
+                    e.agents,
+                    e.samples as f64,
+                    e.iterations,
+                    e.steps,
+                    e.horizon,
+                    e.wall_s,
+                    e.cpu_s,
+                    e.sample_steps,
+                    e.sample_steps / e.wall_s
+                );
+            }
+            None => {
+                let _ = writeln!(s, "\noffline episode: skipped (--quick)");
+            }
+        }
+        for v in &self.variance {
+            let _ = writeln!(s);
+            s.push_str(&v.table());
+        }
+        s
+    }
+}
