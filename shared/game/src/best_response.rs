@@ -461,6 +461,53 @@ mod tests {
     }
 
     #[test]
+    fn streamed_lanes_equal_a_plain_f64_accumulation_of_the_same_samples() {
+        // The kernel's per-lane f32 streaming (running maxima, rescaling, lane fold, chunk
+        // tree) against pushing every sample's own utility and velocity into one f64
+        // accumulator, in index order: equal up to f32 weight rounding.
+        for beta in [0.0, 0.05, 2.0] {
+            let g = rich_game(None, Sampling::Iid);
+            let p = crate::Profile::straight_to_goals(
+                &g.scenario.agents.iter().map(|a| a.start).collect::<Vec<_>>(),
+                &g.scenario.agents.iter().map(|a| a.goal).collect::<Vec<_>>(),
+                12,
+                0.2,
+                1.0,
+            );
+            let others = p.others(2);
+            let n = CHUNK_SAMPLES + 1000;
+            let inp = BestResponseInput {
+                start: g.scenario.agents[2].start,
+                goal: g.scenario.agents[2].goal,
+                beta,
+                samples: n,
+                others: &others,
+                key: StreamKey { seed: 21, agent: 2, cycle: 1, iteration: 0 },
+            };
+            let mut acc = WeightAccumulator::new(3);
+            for i in 0..n as u32 {
+                let (a, u) = g.sampler().sample(&inp, i);
+                acc.push(beta * f64::from(u), &[a[0].x as f32, a[0].y as f32, a[0].z as f32]);
+            }
+            let s = g.sampler().best_response(&inp);
+            let mean = acc.mean();
+            for axis in 0..3 {
+                assert!((s.actions[0][axis] - mean[axis]).abs() < 1e-5, "β {beta}: {:?} vs {mean:?}", s.actions[0]);
+            }
+            assert!((s.ess - acc.ess()).abs() < 1e-4 * acc.ess(), "β {beta}: ess {} vs {}", s.ess, acc.ess());
+            assert!(
+                (s.log_z - acc.log_z()).abs() < 1e-4 * (1.0 + acc.log_z().abs()),
+                "β {beta}: log Z {} vs {}",
+                s.log_z,
+                acc.log_z()
+            );
+            let kl = acc.kl_nats() / std::f64::consts::LN_2;
+            assert!((s.kl_bits - kl).abs() < 1e-3 * (1.0 + kl), "β {beta}: KL {} vs {kl}", s.kl_bits);
+            assert_eq!(s.samples, n as u64);
+        }
+    }
+
+    #[test]
     fn antithetic_pairs_cancel_the_prior_mean() {
         // β = 0: every weight is 1 and the pairs' velocities are opposite, so the mean is ~0
         // up to the 2^-23 grid offset of the mirrored z, far below iid's 1/(3√N).

@@ -73,6 +73,10 @@ pub struct ThroughputFigure {
     pub sample_steps_per_s_all_threads: f64,
     /// Wall-time speed-up of all threads over one.
     pub thread_scaling: f64,
+    /// Threads × (CPU time of one thread / CPU time of all threads for the same best
+    /// response): the speed-up the parallel split allows when the cores are free (work
+    /// added by parallelism counts, waiting for a busy core does not).
+    pub cpu_scaling: f64,
     /// Per-core figure as a fraction of the kernel's arithmetic bound.
     pub fraction_of_bound: f64,
 }
@@ -226,6 +230,11 @@ fn throughput(
         pair_steps_per_cpu_s: per_cpu * (n - 1) as f64,
         sample_steps_per_s_all_threads: ss / all.wall_s,
         thread_scaling: one.wall_s / all.wall_s,
+        cpu_scaling: if parallel {
+            rayon::current_num_threads() as f64 * one.thread_cpu_s / all.process_cpu_s.max(1e-12)
+        } else {
+            1.0
+        },
         fraction_of_bound: per_cpu / bound.sample_steps_per_s(kernel, n - 1, horizon),
     })
 }
@@ -337,7 +346,11 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<BenchReport> {
             target: (threads == 2).then_some(1.8),
             met: (threads == 2).then_some(six.thread_scaling >= 1.8),
             fraction_of_bound: Some(six.thread_scaling / threads as f64),
-            note: "wall time, 1 thread / all threads (bound: the thread count)".into(),
+            note: format!(
+                "wall time, 1 thread / all threads (bound: the thread count); CPU-time scaling {:.2} (what free cores allow); load average {}",
+                six.cpu_scaling,
+                load_average.map_or("?".into(), |l| format!("{l:.1}"))
+            ),
         },
         Target {
             name: format!(
@@ -413,7 +426,7 @@ impl BenchReport {
         let _ = writeln!(s, "\nbest response throughput (best of runs; per core = per CPU-second of the thread):");
         let _ = writeln!(
             s,
-            "{:>6} {:>7} {:>10} {:>8} {:>3} {:>15} {:>15} {:>15} {:>15} {:>8} {:>8}",
+            "{:>6} {:>7} {:>10} {:>8} {:>3} {:>15} {:>15} {:>15} {:>15} {:>8} {:>8} {:>8}",
             "agents",
             "kernel",
             "sampling",
@@ -424,12 +437,13 @@ impl BenchReport {
             "pair-s/s/core",
             "ss/s all thr",
             "scaling",
+            "cpu scal",
             "of bound"
         );
         for f in &self.throughput {
             let _ = writeln!(
                 s,
-                "{:>6} {:>7} {:>10} {:>8.0e} {:>3} {:>15.3e} {:>15.3e} {:>15.3e} {:>15.3e} {:>8.2} {:>7.0}%",
+                "{:>6} {:>7} {:>10} {:>8.0e} {:>3} {:>15.3e} {:>15.3e} {:>15.3e} {:>15.3e} {:>8.2} {:>8.2} {:>7.0}%",
                 f.agents,
                 f.kernel,
                 f.sampling,
@@ -440,6 +454,7 @@ impl BenchReport {
                 f.pair_steps_per_cpu_s,
                 f.sample_steps_per_s_all_threads,
                 f.thread_scaling,
+                f.cpu_scaling,
                 f.fraction_of_bound * 100.0
             );
         }
