@@ -21,12 +21,20 @@ fn main() {
         others: &others,
         key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
     };
-    // `throughput A H N KERNEL REPS`: only KERNEL, serial, REPS times (for CPU-time A/B runs)
+    // `throughput A H N KERNEL REPS [par]`: only KERNEL, REPS times, on one thread (or the
+    // whole pool with `par`), for CPU-time runs under `/usr/bin/time`
     if let Some(name) = std::env::args().nth(4) {
-        let k = Kernel::ALL.into_iter().find(|k| k.as_str() == name).expect("kernel name");
-        let s = game.sampler().with_kernel(k).expect("available");
+        let Some(k) = Kernel::ALL.into_iter().find(|k| k.as_str() == name) else {
+            eprintln!("unknown kernel {name:?}: expected scalar, avx2 or avx512");
+            std::process::exit(2);
+        };
+        let Some(s) = game.sampler().with_kernel(k) else {
+            eprintln!("kernel {name} is not available on this CPU");
+            std::process::exit(2);
+        };
+        let parallel = std::env::args().nth(6).is_some_and(|a| a == "par");
         for _ in 0..arg(5, 20) {
-            std::hint::black_box(s.best_response_serial(&input));
+            std::hint::black_box(if parallel { s.best_response(&input) } else { s.best_response_serial(&input) });
         }
         return;
     }

@@ -1,8 +1,10 @@
-//! Counter-based random streams keyed by (seed, agent, cycle, iteration, chunk).
+//! Random streams keyed by (seed, agent, cycle, iteration).
 //!
-//! Every chunk of samples of every best response draws from its own ChaCha8 stream,
-//! so results do not depend on how chunks are spread over threads, and any recorded
-//! best response can be recomputed bit-identically from its key.
+//! A best response's samples draw their numbers from a counter hash of the key and the
+//! sample index ([`crate::CounterRng`]), so results do not depend on chunking, threads or
+//! SIMD width, and any recorded best response can be recomputed bit-identically from its
+//! key. [`StreamKey::rng`] gives a sequential ChaCha8 stream of the key for everything
+//! else (the Gauss-Seidel order of an IBR iteration).
 
 use rand::SeedableRng;
 use rand::rngs::ChaCha8Rng;
@@ -35,7 +37,7 @@ pub struct StreamKey {
 }
 
 impl StreamKey {
-    /// The generator for chunk `chunk` (low 24 bits used) of this key.
+    /// The sequential generator number `chunk` (low 24 bits used) of this key.
     pub fn rng(&self, chunk: u32) -> ChaCha8Rng {
         let mut key = [0u8; 32];
         let mut x = self.seed;
