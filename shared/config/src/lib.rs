@@ -55,7 +55,7 @@ pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
 pub use game::GameConfig;
 pub use launch::LaunchConfig;
-pub use mocap::{MocapConfig, MocapSource};
+pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;
 pub use prior::PriorConfig;
 pub use reward::RewardConfig;

@@ -37,7 +37,7 @@ impl MocapSource {
 ///
 /// # Example
 /// ```
-/// use brswarm_config::{MocapConfig, MocapSource};
+/// use brswarm_config::{MocapConfig, MocapSource, NatnetConnection};
 /// let m = MocapConfig::default();
 /// assert_eq!(m.source, MocapSource::Sim);
 /// assert_eq!(m.noise_m, 0.001);
@@ -45,6 +45,18 @@ impl MocapSource {
 /// assert_eq!(m.dropout, 0.0);
 /// assert_eq!(m.rate_hz, 100.0);
 /// assert_eq!(m.stale_after_ms, 100.0);
+/// assert_eq!(m.natnet_server, "127.0.0.1:1510");
+/// assert_eq!(m.natnet_local, "0.0.0.0");
+/// assert_eq!(m.natnet_connection, NatnetConnection::Auto);
+/// assert_eq!(m.natnet_multicast_group, "239.255.42.99");
+/// assert_eq!(m.natnet_data_port, 1511);
+/// assert_eq!(m.natnet_version, "auto");
+/// assert_eq!(m.natnet_retry_ms, 1000.0);
+/// assert_eq!(m.poses_topic, "/poses");
+/// assert_eq!(m.ros_domain_id, 0);
+/// assert_eq!(m.replay_file, "");
+/// assert_eq!(m.replay_speed, 1.0);
+/// assert!(!m.replay_loop);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -64,6 +76,78 @@ pub struct MocapConfig {
     /// `mocap.stale_after_ms`: a pose older than this counts as lost (ms), at least one
     /// frame period 1000 / `rate_hz`. Default 100.0.
     pub stale_after_ms: f64,
+    /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"ip:port"`
+    /// (IPv4). Default `"127.0.0.1:1510"` (1510 is NatNet's command port).
+    pub natnet_server: String,
+    /// `mocap.natnet_local`: IPv4 address of the local interface that talks to the
+    /// server (command socket, multicast membership). Default `"0.0.0.0"` (any; the
+    /// multicast group is then joined on the system's default interface).
+    pub natnet_local: String,
+    /// `mocap.natnet_connection`: how frames are streamed: `"auto"` (as the server's
+    /// ServerInfo reply says), `"multicast"` or `"unicast"`. Default `"auto"`.
+    pub natnet_connection: NatnetConnection,
+    /// `mocap.natnet_multicast_group`: the IPv4 multicast group of the frames when the
+    /// server does not say (no ServerInfo yet) or `natnet_connection = "multicast"`.
+    /// Default `"239.255.42.99"` (Motive's default).
+    pub natnet_multicast_group: String,
+    /// `mocap.natnet_data_port`: UDP port of the frame stream when the server does not
+    /// say, 1..=65535. Default 1511 (Motive's default).
+    pub natnet_data_port: u32,
+    /// `mocap.natnet_version`: the NatNet bitstream version to decode frames with:
+    /// `"auto"` (the server's ServerInfo reply) or `"3.0"`, `"3.1"`, `"4.0"`, `"4.1"`.
+    /// Default `"auto"`.
+    pub natnet_version: String,
+    /// `mocap.natnet_retry_ms`: while the server has not answered, NAT_CONNECT and the
+    /// model-definition request are re-sent this often (ms), > 0. Default 1000.
+    pub natnet_retry_ms: f64,
+    /// `mocap.poses_topic`: the ROS 2 topic of `motion_capture_tracking`'s
+    /// `NamedPoseArray` (source `poses`), absolute. Default `"/poses"`.
+    pub poses_topic: String,
+    /// `mocap.ros_domain_id`: the ROS 2 domain of the `poses` source, 0..=232.
+    /// Default 0 (ROS 2's default).
+    pub ros_domain_id: u32,
+    /// `mocap.replay_file`: the recorded run (`run.mcap`) whose `mocap/state` the
+    /// `replay` source plays back; a path relative to the working directory. Default
+    /// `""` (must be given when `mocap.source = "replay"`).
+    pub replay_file: String,
+    /// `mocap.replay_speed`: playback speed of `replay`, > 0 (1.0 = real time, 2.0 =
+    /// twice as fast). Default 1.0.
+    pub replay_speed: f64,
+    /// `mocap.replay_loop`: start the recording over when it ends (`replay`); otherwise
+    /// the source stops delivering frames and every agent goes stale. Default false.
+    pub replay_loop: bool,
+}
+
+/// Allowed `mocap.natnet_version` values: `auto` and the NatNet bitstream layouts the
+/// `natnet` source decodes.
+pub const NATNET_VERSIONS: [&str; 5] = ["auto", "3.0", "3.1", "4.0", "4.1"];
+
+/// How NatNet frames reach us (`mocap.natnet_connection`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NatnetConnection {
+    /// As the server's ServerInfo reply says (multicast group and data port included).
+    /// The default.
+    #[default]
+    Auto,
+    /// Join `mocap.natnet_multicast_group` on `mocap.natnet_data_port`.
+    Multicast,
+    /// Unicast: frames to our data port and to the command socket.
+    Unicast,
+}
+
+impl NatnetConnection {
+    /// Every connection mode, in the order the docs list them.
+    pub const ALL: [Self; 3] = [Self::Auto, Self::Multicast, Self::Unicast];
+
+    /// The config spelling: `auto`, `multicast` or `unicast`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Multicast => "multicast",
+            Self::Unicast => "unicast",
+        }
+    }
 }
 
 impl Default for MocapConfig {
@@ -75,6 +159,18 @@ impl Default for MocapConfig {
             dropout: 0.0,
             rate_hz: 100.0,
             stale_after_ms: 100.0,
+            natnet_server: "127.0.0.1:1510".into(),
+            natnet_local: "0.0.0.0".into(),
+            natnet_connection: NatnetConnection::Auto,
+            natnet_multicast_group: "239.255.42.99".into(),
+            natnet_data_port: 1511,
+            natnet_version: "auto".into(),
+            natnet_retry_ms: 1000.0,
+            poses_topic: "/poses".into(),
+            ros_domain_id: 0,
+            replay_file: String::new(),
+            replay_speed: 1.0,
+            replay_loop: false,
         }
     }
 }

@@ -358,6 +358,8 @@ mod tests {
         c.launch.cores = vec![3, 1];
         c.bridge.backend = BridgeBackend::Crazyswarm2;
         c.mocap.source = MocapSource::Replay;
+        c.mocap.replay_file = "runs/r1/run.mcap".into();
+        c.mocap.replay_speed = 2.5;
         c.game.beta = 0.1 + 0.2; // not exactly representable: must still round-trip
         c.validate().expect("valid");
         for config in [RunConfig::default(), c] {

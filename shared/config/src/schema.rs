@@ -84,6 +84,8 @@ pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi"];
 pub const BRIDGE_BACKENDS: &[&str] = &["sim", "crazyswarm2"];
 /// Allowed `mocap.source` strings.
 pub const MOCAP_SOURCES: &[&str] = &["sim", "natnet", "poses", "replay"];
+/// Allowed `mocap.natnet_connection` strings.
+pub const NATNET_CONNECTIONS: &[&str] = &["auto", "multicast", "unicast"];
 
 /// Every config key. Units and defaults are documented on the struct fields
 /// ([`crate::RunConfig`] and its sections).
@@ -145,6 +147,18 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.dropout", Float),
     key("mocap.rate_hz", Float),
     key("mocap.stale_after_ms", Float),
+    key("mocap.natnet_server", Str),
+    key("mocap.natnet_local", Str),
+    key("mocap.natnet_connection", Enum(NATNET_CONNECTIONS)),
+    key("mocap.natnet_multicast_group", Str),
+    key("mocap.natnet_data_port", Count),
+    key("mocap.natnet_version", Str),
+    key("mocap.natnet_retry_ms", Float),
+    key("mocap.poses_topic", Str),
+    key("mocap.ros_domain_id", Count),
+    key("mocap.replay_file", Str),
+    key("mocap.replay_speed", Float),
+    key("mocap.replay_loop", Bool),
     key("launch.cores", CountList),
     key("launch.run_dir", Str),
 ];
@@ -491,6 +505,11 @@ mod tests {
         assert_eq!(IBR_ORDER_NAMES, IBR_ORDERS.map(|k| k.as_str()));
         assert_eq!(BRIDGE_BACKENDS, BridgeBackend::ALL.map(|k| k.as_str()));
         assert_eq!(MOCAP_SOURCES, MocapSource::ALL.map(|k| k.as_str()));
+        assert_eq!(NATNET_CONNECTIONS, crate::NatnetConnection::ALL.map(|k| k.as_str()));
+        for name in NATNET_CONNECTIONS {
+            let v: crate::NatnetConnection = Value::String(name.to_string()).try_into().expect("known mode");
+            assert_eq!(v.as_str(), *name);
+        }
         // and serde spells them the same way
         for name in IBR_ORDER_NAMES {
             let v: brswarm_game::IbrOrder = Value::String(name.to_string()).try_into().expect("known order");

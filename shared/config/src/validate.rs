@@ -381,6 +381,8 @@ impl RunConfig {
             ));
         }
 
+        self.validate_mocap_sources()?;
+
         let l = &self.launch;
         for (k, core) in l.cores.iter().enumerate() {
             if l.cores[..k].contains(core) {
@@ -394,6 +396,71 @@ impl RunConfig {
         if l.run_dir.as_os_str().is_empty() {
             return Err(ConfigError::invalid("launch.run_dir", "\"\"", "must not be empty"));
         }
+        Ok(())
+    }
+}
+
+impl RunConfig {
+    /// The keys of the real sources (`natnet`, `poses`, `replay`); checked whatever the
+    /// source, except that `replay_file` must be given only for `replay`.
+    fn validate_mocap_sources(&self) -> Result<(), ConfigError> {
+        let m = &self.mocap;
+        let server_ok = m.natnet_server.parse::<std::net::SocketAddrV4>().is_ok_and(|a| a.port() != 0);
+        if !server_ok {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_server",
+                format!("{:?}", m.natnet_server),
+                "must be an IPv4 address with a port, e.g. \"192.168.1.10:1510\"",
+            ));
+        }
+        if m.natnet_local.parse::<std::net::Ipv4Addr>().is_err() {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_local",
+                format!("{:?}", m.natnet_local),
+                "must be an IPv4 address, e.g. \"0.0.0.0\" or \"192.168.1.20\"",
+            ));
+        }
+        if !m.natnet_multicast_group.parse::<std::net::Ipv4Addr>().is_ok_and(|a| a.is_multicast()) {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_multicast_group",
+                format!("{:?}", m.natnet_multicast_group),
+                "must be an IPv4 multicast address (224.0.0.0/4), e.g. \"239.255.42.99\"",
+            ));
+        }
+        if !(1..=65535).contains(&m.natnet_data_port) {
+            return Err(ConfigError::invalid("mocap.natnet_data_port", m.natnet_data_port, "must be a UDP port, 1..=65535"));
+        }
+        if !crate::NATNET_VERSIONS.contains(&m.natnet_version.as_str()) {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_version",
+                format!("{:?}", m.natnet_version),
+                format!("must be one of {:?}", crate::NATNET_VERSIONS),
+            ));
+        }
+        positive("mocap.natnet_retry_ms", m.natnet_retry_ms)?;
+        let topic_ok = m.poses_topic.len() > 1
+            && m.poses_topic.starts_with('/')
+            && !m.poses_topic.ends_with('/')
+            && !m.poses_topic.contains("//")
+            && m.poses_topic.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'/');
+        if !topic_ok {
+            return Err(ConfigError::invalid(
+                "mocap.poses_topic",
+                format!("{:?}", m.poses_topic),
+                "must be an absolute ROS 2 topic name of letters, digits, '_' and '/', e.g. \"/poses\"",
+            ));
+        }
+        if m.ros_domain_id > 232 {
+            return Err(ConfigError::invalid("mocap.ros_domain_id", m.ros_domain_id, "must be a ROS 2 domain id, 0..=232"));
+        }
+        if self.mocap.source == crate::MocapSource::Replay && m.replay_file.is_empty() {
+            return Err(ConfigError::invalid(
+                "mocap.replay_file",
+                "\"\"",
+                "must name a recorded run.mcap when mocap.source = \"replay\"",
+            ));
+        }
+        positive("mocap.replay_speed", m.replay_speed)?;
         Ok(())
     }
 }
@@ -581,6 +648,30 @@ mod tests {
         assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
         rejects(&["bridge.sim_rate_hz=150"], "bridge.sim_rate_hz");
+        for (set, key) in [
+            ("mocap.natnet_server=10.0.0.1", "mocap.natnet_server"),
+            ("mocap.natnet_server=motive:1510", "mocap.natnet_server"),
+            ("mocap.natnet_server=10.0.0.1:0", "mocap.natnet_server"),
+            ("mocap.natnet_local=eth0", "mocap.natnet_local"),
+            ("mocap.natnet_multicast_group=10.0.0.1", "mocap.natnet_multicast_group"),
+            ("mocap.natnet_data_port=0", "mocap.natnet_data_port"),
+            ("mocap.natnet_data_port=70000", "mocap.natnet_data_port"),
+            ("mocap.natnet_version=2.9", "mocap.natnet_version"),
+            ("mocap.natnet_retry_ms=0", "mocap.natnet_retry_ms"),
+            ("mocap.poses_topic=poses", "mocap.poses_topic"),
+            ("mocap.poses_topic=/po ses", "mocap.poses_topic"),
+            ("mocap.ros_domain_id=233", "mocap.ros_domain_id"),
+            ("mocap.replay_speed=0", "mocap.replay_speed"),
+            ("mocap.source=replay", "mocap.replay_file"),
+        ] {
+            rejects(&[set], key);
+        }
+        let ok = RunConfig::from_toml_str(
+            "[mocap]\nsource = \"replay\"\nreplay_file = \"runs/x/run.mcap\"\nreplay_speed = 4\nreplay_loop = true\n\
+             natnet_server = \"192.168.1.10:1510\"\nnatnet_connection = \"unicast\"\nnatnet_version = \"3.1\"\n",
+            "ok",
+        );
+        assert!(ok.is_ok(), "{ok:?}");
         let e = rejects(&["launch.cores=[0, 1, 0]"], "launch.cores");
         assert!(e.to_string().contains("core 0 is listed twice"), "{e}");
         rejects(&["launch.run_dir="], "launch.run_dir");
