@@ -9,6 +9,16 @@ pub enum SourceError {
         /// The source's config spelling.
         source_name: &'static str,
     },
+    /// A socket could not be opened or joined.
+    #[error("{source_name} source: {what}: {error}")]
+    Network {
+        /// The source's name.
+        source_name: &'static str,
+        /// What we tried (naming addresses and ports).
+        what: String,
+        /// The OS error.
+        error: String,
+    },
     /// A parameter is out of range (the config's validation should have caught it).
     #[error("{source_name} source: {key} = {value} is invalid: {why}")]
     BadParameter {

@@ -44,8 +44,10 @@ mod byte_reader;
 pub mod conformance;
 mod error;
 mod frame;
+mod natnet_client;
 mod natnet_error;
 mod natnet_packet;
+mod natnet_source;
 mod service;
 mod sim_source;
 mod source;
@@ -57,11 +59,13 @@ pub use body_filter::{
 pub use body_map::BodyMap;
 pub use error::{MocapError, SourceError};
 pub use frame::{BodySample, Frame};
+pub use natnet_client::{NATNET_RESTART_FRAMES, NatnetClient, NatnetStats};
 pub use natnet_error::NatnetError;
 pub use natnet_packet::{
     ConnectionInfo, FrameTiming, NAT_CONNECT, NAT_FRAMEOFDATA, NAT_KEEPALIVE, NAT_MODELDEF, NAT_REQUEST_MODELDEF,
     NAT_SERVERINFO, NatnetFrame, NatnetVersion, Packet, RigidBodyPose, ServerInfo, decode_packet, request,
 };
+pub use natnet_source::{NatnetParams, NatnetSource};
 pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
 pub use source::Source;

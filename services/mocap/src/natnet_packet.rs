@@ -252,11 +252,14 @@ fn decode_server_info(r: &mut ByteReader<'_>) -> Result<ServerInfo, NatnetError>
         let port = tail.u16("ServerInfo data port")?;
         let multicast = tail.u8("ServerInfo multicast flag")? != 0;
         let g = tail.take(4, "ServerInfo multicast group")?;
-        Ok::<_, NatnetError>((clock, ConnectionInfo {
-            data_port: port,
-            multicast,
-            multicast_group: std::net::Ipv4Addr::new(g[0], g[1], g[2], g[3]),
-        }))
+        Ok::<_, NatnetError>((
+            clock,
+            ConnectionInfo {
+                data_port: port,
+                multicast,
+                multicast_group: std::net::Ipv4Addr::new(g[0], g[1], g[2], g[3]),
+            },
+        ))
     })();
     let (clock_hz, connection) = match extra {
         Ok((clock, c)) if natnet_version[0] >= 3 => (clock, Some(c)),

@@ -6,7 +6,7 @@ use brswarm_config::{MocapSource, RunConfig};
 use brswarm_msgs::{MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 
-use crate::{FilterParams, Frame, MocapError, SimSource, Source, SourceError, Tracker};
+use crate::{FilterParams, Frame, MocapError, NatnetSource, SimSource, Source, SourceError, Tracker};
 
 /// The mocap service's node name on the bus.
 pub const PROCESS_NAME: &str = "mocap";
@@ -21,7 +21,8 @@ const MAX_SLEEP_MS: u64 = 20;
 pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
     match config.mocap.source {
         MocapSource::Sim => Ok(Box::new(SimSource::from_config(config)?)),
-        other @ (MocapSource::Natnet | MocapSource::Poses | MocapSource::Replay) => {
+        MocapSource::Natnet => Ok(Box::new(NatnetSource::from_config(&config.mocap)?)),
+        other @ (MocapSource::Poses | MocapSource::Replay) => {
             Err(SourceError::NotBuilt { source_name: other.as_str() })
         }
     }
@@ -78,7 +79,7 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
         if last_status.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
             let stats = tracker.stats();
             let at = frame.capture_mono_ns;
-            let text = format!(
+            let mut text = format!(
                 "{}: tracked {}/{}, stale {}, outliers {}",
                 source.name(),
                 tracker.tracked_count(at),
@@ -86,9 +87,14 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
                 tracker.stale_count(at),
                 stats.outliers
             );
+            let note = source.health_note();
+            if !note.is_empty() {
+                text.push_str("; ");
+                text.push_str(&note);
+            }
             let health = ctx.health_mut();
             health.header.cycle = cycle;
-            health.errors = publish_errors;
+            health.errors = publish_errors + source.bad_input_count();
             health.set_message(&text);
             ctx.beat_now()?;
             last_status = Some(Instant::now());
@@ -97,7 +103,7 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
         let max_sleep = now + MAX_SLEEP_MS * 1_000_000;
         let wake = source.next_frame_due_ns().map_or(max_sleep, |due| due.min(max_sleep));
         if wake > now {
-            std::thread::sleep(Duration::from_nanos(wake - now));
+            source.wait(Duration::from_nanos(wake - now));
         }
     }
     let health = ctx.health_mut();

@@ -1,5 +1,7 @@
 //! Where poses come from: the source trait.
 
+use std::time::Duration;
+
 use brswarm_msgs::SimTruth;
 
 use crate::{Frame, SourceError};
@@ -41,6 +43,24 @@ pub trait Source {
     fn on_sim_truth(&mut self, truth: &SimTruth) {
         let _ = truth;
     }
+
+    /// Waits at most `timeout` for input (the service calls it between polls). The
+    /// default sleeps; network sources return as soon as a datagram is readable.
+    fn wait(&mut self, timeout: Duration) {
+        std::thread::sleep(timeout);
+    }
+
+    /// What the source has to say in the health heartbeat (link state, counters); empty
+    /// by default.
+    fn health_note(&self) -> String {
+        String::new()
+    }
+
+    /// Inputs the source rejected so far (malformed packets, undecodable messages);
+    /// counted as errors in the health heartbeat. 0 by default.
+    fn bad_input_count(&self) -> u64 {
+        0
+    }
 }
 
 impl<S: Source + ?Sized> Source for Box<S> {
@@ -61,5 +81,14 @@ impl<S: Source + ?Sized> Source for Box<S> {
     }
     fn on_sim_truth(&mut self, truth: &SimTruth) {
         (**self).on_sim_truth(truth)
+    }
+    fn wait(&mut self, timeout: Duration) {
+        (**self).wait(timeout)
+    }
+    fn health_note(&self) -> String {
+        (**self).health_note()
+    }
+    fn bad_input_count(&self) -> u64 {
+        (**self).bad_input_count()
     }
 }

@@ -428,7 +428,11 @@ impl RunConfig {
             ));
         }
         if !(1..=65535).contains(&m.natnet_data_port) {
-            return Err(ConfigError::invalid("mocap.natnet_data_port", m.natnet_data_port, "must be a UDP port, 1..=65535"));
+            return Err(ConfigError::invalid(
+                "mocap.natnet_data_port",
+                m.natnet_data_port,
+                "must be a UDP port, 1..=65535",
+            ));
         }
         if !crate::NATNET_VERSIONS.contains(&m.natnet_version.as_str()) {
             return Err(ConfigError::invalid(
@@ -451,7 +455,11 @@ impl RunConfig {
             ));
         }
         if m.ros_domain_id > 232 {
-            return Err(ConfigError::invalid("mocap.ros_domain_id", m.ros_domain_id, "must be a ROS 2 domain id, 0..=232"));
+            return Err(ConfigError::invalid(
+                "mocap.ros_domain_id",
+                m.ros_domain_id,
+                "must be a ROS 2 domain id, 0..=232",
+            ));
         }
         if self.mocap.source == crate::MocapSource::Replay && m.replay_file.is_empty() {
             return Err(ConfigError::invalid(

@@ -51,7 +51,8 @@ fn full_frame(v: Version, number: i32) -> Vec<u8> {
 fn model_def(v: Version) -> Vec<u8> {
     // An empty marker description: no markers (4.0+ has no names either).
     let tail = 0i32.to_le_bytes().to_vec();
-    let rb = |name: &str, id| RigidBodyDef { name: name.into(), id, parent_id: -1, offset: [0.0; 3], tail: tail.clone() };
+    let rb =
+        |name: &str, id| RigidBodyDef { name: name.into(), id, parent_id: -1, offset: [0.0; 3], tail: tail.clone() };
     let model = ModelDef {
         datasets: vec![
             DataSet::MarkerSet(MarkerSetDef { name: "cf1".into(), marker_names: vec!["m1".into(), "m2".into()] }),

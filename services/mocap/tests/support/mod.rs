@@ -1,0 +1,3 @@
+//! Test peers shared by the mocap integration tests.
+
+pub mod natnet_peer;
