@@ -19,6 +19,14 @@ pub enum SourceError {
         /// The OS error.
         error: String,
     },
+    /// The recording to replay cannot be read or holds no mocap states.
+    #[error("replay source: cannot replay {}: {why}", file.display())]
+    Replay {
+        /// The recording (`mocap.replay_file`).
+        file: std::path::PathBuf,
+        /// What is wrong.
+        why: String,
+    },
     /// A parameter is out of range (the config's validation should have caught it).
     #[error("{source_name} source: {key} = {value} is invalid: {why}")]
     BadParameter {

@@ -48,6 +48,7 @@ mod natnet_client;
 mod natnet_error;
 mod natnet_packet;
 mod natnet_source;
+mod replay_source;
 mod service;
 mod sim_source;
 mod source;
@@ -66,6 +67,7 @@ pub use natnet_packet::{
     NAT_SERVERINFO, NatnetFrame, NatnetVersion, Packet, RigidBodyPose, ServerInfo, decode_packet, request,
 };
 pub use natnet_source::{NatnetParams, NatnetSource};
+pub use replay_source::{ReplayParams, ReplaySource};
 pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
 pub use source::Source;

@@ -6,7 +6,7 @@ use brswarm_config::{MocapSource, RunConfig};
 use brswarm_msgs::{MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 
-use crate::{FilterParams, Frame, MocapError, NatnetSource, SimSource, Source, SourceError, Tracker};
+use crate::{FilterParams, Frame, MocapError, NatnetSource, ReplaySource, SimSource, Source, SourceError, Tracker};
 
 /// The mocap service's node name on the bus.
 pub const PROCESS_NAME: &str = "mocap";
@@ -22,9 +22,8 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
     match config.mocap.source {
         MocapSource::Sim => Ok(Box::new(SimSource::from_config(config)?)),
         MocapSource::Natnet => Ok(Box::new(NatnetSource::from_config(&config.mocap)?)),
-        other @ (MocapSource::Poses | MocapSource::Replay) => {
-            Err(SourceError::NotBuilt { source_name: other.as_str() })
-        }
+        MocapSource::Replay => Ok(Box::new(ReplaySource::from_config(config)?)),
+        other @ MocapSource::Poses => Err(SourceError::NotBuilt { source_name: other.as_str() }),
     }
 }
 
