@@ -114,8 +114,13 @@ fn unbuilt_backends_and_sources_exit_with_a_clear_error() {
     let run = TestRun::new("unbuilt");
     let err = brswarm_bridge::run(&run.args("", &["bridge.backend=crazyswarm2"])).unwrap_err();
     assert!(err.to_string().contains("\"crazyswarm2\" is not built yet"), "{err}");
-    for source in ["natnet", "poses", "replay"] {
-        let err = brswarm_mocap::run(&run.args("", &[&format!("mocap.source={source}")])).unwrap_err();
-        assert!(err.to_string().contains(&format!("\"{source}\" is not built yet")), "{err}");
-    }
+}
+
+#[test]
+fn a_mocap_source_that_cannot_start_exits_with_a_clear_error() {
+    common::install_signal_handler();
+    let run = TestRun::new("badsource");
+    let err =
+        brswarm_mocap::run(&run.args("", &["mocap.source=replay", "mocap.replay_file=no/such/run.mcap"])).unwrap_err();
+    assert!(err.to_string().contains("cannot replay no/such/run.mcap"), "{err}");
 }

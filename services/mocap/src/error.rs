@@ -3,12 +3,6 @@
 /// A pose source failed or is not available.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SourceError {
-    /// The configured source is not implemented yet.
-    #[error("mocap.source = \"{source_name}\" is not built yet (only \"sim\" is); use --set mocap.source=sim")]
-    NotBuilt {
-        /// The source's config spelling.
-        source_name: &'static str,
-    },
     /// A socket could not be opened or joined.
     #[error("{source_name} source: {what}: {error}")]
     Network {

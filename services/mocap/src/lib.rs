@@ -6,9 +6,14 @@
 //! detection) and fills `mocap/state`.
 //!
 //! Sources (`mocap.source`): `sim` ([`SimSource`]: the bridge's `sim/truth` with
-//! latency, Gaussian noise and seeded dropouts); `natnet`, `poses` and `replay` are not
-//! built yet (the service exits with a clear error). Every source passes the same
-//! [`conformance`] suite.
+//! latency, Gaussian noise and seeded dropouts); `natnet` ([`NatnetSource`]: OptiTrack
+//! Motive over NatNet 3.x/4.x UDP, multicast or unicast, decoded by the pure
+//! [`decode_packet`]); `poses` ([`PosesSource`]: Crazyswarm2's `/poses`
+//! `NamedPoseArray` over ROS 2 DDS, pure Rust); `replay` ([`ReplaySource`]: the
+//! `mocap/state` of a recorded run at any speed). The live sources pass the same
+//! [`conformance`] suite (`sim` in-process, `natnet` and `poses` against real peers
+//! over loopback); `replay` plays what was recorded, so it is tested against
+//! recordings instead.
 //!
 //! Everything but [`run`] is free of IPC and testable in-process.
 //!
@@ -48,6 +53,8 @@ mod natnet_client;
 mod natnet_error;
 mod natnet_packet;
 mod natnet_source;
+mod pose_names;
+mod poses_source;
 mod replay_source;
 mod service;
 mod sim_source;
@@ -67,6 +74,8 @@ pub use natnet_packet::{
     NAT_SERVERINFO, NatnetFrame, NatnetVersion, Packet, RigidBodyPose, ServerInfo, decode_packet, request,
 };
 pub use natnet_source::{NatnetParams, NatnetSource};
+pub use pose_names::{MAX_STAMP_AGE_NS, PoseNames};
+pub use poses_source::{POSES_POLL_MS, PosesParams, PosesSource};
 pub use replay_source::{ReplayParams, ReplaySource};
 pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};

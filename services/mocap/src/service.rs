@@ -6,7 +6,9 @@ use brswarm_config::{MocapSource, RunConfig};
 use brswarm_msgs::{MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 
-use crate::{FilterParams, Frame, MocapError, NatnetSource, ReplaySource, SimSource, Source, SourceError, Tracker};
+use crate::{
+    FilterParams, Frame, MocapError, NatnetSource, PosesSource, ReplaySource, SimSource, Source, SourceError, Tracker,
+};
 
 /// The mocap service's node name on the bus.
 pub const PROCESS_NAME: &str = "mocap";
@@ -16,14 +18,15 @@ pub const EXIT_LINGER: Duration = Duration::from_millis(200);
 /// Longest sleep between two looks at the source and the stop flag, ms.
 const MAX_SLEEP_MS: u64 = 20;
 
-/// The source `config.mocap.source` names: `sim` ([`SimSource`]); `natnet`, `poses`
-/// and `replay` are not built yet ([`SourceError::NotBuilt`]).
+/// The source `config.mocap.source` names: `sim` ([`SimSource`]), `natnet`
+/// ([`NatnetSource`]), `poses` ([`PosesSource`]) or `replay` ([`ReplaySource`]); an
+/// error names what kept it from starting (a socket, the recording).
 pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
     match config.mocap.source {
         MocapSource::Sim => Ok(Box::new(SimSource::from_config(config)?)),
         MocapSource::Natnet => Ok(Box::new(NatnetSource::from_config(&config.mocap)?)),
         MocapSource::Replay => Ok(Box::new(ReplaySource::from_config(config)?)),
-        other @ MocapSource::Poses => Err(SourceError::NotBuilt { source_name: other.as_str() }),
+        MocapSource::Poses => Ok(Box::new(PosesSource::from_config(config)?)),
     }
 }
 

@@ -1,0 +1,150 @@
+#!/usr/bin/env python3
+"""A stand-in for motion_capture_tracking, written with PyPI `cyclonedds` (not our code).
+
+Publishes `motion_capture_tracking_interfaces/NamedPoseArray` on `/poses` (DDS topic
+`rt/poses`, type `motion_capture_tracking_interfaces::msg::dds_::NamedPoseArray_`) as
+rmw_cyclonedds_cpp does, with motion_capture_tracking's sensor QoS: best effort, keep
+last 1, offering a 10 ms deadline (what Crazyswarm2's subscriber requests). Every pose
+has a NaN orientation (position only) unless --orientation is given.
+
+Usage: poses_publisher.py --poses cf1=1,2,0.3;cf2=-1,0.5,0.4 [--domain N] [--rate HZ]
+                          [--timeout S] [--log FILE]
+Stops on SIGTERM/SIGINT or after --timeout seconds; --log gets one JSON line when it
+starts and one when it stops (with the number of messages written). Talks on loopback
+only unless CYCLONEDDS_URI is set by the caller.
+"""
+import argparse
+import json
+import math
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+
+LOOPBACK_URI = (
+    "<CycloneDDS><Domain id='any'><General><Interfaces>"
+    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+)
+if "CYCLONEDDS_URI" not in os.environ:
+    os.environ["CYCLONEDDS_URI"] = LOOPBACK_URI
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import float64, int32, sequence, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class NamedPose(IdlStruct, typename="motion_capture_tracking_interfaces::msg::dds_::NamedPose_"):
+    name: str = ""
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
+class NamedPoseArray(IdlStruct, typename="motion_capture_tracking_interfaces::msg::dds_::NamedPoseArray_"):
+    header: Header = field(default_factory=Header)
+    poses: sequence[NamedPose] = field(default_factory=list)
+
+
+def parse_poses(text):
+    """`cf1=1,2,0.3;cf2=-1,0.5,0.4` -> [("cf1", (1.0, 2.0, 0.3)), ...]."""
+    out = []
+    for item in filter(None, text.split(";")):
+        name, _, xyz = item.partition("=")
+        x, y, z = (float(v) for v in xyz.split(","))
+        out.append((name, (x, y, z)))
+    return out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--poses", required=True)
+    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
+    ap.add_argument("--rate", type=float, default=100.0)
+    ap.add_argument("--timeout", type=float, default=60.0)
+    ap.add_argument("--orientation", action="store_true", help="identity orientation instead of NaN")
+    ap.add_argument("--log")
+    args = ap.parse_args()
+    bodies = parse_poses(args.poses)
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+    log = open(args.log, "w", buffering=1) if args.log else None
+
+    def emit(**kv):
+        if log:
+            log.write(json.dumps(kv) + "\n")
+
+    dp = DomainParticipant(args.domain)
+    qos = Qos(
+        Policy.Reliability.BestEffort,
+        Policy.History.KeepLast(1),
+        Policy.Deadline(duration(milliseconds=10)),
+        Policy.DataRepresentation(use_cdrv0_representation=True),
+    )
+    topic = Topic(dp, "rt/poses", NamedPoseArray, qos=qos)
+    writer = DataWriter(dp, topic, qos=qos)
+    nan = float("nan")
+    q = Quaternion(0.0, 0.0, 0.0, 1.0) if args.orientation else Quaternion(nan, nan, nan, nan)
+    emit(kind="ready", domain=args.domain, bodies=[b[0] for b in bodies])
+    t0 = time.monotonic()
+    period = 1.0 / args.rate
+    written = 0
+    while not stop and time.monotonic() - t0 < args.timeout:
+        now = time.time()
+        msg = NamedPoseArray(
+            header=Header(stamp=Time(int(now), int((now % 1) * 1e9)), frame_id="world"),
+            poses=[NamedPose(name, Pose(Point(*p), q)) for name, p in bodies],
+        )
+        writer.write(msg)
+        written += 1
+        time.sleep(max(0.0, t0 + written * period - time.monotonic()))
+    emit(kind="stopped", written=written, nan_orientation=math.isnan(q.w))
+    if log:
+        log.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
