@@ -77,7 +77,7 @@ pub use natnet_source::{NatnetParams, NatnetSource};
 pub use pose_names::{MAX_STAMP_AGE_NS, PoseNames};
 pub use poses_source::{POSES_POLL_MS, PosesParams, PosesSource};
 pub use replay_source::{ReplayParams, ReplaySource};
-pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
+pub use service::{EXIT_LINGER, LOG_PERIOD, MIN_LOG_PERIOD, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
 pub use source::Source;
 pub use tracker::{Tracker, TrackerStats};

@@ -15,6 +15,11 @@ pub const PROCESS_NAME: &str = "mocap";
 /// How long the service stays on the bus after its last messages, so that readers get
 /// them (iceoryx2 drops a departed publisher's unread samples).
 pub const EXIT_LINGER: Duration = Duration::from_millis(200);
+/// The source's [`Source::health_note`] goes to stderr (the run's log) this often.
+pub const LOG_PERIOD: Duration = Duration::from_secs(10);
+/// ... and sooner when new bad input arrived or the bodies' names changed, but not more
+/// often than this.
+pub const MIN_LOG_PERIOD: Duration = Duration::from_secs(1);
 /// Longest sleep between two looks at the source and the stop flag, ms.
 const MAX_SLEEP_MS: u64 = 20;
 
@@ -35,7 +40,11 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
 ///
 /// Publishes `mocap/state` once per source frame (`mocap.rate_hz` for `sim`), with the
 /// header's cycle = the latest `plan` cycle seen, and a `health` heartbeat (kind
-/// `Mocap`, message e.g. `"sim: tracked 6/6, stale 0, outliers 0"`).
+/// `Mocap`, message e.g. `"sim: tracked 6/6, stale 0, outliers 0"`, with `", bad N"`
+/// when the source rejected input; `errors` counts failed publications and rejected
+/// input). The source's [`Source::health_note`] (link state, counters, the last bad
+/// packet's error) is logged to stderr every [`LOG_PERIOD`], and within
+/// [`MIN_LOG_PERIOD`] of new bad input or a change in the number of named bodies.
 pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
     let mut ctx = ServiceContext::start(ProcessKind::Mocap, PROCESS_NAME, None, args)?;
     let source = match make_source(&ctx.config) {
@@ -63,6 +72,8 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
     let mut cycle = 0u64;
     let mut publish_errors = 0u64;
     let mut last_status: Option<Instant> = None;
+    let mut last_log: Option<Instant> = None;
+    let (mut logged_bad, mut logged_named) = (0u64, 0usize);
 
     while !ctx.should_stop()? {
         let now = monotonic_ns();
@@ -81,6 +92,7 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
         if last_status.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
             let stats = tracker.stats();
             let at = frame.capture_mono_ns;
+            let bad = source.bad_input_count();
             let mut text = format!(
                 "{}: tracked {}/{}, stale {}, outliers {}",
                 source.name(),
@@ -89,14 +101,22 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
                 tracker.stale_count(at),
                 stats.outliers
             );
+            if bad > 0 {
+                text.push_str(&format!(", bad {bad}"));
+            }
+            // The heartbeat's message is short; the source's full story goes to the log.
             let note = source.health_note();
-            if !note.is_empty() {
-                text.push_str("; ");
-                text.push_str(&note);
+            let named = source.body_names().len();
+            let news =
+                (bad > logged_bad || named != logged_named) && last_log.is_none_or(|t| t.elapsed() >= MIN_LOG_PERIOD);
+            if !note.is_empty() && (news || last_log.is_none_or(|t| t.elapsed() >= LOG_PERIOD)) {
+                eprintln!("mocap: {text}; {note}");
+                last_log = Some(Instant::now());
+                (logged_bad, logged_named) = (bad, named);
             }
             let health = ctx.health_mut();
             health.header.cycle = cycle;
-            health.errors = publish_errors + source.bad_input_count();
+            health.errors = publish_errors + bad;
             health.set_message(&text);
             ctx.beat_now()?;
             last_status = Some(Instant::now());

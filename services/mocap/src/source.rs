@@ -50,8 +50,8 @@ pub trait Source {
         std::thread::sleep(timeout);
     }
 
-    /// What the source has to say in the health heartbeat (link state, counters); empty
-    /// by default.
+    /// What the source has to say about its link and counters, logged by the service
+    /// (the heartbeat message is too short for it); empty by default.
     fn health_note(&self) -> String {
         String::new()
     }
