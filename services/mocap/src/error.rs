@@ -3,11 +3,23 @@
 /// A pose source failed or is not available.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SourceError {
-    /// The configured source is not implemented yet.
-    #[error("mocap.source = \"{source_name}\" is not built yet (only \"sim\" is); use --set mocap.source=sim")]
-    NotBuilt {
-        /// The source's config spelling.
+    /// A socket could not be opened or joined.
+    #[error("{source_name} source: {what}: {error}")]
+    Network {
+        /// The source's name.
         source_name: &'static str,
+        /// What we tried (naming addresses and ports).
+        what: String,
+        /// The OS error.
+        error: String,
+    },
+    /// The recording to replay cannot be read or holds no mocap states.
+    #[error("replay source: cannot replay {}: {why}", file.display())]
+    Replay {
+        /// The recording (`mocap.replay_file`).
+        file: std::path::PathBuf,
+        /// What is wrong.
+        why: String,
     },
     /// A parameter is out of range (the config's validation should have caught it).
     #[error("{source_name} source: {key} = {value} is invalid: {why}")]

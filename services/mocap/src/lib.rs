@@ -6,9 +6,14 @@
 //! detection) and fills `mocap/state`.
 //!
 //! Sources (`mocap.source`): `sim` ([`SimSource`]: the bridge's `sim/truth` with
-//! latency, Gaussian noise and seeded dropouts); `natnet`, `poses` and `replay` are not
-//! built yet (the service exits with a clear error). Every source passes the same
-//! [`conformance`] suite.
+//! latency, Gaussian noise and seeded dropouts); `natnet` ([`NatnetSource`]: OptiTrack
+//! Motive over NatNet 3.x/4.x UDP, multicast or unicast, decoded by the pure
+//! [`decode_packet`]); `poses` ([`PosesSource`]: Crazyswarm2's `/poses`
+//! `NamedPoseArray` over ROS 2 DDS, pure Rust); `replay` ([`ReplaySource`]: the
+//! `mocap/state` of a recorded run at any speed). The live sources pass the same
+//! [`conformance`] suite (`sim` in-process, `natnet` and `poses` against real peers
+//! over loopback); `replay` plays what was recorded, so it is tested against
+//! recordings instead.
 //!
 //! Everything but [`run`] is free of IPC and testable in-process.
 //!
@@ -40,9 +45,17 @@
 
 mod body_filter;
 mod body_map;
+mod byte_reader;
 pub mod conformance;
 mod error;
 mod frame;
+mod natnet_client;
+mod natnet_error;
+mod natnet_packet;
+mod natnet_source;
+mod pose_names;
+mod poses_source;
+mod replay_source;
 mod service;
 mod sim_source;
 mod source;
@@ -54,7 +67,17 @@ pub use body_filter::{
 pub use body_map::BodyMap;
 pub use error::{MocapError, SourceError};
 pub use frame::{BodySample, Frame};
-pub use service::{EXIT_LINGER, PROCESS_NAME, make_source, run, run_with};
+pub use natnet_client::{NATNET_RESTART_FRAMES, NatnetClient, NatnetStats};
+pub use natnet_error::NatnetError;
+pub use natnet_packet::{
+    ConnectionInfo, FrameTiming, NAT_CONNECT, NAT_FRAMEOFDATA, NAT_KEEPALIVE, NAT_MODELDEF, NAT_REQUEST_MODELDEF,
+    NAT_SERVERINFO, NatnetFrame, NatnetVersion, Packet, RigidBodyPose, ServerInfo, decode_packet, request,
+};
+pub use natnet_source::{NatnetParams, NatnetSource};
+pub use pose_names::{MAX_STAMP_AGE_NS, PoseNames};
+pub use poses_source::{POSES_POLL_MS, PosesParams, PosesSource};
+pub use replay_source::{ReplayParams, ReplaySource};
+pub use service::{EXIT_LINGER, LOG_PERIOD, MIN_LOG_PERIOD, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
 pub use source::Source;
 pub use tracker::{Tracker, TrackerStats};
