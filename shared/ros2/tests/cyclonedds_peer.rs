@@ -1,0 +1,212 @@
+//! Against a peer we did not write: PyPI `cyclonedds` playing the Crazyswarm2 server
+//! (`tests/peers/crazyswarm2_server.py`) decodes our `FullState` stream and receives our
+//! takeoff / notify_setpoints_stop / land / upload / start requests with the right values.
+//!
+//! Needs the python venv (`BRSWARM_PYTHON`, made by `.ci/run`). Without it a developer's
+//! run skips loudly; under CI (`CI` set) or with `BRSWARM_PYTHON` set but unusable the
+//! test fails.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use brswarm_ros2::{
+    CallPolicy, DdsOptions, EmptyRequest, EmptyResponse, FullState, Header, LandRequest, NotifySetpointsStopRequest,
+    Point, Pose, Quaternion, Ros2Node, StartTrajectoryRequest, TakeoffRequest, TrajectoryPolynomialPiece, Twist,
+    UploadTrajectoryRequest, Vector3, qos, type_names,
+};
+
+/// The venv python, or None (skip) for a developer without it.
+fn python() -> Option<PathBuf> {
+    match std::env::var_os("BRSWARM_PYTHON") {
+        Some(p) => {
+            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
+            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
+            Some(PathBuf::from(p))
+        }
+        None => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
+            );
+            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
+            None
+        }
+    }
+}
+
+fn peer_script() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/crazyswarm2_server.py")
+}
+
+struct Peer(Child);
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn stop(peer: &mut Peer) {
+    // SIGTERM: the peer flushes its log and exits.
+    unsafe { libc::kill(peer.0.id() as i32, libc::SIGTERM) };
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(5) {
+        if let Ok(Some(_)) = peer.0.try_wait() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+fn events(log: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(log)
+        .expect("peer log")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("peer log line is JSON"))
+        .collect()
+}
+
+#[test]
+fn cyclonedds_server_sees_our_full_state_and_service_calls() {
+    let Some(python) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("peer.jsonl");
+    let domain = 100 + (std::process::id() % 60) as u16;
+    let mut peer = Peer(
+        Command::new(python)
+            .arg(peer_script())
+            .args(["--robots", "cf1", "--timeout", "60", "--domain", &domain.to_string()])
+            .arg("--log")
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds peer"),
+    );
+
+    let options =
+        DdsOptions { domain_id: domain, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() };
+    let mut node = Ros2Node::open("/brswarm", "peer_test", &options).unwrap();
+    let emergency = node.client::<EmptyRequest, EmptyResponse>("/all/emergency", &type_names::empty()).unwrap();
+    let takeoff = node.client::<TakeoffRequest, EmptyResponse>("/cf1/takeoff", &type_names::takeoff()).unwrap();
+    let land = node.client::<LandRequest, EmptyResponse>("/cf1/land", &type_names::land()).unwrap();
+    let notify = node
+        .client::<NotifySetpointsStopRequest, EmptyResponse>(
+            "/cf1/notify_setpoints_stop",
+            &type_names::notify_setpoints_stop(),
+        )
+        .unwrap();
+    let upload = node
+        .client::<UploadTrajectoryRequest, EmptyResponse>("/cf1/upload_trajectory", &type_names::upload_trajectory())
+        .unwrap();
+    let start = node
+        .client::<StartTrajectoryRequest, EmptyResponse>("/cf1/start_trajectory", &type_names::start_trajectory())
+        .unwrap();
+    let publisher =
+        node.publisher::<FullState>("/cf1/cmd_full_state", type_names::full_state(), qos::reliable()).unwrap();
+
+    emergency.wait_for_service(&node, Duration::from_secs(30)).expect("the peer's /all/emergency appears");
+    for c in [takeoff.name(), land.name()] {
+        assert!(c.starts_with("/cf1/"));
+    }
+    takeoff.wait_for_service(&node, Duration::from_secs(10)).unwrap();
+    let policy = CallPolicy { attempts: 10, attempt_timeout: Duration::from_millis(500) };
+    takeoff
+        .call(
+            &TakeoffRequest { group_mask: 0, height: 0.3, duration: brswarm_ros2::Duration::from_secs_f64(2.5) },
+            policy,
+        )
+        .unwrap_or_else(|e| panic!("takeoff: {e}; peer log: {}", std::fs::read_to_string(&log).unwrap_or_default()));
+
+    // Stream 60 setpoints at 50 Hz with known values.
+    let t = Instant::now();
+    while publisher.get_subscription_count(node.node()) == 0 && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    for k in 0..60 {
+        let s = k as f64 * 0.01;
+        let msg = FullState {
+            header: Header::now("world"),
+            pose: Pose { position: Point { x: 1.0 + s, y: -0.5, z: 0.3 }, orientation: Quaternion::from_yaw(0.5) },
+            twist: Twist { linear: Vector3 { x: 0.5, y: 0.0, z: -0.25 }, angular: Vector3::default() },
+            acc: Vector3 { x: 0.0, y: 1.5, z: 0.0 },
+        };
+        publisher.publish(msg).expect("publish FullState");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    notify
+        .call(&NotifySetpointsStopRequest { group_mask: 0, remain_valid_millisecs: 100 }, policy)
+        .expect("notify answered");
+    let piece = TrajectoryPolynomialPiece {
+        poly_x: (0..8).map(|k| k as f32 * 0.5).collect(),
+        poly_y: vec![0.25; 8],
+        poly_z: vec![0.3, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        poly_yaw: vec![0.0; 8],
+        duration: brswarm_ros2::Duration::from_secs_f64(1.5),
+    };
+    upload
+        .call(
+            &UploadTrajectoryRequest { trajectory_id: 1, piece_offset: 0, pieces: vec![piece.clone(), piece] },
+            policy,
+        )
+        .expect("upload answered");
+    start
+        .call(
+            &StartTrajectoryRequest {
+                group_mask: 0,
+                trajectory_id: 1,
+                timescale: 1.0,
+                reversed: false,
+                relative: false,
+            },
+            policy,
+        )
+        .expect("start answered");
+    land.call(
+        &LandRequest { group_mask: 0, height: 0.0, duration: brswarm_ros2::Duration::from_secs_f64(3.0) },
+        policy,
+    )
+    .expect("land answered");
+    std::thread::sleep(Duration::from_millis(300));
+    stop(&mut peer);
+
+    let ev = events(&log);
+    let services: Vec<&serde_json::Value> = ev.iter().filter(|e| e["kind"] == "service").collect();
+    let first = |name: &str| {
+        services.iter().find(|e| e["service"] == name).unwrap_or_else(|| panic!("peer never got {name}: {services:?}"))
+    };
+    let tk = &first("/cf1/takeoff")["request"];
+    assert!((tk["height"].as_f64().unwrap() - 0.3).abs() < 1e-6, "{tk}");
+    assert_eq!(tk["duration"]["sec"], 2);
+    assert_eq!(tk["duration"]["nanosec"], 500_000_000);
+    assert_eq!(first("/cf1/notify_setpoints_stop")["request"]["remain_valid_millisecs"], 100);
+    let up = &first("/cf1/upload_trajectory")["request"];
+    assert_eq!(up["trajectory_id"], 1);
+    assert_eq!(up["pieces"].as_array().unwrap().len(), 2);
+    assert_eq!(up["pieces"][0]["poly_x"][7].as_f64().unwrap(), 3.5);
+    assert_eq!(up["pieces"][1]["duration"]["sec"], 1);
+    let st = &first("/cf1/start_trajectory")["request"];
+    assert_eq!((st["trajectory_id"].as_u64(), st["timescale"].as_f64()), (Some(1), Some(1.0)));
+    assert!((first("/cf1/land")["request"]["duration"]["sec"]).as_i64() == Some(3));
+    // Order: takeoff < notify < upload < start < land (first occurrences).
+    let at = |name: &str| first(name)["t"].as_f64().unwrap();
+    assert!(at("/cf1/takeoff") < at("/cf1/notify_setpoints_stop"));
+    assert!(at("/cf1/notify_setpoints_stop") < at("/cf1/upload_trajectory"));
+    assert!(at("/cf1/start_trajectory") < at("/cf1/land"));
+
+    let fs: Vec<&serde_json::Value> = ev.iter().filter(|e| e["kind"] == "full_state").collect();
+    assert!(fs.len() >= 50, "the peer decoded only {} of 60 FullState samples", fs.len());
+    for f in &fs {
+        assert_eq!(f["frame_id"], "world");
+        let p = f["pos"].as_array().unwrap();
+        let x = p[0].as_f64().unwrap();
+        let k = ((x - 1.0) / 0.01).round();
+        assert!((0.0..60.0).contains(&k) && (x - 1.0 - k * 0.01).abs() < 1e-12, "{f}");
+        assert_eq!((p[1].as_f64(), p[2].as_f64()), (Some(-0.5), Some(0.3)));
+        assert_eq!(f["vel"], serde_json::json!([0.5, 0.0, -0.25]));
+        assert_eq!(f["acc"], serde_json::json!([0.0, 1.5, 0.0]));
+        let q = f["quat"].as_array().unwrap();
+        assert!((q[2].as_f64().unwrap() - 0.25f64.sin()).abs() < 1e-12 && q[0] == 0.0);
+        assert!(f["stamp"].as_f64().unwrap() > 1.6e9, "header stamp is wall-clock time");
+    }
+}

@@ -1,0 +1,288 @@
+#!/usr/bin/env python3
+"""A stand-in for the Crazyswarm2 server, written with PyPI `cyclonedds` (not our code).
+
+Plays `crazyflie_server` on the DDS wire as rmw_cyclonedds_cpp does: serves, per robot,
+`/<name>/{takeoff,land,go_to,notify_setpoints_stop,upload_trajectory,start_trajectory,
+emergency}` and `/all/{takeoff,land,go_to,notify_setpoints_stop,start_trajectory,emergency}`
+(`/all/emergency` created last, Crazyswarm2's "server is up" signal), and subscribes to
+`rt/<name>/cmd_full_state`. Every request and every FullState sample it decodes is written
+as one JSON line to --log, so a test can check the sequence and the values.
+
+Usage: crazyswarm2_server.py --robots cf1,cf2 --log FILE [--domain N] [--timeout S]
+Stops on SIGTERM/SIGINT or after --timeout seconds. Talks on loopback only unless
+CYCLONEDDS_URI is set by the caller.
+"""
+import argparse
+import json
+import os
+import signal
+import sys
+import time
+from dataclasses import dataclass, field
+
+LOOPBACK_URI = (
+    "<CycloneDDS><Domain id='any'><General><Interfaces>"
+    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
+    "<AllowMulticast>false</AllowMulticast></General>"
+    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
+    "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
+    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
+)
+if "CYCLONEDDS_URI" not in os.environ:
+    os.environ["CYCLONEDDS_URI"] = LOOPBACK_URI
+
+from cyclonedds.core import Policy, Qos  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import array, float32, float64, int32, int64, sequence, uint8, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+
+
+# --- ROS 2 types, named as rosidl names them on DDS -------------------------------------
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class FullState(IdlStruct, typename="crazyflie_interfaces::msg::dds_::FullState_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+    twist: Twist = field(default_factory=Twist)
+    acc: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class TrajectoryPolynomialPiece(IdlStruct, typename="crazyflie_interfaces::msg::dds_::TrajectoryPolynomialPiece_"):
+    poly_x: sequence[float32] = field(default_factory=list)
+    poly_y: sequence[float32] = field(default_factory=list)
+    poly_z: sequence[float32] = field(default_factory=list)
+    poly_yaw: sequence[float32] = field(default_factory=list)
+    duration: Duration = field(default_factory=Duration)
+
+
+# rmw_cyclonedds_cpp puts a request header (client guid half + sequence number) before the
+# request and echoes it before the response.
+@dataclass
+class Takeoff_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::Takeoff_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    group_mask: uint8
+    height: float32
+    duration: Duration
+
+
+@dataclass
+class Land_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::Land_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    group_mask: uint8
+    height: float32
+    duration: Duration
+
+
+@dataclass
+class GoTo_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::GoTo_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    group_mask: uint8
+    relative: bool
+    goal: Point
+    yaw: float32
+    duration: Duration
+
+
+@dataclass
+class NotifySetpointsStop_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::NotifySetpointsStop_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    group_mask: uint8
+    remain_valid_millisecs: uint32
+
+
+@dataclass
+class UploadTrajectory_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::UploadTrajectory_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    trajectory_id: uint8
+    piece_offset: uint32
+    pieces: sequence[TrajectoryPolynomialPiece]
+
+
+@dataclass
+class StartTrajectory_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::StartTrajectory_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    group_mask: uint8
+    trajectory_id: uint8
+    timescale: float32
+    reversed: bool
+    relative: bool
+
+
+@dataclass
+class Empty_Request_(IdlStruct, typename="std_srvs::srv::dds_::Empty_Request_"):
+    guid: array[uint8, 8]
+    seq: int64
+    structure_needs_at_least_one_member: uint8
+
+
+def response_type(package, name):
+    """The (empty) response type of service `package/name`, with the header."""
+
+    @dataclass
+    class Response(IdlStruct, typename=f"{package}::srv::dds_::{name}_Response_"):
+        guid: array[uint8, 8]
+        seq: int64
+        structure_needs_at_least_one_member: uint8
+
+    return Response
+
+
+PER_ROBOT = [
+    ("takeoff", "Takeoff", Takeoff_Request_),
+    ("land", "Land", Land_Request_),
+    ("go_to", "GoTo", GoTo_Request_),
+    ("notify_setpoints_stop", "NotifySetpointsStop", NotifySetpointsStop_Request_),
+    ("upload_trajectory", "UploadTrajectory", UploadTrajectory_Request_),
+    ("start_trajectory", "StartTrajectory", StartTrajectory_Request_),
+    ("emergency", "Empty", Empty_Request_),
+]
+ALL = [s for s in PER_ROBOT if s[0] != "upload_trajectory" and s[0] != "emergency"] + [
+    ("emergency", "Empty", Empty_Request_)
+]
+
+
+def to_plain(v):
+    if hasattr(v, "__dataclass_fields__"):
+        return {k: to_plain(getattr(v, k)) for k in v.__dataclass_fields__ if k not in ("guid", "seq")}
+    if isinstance(v, (list, tuple)):
+        return [to_plain(x) for x in v]
+    return v
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--robots", required=True)
+    ap.add_argument("--log", required=True)
+    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
+    ap.add_argument("--timeout", type=float, default=120.0)
+    args = ap.parse_args()
+    robots = [r for r in args.robots.split(",") if r]
+
+    stop = []
+    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
+    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
+
+    log = open(args.log, "w", buffering=1)
+    t0 = time.monotonic()
+
+    def emit(**kv):
+        kv["t"] = round(time.monotonic() - t0, 4)
+        log.write(json.dumps(kv) + "\n")
+
+    dp = DomainParticipant(args.domain)
+    xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
+    svc_qos = Qos(Policy.Reliability.Reliable(1_000_000_000), Policy.History.KeepLast(10), xcdr1)
+    # rclcpp SystemDefaultsQoS: reliable, volatile, keep last.
+    topic_qos = Qos(Policy.Reliability.Reliable(1_000_000_000), Policy.History.KeepLast(100), xcdr1)
+
+    services = []  # (ros name, reader, writer, response type)
+
+    def serve(ns, srv, tname, req_t):
+        pkg = "std_srvs" if tname == "Empty" else "crazyflie_interfaces"
+        resp_t = response_type(pkg, tname)
+        rq = Topic(dp, f"rq/{ns}/{srv}Request", req_t, qos=svc_qos)
+        rr = Topic(dp, f"rr/{ns}/{srv}Reply", resp_t, qos=svc_qos)
+        services.append((f"/{ns}/{srv}", DataReader(dp, rq, qos=svc_qos), DataWriter(dp, rr, qos=svc_qos), resp_t))
+
+    full_state = []
+    for r in robots:
+        t = Topic(dp, f"rt/{r}/cmd_full_state", FullState, qos=topic_qos)
+        full_state.append((r, DataReader(dp, t, qos=topic_qos)))
+        for srv, tname, req_t in PER_ROBOT:
+            serve(r, srv, tname, req_t)
+    for srv, tname, req_t in ALL:  # emergency last: the readiness check
+        serve("all", srv, tname, req_t)
+    emit(kind="ready", robots=robots, domain=args.domain)
+
+    while not stop and time.monotonic() - t0 < args.timeout:
+        busy = False
+        for name, reader, writer, resp_t in services:
+            for req in reader.take(N=10):
+                busy = True
+                emit(kind="service", service=name, request=to_plain(req))
+                writer.write(resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0))
+        for r, reader in full_state:
+            for m in reader.take(N=100):
+                busy = True
+                p, v, a = m.pose.position, m.twist.linear, m.acc
+                q = m.pose.orientation
+                emit(
+                    kind="full_state",
+                    robot=r,
+                    stamp=m.header.stamp.sec + m.header.stamp.nanosec * 1e-9,
+                    frame_id=m.header.frame_id,
+                    pos=[p.x, p.y, p.z],
+                    quat=[q.x, q.y, q.z, q.w],
+                    vel=[v.x, v.y, v.z],
+                    acc=[a.x, a.y, a.z],
+                )
+        if not busy:
+            time.sleep(0.002)
+    emit(kind="stopped")
+    log.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
