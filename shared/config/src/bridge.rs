@@ -26,6 +26,31 @@ impl BridgeBackend {
     }
 }
 
+/// How ROS 2 service requests and replies are framed on DDS (`bridge.service_mapping`):
+/// it depends on the RMW the Crazyswarm2 server runs on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ServiceMappingKind {
+    /// `rmw_cyclonedds_cpp` (`RMW_IMPLEMENTATION=rmw_cyclonedds_cpp`). The default.
+    #[default]
+    Cyclone,
+    /// Fast DDS (`rmw_fastrtps_cpp`, ROS 2 Jazzy's default RMW): RPC-over-DDS "enhanced".
+    Enhanced,
+    /// RPC-over-DDS "basic" (RTI Connext).
+    Basic,
+}
+
+impl ServiceMappingKind {
+    /// The config spelling.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Cyclone => "cyclone",
+            Self::Enhanced => "enhanced",
+            Self::Basic => "basic",
+        }
+    }
+}
+
 /// `[bridge]`: setpoints to the drones. The geofence is the `[workspace]`.
 ///
 /// # Example
@@ -41,6 +66,13 @@ impl BridgeBackend {
 /// assert_eq!(b.sim_rate_hz, 250.0);
 /// assert_eq!(b.max_speed_mps, 1.5);
 /// assert_eq!(b.max_accel_mps2, 3.0);
+/// assert_eq!(b.crazyflies_yaml, "");
+/// assert_eq!(b.service_mapping, brswarm_config::ServiceMappingKind::Cyclone);
+/// assert_eq!(b.dds_interface, "");
+/// assert_eq!(b.server_timeout_s, 20.0);
+/// assert_eq!(b.service_timeout_s, 0.5);
+/// assert_eq!(b.service_attempts, 5);
+/// assert!(!b.dry_run);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -72,6 +104,36 @@ pub struct BridgeConfig {
     /// `bridge.max_accel_mps2`: acceleration limit of every streamed setpoint (m/s²), > 0.
     /// Default 3.0 (below `sim_max_accel_mps2`, so the drones can follow).
     pub max_accel_mps2: f64,
+    /// `bridge.crazyflies_yaml`: Crazyswarm2's `crazyflies.yaml` (path; relative paths from
+    /// the working directory). Its *enabled* robots are matched to the agents by name
+    /// (`agent.<i>.name`), and their `initial_position`s are where the drones sit before
+    /// take-off. Default `""`: no file, the robots are the agents' names sitting under
+    /// their starts (crazyswarm2 backend only).
+    pub crazyflies_yaml: String,
+    /// `bridge.service_mapping`: how ROS 2 services are framed on DDS, by the Crazyswarm2
+    /// server's RMW: `"cyclone"` (rmw_cyclonedds_cpp), `"enhanced"` (Fast DDS) or
+    /// `"basic"`. Default `"cyclone"`.
+    pub service_mapping: ServiceMappingKind,
+    /// `bridge.dds_interface`: IPv4 address of the local interface DDS uses (e.g. the lab
+    /// network's, or `"127.0.0.1"`). Default `""`: every interface
+    /// (`ROS_LOCALHOST_ONLY=1` means loopback). The DDS domain is `ROS_DOMAIN_ID`
+    /// (default 0), as for every ROS 2 program.
+    pub dds_interface: String,
+    /// `bridge.server_timeout_s`: how long the bridge waits for the Crazyswarm2 server
+    /// (its `/all/emergency` service, announced last) before it gives up (s), > 0.
+    /// Default 20.0.
+    pub server_timeout_s: f64,
+    /// `bridge.service_timeout_s`: how long one service request waits for its reply
+    /// before it is sent again (s), > 0. Default 0.5.
+    pub service_timeout_s: f64,
+    /// `bridge.service_attempts`: requests per service call before the call fails, ≥ 1
+    /// (the first call after discovery is often lost). Default 5.
+    pub service_attempts: u64,
+    /// `bridge.dry_run`: the closed loop flies local simulated drones while the
+    /// crazyswarm2 backend mirrors the whole flight sequence on the wire, high-level
+    /// commands addressed to the unused group 8 (README, "Dry run"). Set by
+    /// `brswarm launch --dry-run`. Default false.
+    pub dry_run: bool,
 }
 
 impl Default for BridgeConfig {
@@ -86,6 +148,13 @@ impl Default for BridgeConfig {
             sim_rate_hz: 250.0,
             max_speed_mps: 1.5,
             max_accel_mps2: 3.0,
+            crazyflies_yaml: String::new(),
+            service_mapping: ServiceMappingKind::Cyclone,
+            dds_interface: String::new(),
+            server_timeout_s: 20.0,
+            service_timeout_s: 0.5,
+            service_attempts: 5,
+            dry_run: false,
         }
     }
 }

@@ -50,7 +50,7 @@ pub mod validate;
 pub mod workspace;
 
 pub use agent::AgentConfig;
-pub use bridge::{BridgeBackend, BridgeConfig};
+pub use bridge::{BridgeBackend, BridgeConfig, ServiceMappingKind};
 pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
 pub use game::GameConfig;

@@ -82,6 +82,8 @@ pub const SCENARIO_KINDS: &[&str] = &["swap", "explicit"];
 pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi"];
 /// Allowed `bridge.backend` strings.
 pub const BRIDGE_BACKENDS: &[&str] = &["sim", "crazyswarm2"];
+/// Allowed `bridge.service_mapping` strings.
+pub const SERVICE_MAPPINGS: &[&str] = &["cyclone", "enhanced", "basic"];
 /// Allowed `mocap.source` strings.
 pub const MOCAP_SOURCES: &[&str] = &["sim", "natnet", "poses", "replay"];
 
@@ -139,6 +141,13 @@ pub const KEYS: &[KeySpec] = &[
     key("bridge.sim_rate_hz", Float),
     key("bridge.max_speed_mps", Float),
     key("bridge.max_accel_mps2", Float),
+    key("bridge.crazyflies_yaml", Str),
+    key("bridge.service_mapping", Enum(SERVICE_MAPPINGS)),
+    key("bridge.dds_interface", Str),
+    key("bridge.server_timeout_s", Float),
+    key("bridge.service_timeout_s", Float),
+    key("bridge.service_attempts", Count),
+    key("bridge.dry_run", Bool),
     key("mocap.source", Enum(MOCAP_SOURCES)),
     key("mocap.noise_m", Float),
     key("mocap.latency_ms", Float),

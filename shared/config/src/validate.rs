@@ -362,6 +362,24 @@ impl RunConfig {
         )?;
         positive("bridge.max_speed_mps", b.max_speed_mps)?;
         positive("bridge.max_accel_mps2", b.max_accel_mps2)?;
+        if b.backend == crate::BridgeBackend::Crazyswarm2 {
+            check(
+                "bridge.setpoint_hz",
+                b.setpoint_hz,
+                (30.0..=100.0).contains(&b.setpoint_hz),
+                "must be in [30, 100] Hz for the crazyswarm2 backend (Crazyswarm2 streams cmd_full_state at 30-100 Hz; the firmware levels out after 1 s without setpoints)",
+            )?;
+        }
+        if !b.dds_interface.is_empty() && b.dds_interface.trim().parse::<std::net::Ipv4Addr>().is_err() {
+            return Err(ConfigError::invalid(
+                "bridge.dds_interface",
+                format!("{:?}", b.dds_interface),
+                "is not an IPv4 address (e.g. \"127.0.0.1\" or the lab network's address); \"\" = every interface",
+            ));
+        }
+        positive("bridge.server_timeout_s", b.server_timeout_s)?;
+        positive("bridge.service_timeout_s", b.service_timeout_s)?;
+        at_least_one("bridge.service_attempts", b.service_attempts as usize, "requests")?;
 
         let m = &self.mocap;
         non_negative("mocap.noise_m", m.noise_m)?;
@@ -581,6 +599,15 @@ mod tests {
         assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
         rejects(&["bridge.sim_rate_hz=150"], "bridge.sim_rate_hz");
+        rejects(&["bridge.backend=\"crazyswarm2\"", "bridge.setpoint_hz=20"], "bridge.setpoint_hz");
+        rejects(&["bridge.backend=\"crazyswarm2\"", "bridge.setpoint_hz=150"], "bridge.setpoint_hz");
+        assert!(RunConfig::from_toml_str("[bridge]\nbackend = \"crazyswarm2\"\nsetpoint_hz = 100\n", "ok").is_ok());
+        rejects(&["bridge.dds_interface=\"lo\""], "bridge.dds_interface");
+        assert!(RunConfig::from_toml_str("[bridge]\ndds_interface = \"127.0.0.1\"\n", "ok").is_ok());
+        rejects(&["bridge.service_mapping=\"fast\""], "bridge.service_mapping");
+        rejects(&["bridge.server_timeout_s=0"], "bridge.server_timeout_s");
+        rejects(&["bridge.service_timeout_s=-1"], "bridge.service_timeout_s");
+        rejects(&["bridge.service_attempts=0"], "bridge.service_attempts");
         let e = rejects(&["launch.cores=[0, 1, 0]"], "launch.cores");
         assert!(e.to_string().contains("core 0 is listed twice"), "{e}");
         rejects(&["launch.run_dir="], "launch.run_dir");
