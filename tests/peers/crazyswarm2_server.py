@@ -259,11 +259,15 @@ def main():
         busy = False
         for name, reader, writer, resp_t in services:
             for req in reader.take(N=10):
+                if not hasattr(req, "guid"):
+                    continue  # an InvalidSample: a writer went away
                 busy = True
                 emit(kind="service", service=name, request=to_plain(req))
                 writer.write(resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0))
         for r, reader in full_state:
             for m in reader.take(N=100):
+                if not isinstance(m, FullState):
+                    continue  # an InvalidSample: a writer went away
                 busy = True
                 p, v, a = m.pose.position, m.twist.linear, m.acc
                 q = m.pose.orientation

@@ -175,3 +175,50 @@ pub fn mcap_counts(path: &Path) -> std::collections::BTreeMap<String, u64> {
         .map(|c| (c.topic.clone(), stats.channel_message_counts.get(&c.id).copied().unwrap_or(0)))
         .collect()
 }
+
+/// The python of the venv with the peers' packages (`BRSWARM_PYTHON`, made by
+/// `.ci/run` from `tests/requirements.txt`), or `None` for a developer without it (the
+/// caller skips, printing why). Fails when `CI` is set but `BRSWARM_PYTHON` is not, or
+/// when `BRSWARM_PYTHON` cannot import `module`.
+pub fn peer_python(module: &str) -> Option<PathBuf> {
+    match std::env::var_os("BRSWARM_PYTHON") {
+        Some(p) => {
+            let ok = Command::new(&p).args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
+            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import {module} (pip install -r tests/requirements.txt)");
+            Some(PathBuf::from(p))
+        }
+        None => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
+            );
+            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (a python venv with {module}; see tests/requirements.txt)");
+            None
+        }
+    }
+}
+
+/// A child process killed (SIGKILL) and reaped on drop.
+pub struct KillOnDrop(pub Child);
+
+impl KillOnDrop {
+    /// Sends SIGTERM and waits up to `timeout` for the process to exit.
+    pub fn terminate(&mut self, timeout: Duration) {
+        // SAFETY: kill(2) on our own child.
+        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
+        let t = Instant::now();
+        while t.elapsed() < timeout {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+}
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}

@@ -44,7 +44,7 @@ pub struct TrueState {
 }
 
 /// The drones behind the bridge: simulated ([`SimBackend`](crate::SimBackend)) or real
-/// (Crazyswarm2 over ROS 2 DDS, later).
+/// ([`Crazyswarm2Backend`](crate::Crazyswarm2Backend): Crazyswarm2 over ROS 2 DDS).
 ///
 /// The bridge drives a backend from one thread: it calls [`Backend::poll`] often (at
 /// least at the setpoint rate), streams full-state setpoints at `bridge.setpoint_hz` to
@@ -90,6 +90,10 @@ pub trait Backend {
     /// in the air.
     fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError>;
 
+    /// Emergency stop of every drone: motors off at once, wherever they are (they fall).
+    /// Crazyswarm2: `/all/emergency`. The last resort of a second ctrl-c.
+    fn emergency(&mut self) -> Result<(), BackendError>;
+
     /// The flight phase of drone `agent` (`Landed` for an unknown agent).
     fn phase(&self, agent: usize) -> DronePhase;
 
@@ -122,6 +126,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
         (**self).takeoff(agent, height_m)
+    }
+    fn emergency(&mut self) -> Result<(), BackendError> {
+        (**self).emergency()
     }
     fn phase(&self, agent: usize) -> DronePhase {
         (**self).phase(agent)

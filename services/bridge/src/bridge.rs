@@ -248,15 +248,19 @@ impl<B: Backend> Bridge<B> {
                 }
             }
             Ok(Command::Stop) => self.land_all()?,
-            Ok(Command::Start) => {
-                for agent in 0..self.agents.len() {
-                    if self.agents[agent].mode == AgentMode::Waiting && self.backend.phase(agent) == DronePhase::Landed
-                    {
-                        self.backend.takeoff(agent, self.params.takeoff_height_m)?;
-                    }
-                }
-            }
+            Ok(Command::Start) => self.take_off_waiting()?,
             Err(e) => self.note_error(e.to_string()),
+        }
+        Ok(())
+    }
+
+    /// Takes off every drone that is on the floor without having been told to land
+    /// (waiting agents), to `bridge.takeoff_height_m`.
+    pub fn take_off_waiting(&mut self) -> Result<(), BridgeError> {
+        for agent in 0..self.agents.len() {
+            if self.agents[agent].mode == AgentMode::Waiting && self.backend.phase(agent) == DronePhase::Landed {
+                self.backend.takeoff(agent, self.params.takeoff_height_m)?;
+            }
         }
         Ok(())
     }

@@ -49,6 +49,23 @@ pub enum BackendError {
         /// The limit.
         max: usize,
     },
+    /// `bridge.crazyflies_yaml` is unreadable or does not fit the agents.
+    #[error("bridge.crazyflies_yaml {path}: {why}")]
+    CrazyfliesYaml {
+        /// The file.
+        path: String,
+        /// What is wrong.
+        why: String,
+    },
+    /// Talking to the Crazyswarm2 server failed (server missing, service call unanswered,
+    /// DDS failure).
+    #[error("crazyswarm2 backend: {what}: {source}")]
+    Ros2 {
+        /// What the bridge was doing (e.g. "takeoff of cf3").
+        what: String,
+        /// The ROS 2 error.
+        source: brswarm_ros2::Ros2Error,
+    },
     /// A parameter is out of range (the config's validation should have caught it).
     #[error("{backend} backend: {key} = {value} is invalid: {why}")]
     BadParameter {
@@ -139,10 +156,12 @@ pub enum BridgeError {
         /// Drones not landed.
         still_flying: usize,
     },
-    /// A second SIGINT/SIGTERM arrived while landing.
-    #[error("interrupted again while landing ({still_flying} drones still airborne)")]
+    /// A second SIGINT/SIGTERM arrived while landing: the drones got an emergency stop.
+    #[error("interrupted again while landing ({still_flying} drones were airborne): emergency stop {}", match emergency { None => "sent".to_string(), Some(e) => format!("failed: {e}") })]
     Interrupted {
         /// Drones not landed.
         still_flying: usize,
+        /// Why the emergency stop failed, if it did.
+        emergency: Option<BackendError>,
     },
 }

@@ -8,9 +8,10 @@
 //!
 //! Backends: `sim` ([`SimBackend`]: simulated Crazyflies with a PD + feed-forward
 //! controller, lagged and limited acceleration, speed limit, seeded noise; they start
-//! airborne at the scenario's starts and publish `sim/truth`), and `crazyswarm2` (ROS 2
-//! DDS; not built yet: the service exits with a clear error). Every backend passes the
-//! same [`conformance`] suite.
+//! airborne at the scenario's starts and publish `sim/truth`), and `crazyswarm2`
+//! ([`Crazyswarm2Backend`]: Crazyswarm2's own ROS 2 interfaces over pure-Rust DDS; with
+//! `bridge.dry_run` the [`DryRunBackend`] flies simulated drones and mirrors the flight
+//! on the wire). The [`conformance`] suite runs against the sim backend.
 //!
 //! Everything but [`run`] is free of IPC and testable in-process.
 //!
@@ -34,9 +35,13 @@ mod agent_mode;
 mod backend;
 mod bridge;
 pub mod conformance;
+mod crazyflies_yaml;
+mod crazyswarm2_backend;
+mod dry_run_backend;
 mod error;
 mod geofence;
 mod limits;
+mod min_snap;
 mod params;
 mod plan_track;
 mod quintic;
@@ -45,14 +50,24 @@ mod service;
 mod setpoint;
 mod sim_backend;
 mod sim_drone;
+mod trajectory_csv;
 mod truth;
 
 pub use agent_mode::{AgentMode, BridgeState, HoldReason};
 pub use backend::{Backend, DronePhase, TrueState};
 pub use bridge::Bridge;
+pub use crazyflies_yaml::CrazyfliesYaml;
+pub use crazyswarm2_backend::{
+    CS2_LAND_SPEED_MPS, Crazyswarm2Backend, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M,
+    REMAIN_VALID_MS, TAKEOFF_SPEED_MPS, WireStats,
+};
+pub use dry_run_backend::DryRunBackend;
 pub use error::{BackendError, BridgeError, PlanError};
 pub use geofence::Geofence;
 pub use limits::SetpointLimits;
+pub use min_snap::{
+    COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
+};
 pub use params::{BridgeParams, FAILED_HOLD_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
@@ -63,5 +78,8 @@ pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};
 pub use sim_drone::{
     DAMPING_RATIO, LAG_FREQUENCY_PRODUCT, LAND_SPEED_MPS, MAX_NATURAL_FREQUENCY_RAD_S, SIM_MAX_SPEED_MPS, SimDrone,
     SimDroneParams, TOUCHDOWN_M,
+};
+pub use trajectory_csv::{
+    CSV_COLUMNS, CsvError, parse_trajectory_csv, read_trajectory_csv, trajectory_csv, write_trajectory_csv,
 };
 pub use truth::{fill_truth, truth_every_steps};

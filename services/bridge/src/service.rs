@@ -8,8 +8,8 @@ use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 use iceoryx2::prelude::CallbackProgression;
 
 use crate::{
-    Backend, BackendError, Bridge, BridgeError, BridgeParams, BridgeState, LAND_TIMEOUT_S, SimBackend, fill_truth,
-    truth_every_steps,
+    Backend, BackendError, Bridge, BridgeError, BridgeParams, BridgeState, Crazyswarm2Backend, DryRunBackend,
+    LAND_TIMEOUT_S, SimBackend, fill_truth, truth_every_steps,
 };
 
 /// The bridge's node name on the bus.
@@ -18,12 +18,18 @@ pub const PROCESS_NAME: &str = "bridge";
 /// them (iceoryx2 drops a departed publisher's unread samples).
 pub const EXIT_LINGER: Duration = Duration::from_millis(200);
 
-/// The backend `config.bridge.backend` names: `sim` ([`SimBackend`]); `crazyswarm2` is
-/// not built yet ([`BackendError::NotBuilt`]).
+/// The backend `config.bridge.backend` names: `sim` ([`SimBackend`]) or `crazyswarm2`
+/// ([`Crazyswarm2Backend`]; with `bridge.dry_run` the [`DryRunBackend`]). Connecting to
+/// Crazyswarm2 waits up to `bridge.server_timeout_s` for the server.
 pub fn make_backend(config: &RunConfig) -> Result<Box<dyn Backend>, BackendError> {
     match config.bridge.backend {
         BridgeBackend::Sim => Ok(Box::new(SimBackend::from_config(config)?)),
-        BridgeBackend::Crazyswarm2 => Err(BackendError::NotBuilt { backend: BridgeBackend::Crazyswarm2.as_str() }),
+        BridgeBackend::Crazyswarm2 if config.bridge.dry_run => Ok(Box::new(DryRunBackend::new(
+            SimBackend::from_config(config)?,
+            Crazyswarm2Backend::from_config(config)?,
+            config.bridge.takeoff_height_m,
+        )?)),
+        BridgeBackend::Crazyswarm2 => Ok(Box::new(Crazyswarm2Backend::from_config(config)?)),
     }
 }
 
@@ -34,8 +40,9 @@ pub fn make_backend(config: &RunConfig) -> Result<Box<dyn Backend>, BackendError
 /// period, `sim/truth` every [`truth_every_steps`] simulation steps (sim backend) and a
 /// `health` heartbeat (kind `Bridge`, message = [`Bridge::status_message`], e.g.
 /// `"flying: tracking 6"`, `"landing: landing 6"`, `"landed: landed 6"`). Sleeps on a
-/// WaitSet between deadlines (no busy polling). A second signal while landing aborts
-/// with [`BridgeError::Interrupted`]. Once landed it publishes the final truth and
+/// WaitSet between deadlines (no busy polling). At start it takes off drones that are
+/// on the floor (real ones). A second signal while landing calls the backend's
+/// emergency stop and aborts with [`BridgeError::Interrupted`]. Once landed it publishes the final truth and
 /// heartbeat and stays [`EXIT_LINGER`] on the bus before returning.
 pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {
     let mut ctx = ServiceContext::start(ProcessKind::Bridge, PROCESS_NAME, None, args)?;
@@ -56,6 +63,8 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
     let epoch_ns = monotonic_ns();
     let period_ns = ((1e9 / params.setpoint_hz).round() as u64).max(1);
     let mut bridge = Bridge::new(backend, params, epoch_ns)?;
+    // Drones on the floor (real ones) take off now; the sim's start in the air.
+    bridge.take_off_waiting()?;
 
     let plans = ctx.bus.subscriber(topic::PLAN)?;
     let controls = ctx.bus.subscriber(topic::CONTROL)?;
@@ -142,7 +151,9 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
             }
             let still_flying = bridge.airborne_count();
             if ctx.shutdown.signals() >= 2 {
-                return Err(BridgeError::Interrupted { still_flying });
+                // Second ctrl-c: motors off.
+                let emergency = bridge.backend_mut().emergency();
+                return Err(BridgeError::Interrupted { still_flying, emergency: emergency.err() });
             }
             if now.saturating_sub(since) as f64 * 1e-9 > LAND_TIMEOUT_S {
                 return Err(BridgeError::LandTimeout { timeout_s: LAND_TIMEOUT_S, still_flying });

@@ -213,6 +213,12 @@ impl Backend for SimBackend {
         Ok(())
     }
 
+    fn emergency(&mut self) -> Result<(), BackendError> {
+        let floor = self.params.floor_z_m;
+        self.drones.iter_mut().for_each(|d| d.cut_motors(floor));
+        Ok(())
+    }
+
     fn phase(&self, agent: usize) -> DronePhase {
         self.drones.get(agent).map_or(DronePhase::Landed, SimDrone::phase)
     }

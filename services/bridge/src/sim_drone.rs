@@ -164,6 +164,16 @@ impl SimDrone {
         }
     }
 
+    /// Motors off where it is: it drops to `floor_z_m` and is `Landed` (emergency stop).
+    pub fn cut_motors(&mut self, floor_z_m: f64) {
+        self.position_m.z = floor_z_m;
+        self.velocity_m_s = Vector3::zeros();
+        self.acceleration_m_s2 = Vector3::zeros();
+        self.phase = DronePhase::Landed;
+        self.target = Setpoint::hover(self.position_m);
+        self.vertical_m = floor_z_m;
+    }
+
     /// On the floor at `position_m`, motors off.
     pub fn landed(position_m: Vector3<f64>) -> Self {
         Self { phase: DronePhase::Landed, ..Self::hovering(position_m) }

@@ -15,6 +15,8 @@ enum Command {
     Sim(brswarm::sim::SimArgs),
     /// Launch the multi-process stack (default: simulated drones and mocap).
     Launch(brswarm::launch::LaunchArgs),
+    /// Plan-then-fly: upload `brswarm sim --trajectory-csv` trajectories through Crazyswarm2 and fly them.
+    Fly(brswarm::fly::FlyArgs),
     /// Run one of the paper's experiments: table + plot.
     Experiment(brswarm::experiment_cli::ExperimentArgs),
     /// Best-response and IBR throughput figures.
@@ -25,6 +27,7 @@ fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Sim(a) => brswarm::sim::run(&a).map(|_| ()),
         Command::Launch(a) => brswarm::launch::run(&a),
+        Command::Fly(a) => brswarm::fly::run(&a),
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
     }

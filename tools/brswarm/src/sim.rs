@@ -23,6 +23,16 @@ pub struct SimArgs {
     /// Write the summary JSON here.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Plan-then-fly: fit every agent's executed path with a minimum-snap piecewise
+    /// polynomial (degree 7, pieces of `--piece-s`), check it against
+    /// `bridge.max_speed_mps` / `bridge.max_accel_mps2`, and write Crazyswarm trajectory
+    /// CSVs `DIR/<agent name>.csv` for `brswarm fly`.
+    #[arg(long, value_name = "DIR")]
+    pub trajectory_csv: Option<PathBuf>,
+    /// Piece length of the exported trajectories, s (whole steps of `game.dt_s`; a
+    /// Crazyflie holds at most 31 pieces). Default 0.6.
+    #[arg(long, default_value_t = 0.6)]
+    pub piece_s: f64,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -67,9 +77,57 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
     summary.shield_interventions = result.shield_interventions;
     print!("{}", summary.table());
     println!("{} steps in {:.1} s", steps, started.elapsed().as_secs_f64());
+    if let Some(dir) = &args.trajectory_csv {
+        export_trajectories(&config, &game, &result.states, dir, args.piece_s)?;
+    }
     if let Some(path) = &args.json {
         summary.write_json(path)?;
         println!("summary written to {}", path.display());
     }
     Ok(summary)
+}
+
+/// Fits, checks and writes one trajectory CSV per agent (`brswarm sim --trajectory-csv`).
+pub fn export_trajectories(
+    config: &RunConfig,
+    game: &brswarm_game::Game,
+    states: &[Vec<nalgebra::Vector3<f64>>],
+    dir: &std::path::Path,
+    piece_s: f64,
+) -> anyhow::Result<()> {
+    if !(piece_s.is_finite() && piece_s > 0.0) {
+        anyhow::bail!("--piece-s {piece_s}: must be a number of seconds > 0");
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    let dt = game.params.dt_s;
+    let (vmax, amax) = (config.bridge.max_speed_mps, config.bridge.max_accel_mps2);
+    for (i, agent) in game.scenario.agents.iter().enumerate() {
+        let path: Vec<nalgebra::Vector3<f64>> = states.iter().map(|s| s[i]).collect();
+        let (waypoints, durations) = brswarm_bridge::thin_waypoints(&path, dt, piece_s);
+        if durations.len() > brswarm_bridge::MAX_PIECES {
+            anyhow::bail!(
+                "agent {i} ({}): {} pieces exceed the Crazyflie's {} (use a longer --piece-s)",
+                agent.name,
+                durations.len(),
+                brswarm_bridge::MAX_PIECES
+            );
+        }
+        let traj = brswarm_bridge::min_snap(&waypoints, &durations)
+            .with_context(|| format!("fitting agent {i} ({})", agent.name))?;
+        let peaks = traj.check_limits(vmax, amax).with_context(|| {
+            format!("agent {i} ({}): trajectory against bridge.max_speed_mps / max_accel_mps2", agent.name)
+        })?;
+        let file = dir.join(format!("{}.csv", agent.name));
+        brswarm_bridge::write_trajectory_csv(&traj, &file)?;
+        println!(
+            "{}: {} pieces, {:.1} s, peak {:.2} m/s, {:.2} m/s² -> {}",
+            agent.name,
+            traj.pieces.len(),
+            traj.duration_s(),
+            peaks.speed_mps.0,
+            peaks.accel_mps2.0,
+            file.display()
+        );
+    }
+    Ok(())
 }

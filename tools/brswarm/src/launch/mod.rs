@@ -43,6 +43,14 @@ pub struct LaunchArgs {
     /// Where the service binaries are (default: beside this executable, or `$BRSWARM_BIN_DIR`).
     #[arg(long, value_name = "DIR")]
     pub bin_dir: Option<PathBuf>,
+    /// Dry run: connects to everything (with `bridge.backend = "crazyswarm2"`: waits for
+    /// the Crazyswarm2 server and every robot, then mirrors the whole flight sequence on
+    /// the wire, high-level commands addressed to the unused group 8) while the closed
+    /// loop flies local simulated drones (`mocap.source` is forced to `"sim"`). Point it
+    /// at Crazyswarm2's `backend:=sim` or the test peer, never at powered drones
+    /// (README, "Dry run"). Sets `bridge.dry_run = true`.
+    #[arg(long)]
+    pub dry_run: bool,
     /// Extra arguments for one planner, `AGENT:ARG` (repeatable; test hooks such as
     /// `2:--inject-delay-ms=150`).
     #[arg(long = "planner-arg", value_name = "AGENT:ARG", hide = true)]
@@ -96,7 +104,11 @@ pub fn planner_cores(config: &RunConfig, agents: usize) -> Vec<usize> {
 pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     let shutdown = Shutdown::install()?;
     brswarm_msgs::init_iceoryx_log_level();
-    let config = RunConfig::load(&args.config, &args.set)?;
+    let mut sets = args.set.clone();
+    if args.dry_run {
+        sets.extend(["bridge.dry_run=true".to_string(), "mocap.source=\"sim\"".to_string()]);
+    }
+    let config = RunConfig::load(&args.config, &sets)?;
     let game = config.game()?;
     let n = game.scenario.len();
     let stem = args.config.file_stem().map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned());
@@ -148,6 +160,17 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     specs.push(common("coordinator", "brswarm-coordinator"));
 
     println!("run {run_id}: {n} agents, planners on cores {cores:?}, folder {}", run_dir.display());
+    if config.bridge.dry_run {
+        println!(
+            "dry run: simulated drones close the loop; bridge.backend = {:?}{}",
+            config.bridge.backend.as_str(),
+            if config.bridge.backend == brswarm_config::BridgeBackend::Crazyswarm2 {
+                " mirrors the flight on the ROS 2 wire (high-level commands to group 8)"
+            } else {
+                " (nothing leaves this machine)"
+            }
+        );
+    }
     let mut children = Children::spawn_all(specs)?;
     let mut log = PlanLog::default();
     let mut last_mocap: Option<MocapState> = None;

@@ -1,0 +1,100 @@
+//! `--dry-run`: simulated drones close the loop, the Crazyswarm2 wire gets the flight.
+
+use nalgebra::Vector3;
+
+use crate::{Backend, BackendError, Crazyswarm2Backend, DronePhase, Setpoint, SimBackend, TrueState};
+
+/// The dry-run backend: every command goes to local [`SimBackend`] drones *and* to a
+/// [`Crazyswarm2Backend`] whose high-level commands carry
+/// [`DRY_RUN_GROUP_MASK`](crate::DRY_RUN_GROUP_MASK).
+///
+/// The simulated drones drive the closed loop (they publish `sim/truth`, the mocap
+/// service reads them: the launcher forces `mocap.source = "sim"`), so planners and
+/// coordinator never depend on a real drone. The wire sees the whole flight sequence:
+/// wait for the server, take-off (sent at construction), go_to the start, the streamed
+/// `cmd_full_state` of the simulated flight, `notify_setpoints_stop`, land, and
+/// `/all/emergency` on a second ctrl-c. A wire failure is a backend error (a dry run is
+/// there to find it). Phases are the simulation's, except that a drone counts as
+/// taking off until its wire take-off (and go_to its start) finished, so the bridge
+/// starts tracking only then, as with real drones, and as airborne until its wire
+/// landing finished too.
+pub struct DryRunBackend {
+    sim: SimBackend,
+    wire: Crazyswarm2Backend,
+}
+
+impl std::fmt::Debug for DryRunBackend {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("DryRunBackend").field("wire", &self.wire).finish_non_exhaustive()
+    }
+}
+
+impl DryRunBackend {
+    /// Pairs the simulation with the wire and takes the wire's drones off to
+    /// `takeoff_height_m` (m).
+    pub fn new(sim: SimBackend, mut wire: Crazyswarm2Backend, takeoff_height_m: f64) -> Result<Self, BackendError> {
+        if sim.agent_count() != wire.agent_count() {
+            return Err(BackendError::SetpointCount {
+                backend: "crazyswarm2 (dry run)",
+                got: wire.agent_count(),
+                expected: sim.agent_count(),
+            });
+        }
+        for agent in 0..wire.agent_count() {
+            wire.takeoff(agent, takeoff_height_m)?;
+        }
+        Ok(Self { sim, wire })
+    }
+
+    /// The wire side.
+    pub fn wire(&self) -> &Crazyswarm2Backend {
+        &self.wire
+    }
+}
+
+impl Backend for DryRunBackend {
+    fn name(&self) -> &'static str {
+        "crazyswarm2"
+    }
+    fn agent_count(&self) -> usize {
+        self.sim.agent_count()
+    }
+    fn poll(&mut self, now_s: f64) -> Result<(), BackendError> {
+        self.sim.poll(now_s)?;
+        self.wire.poll(now_s)
+    }
+    fn send_setpoints(&mut self, setpoints: &[Option<Setpoint>]) -> Result<(), BackendError> {
+        self.sim.send_setpoints(setpoints)?;
+        self.wire.send_setpoints(setpoints)
+    }
+    fn hold(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        self.sim.hold(agent, position_m)?;
+        self.wire.hold(agent, position_m)
+    }
+    fn land(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.sim.land(agent)?;
+        self.wire.land(agent)
+    }
+    fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
+        self.sim.takeoff(agent, height_m)?;
+        self.wire.takeoff(agent, height_m)
+    }
+    fn emergency(&mut self) -> Result<(), BackendError> {
+        self.sim.emergency()?;
+        self.wire.emergency()
+    }
+    fn phase(&self, agent: usize) -> DronePhase {
+        match (self.sim.phase(agent), self.wire.phase(agent)) {
+            (DronePhase::Landed, w) => w,
+            // The loop waits for the wire's take-off, as it would for real drones.
+            (_, DronePhase::TakingOff) => DronePhase::TakingOff,
+            (s, _) => s,
+        }
+    }
+    fn true_state(&self, agent: usize) -> Option<TrueState> {
+        self.sim.true_state(agent)
+    }
+    fn sim_step(&self) -> Option<u64> {
+        self.sim.sim_step()
+    }
+}

@@ -1,0 +1,173 @@
+//! Acceptance of issue #6: `brswarm launch configs/lab-6cf-swap.toml --set
+//! bridge.backend=crazyswarm2 --dry-run` against a Crazyswarm2 stand-in written with
+//! PyPI `cyclonedds` (`tests/peers/crazyswarm2_server.py`, not our code) performs the
+//! whole flight sequence on the wire: wait for `/all/emergency`, per robot take-off and
+//! go_to its start, `cmd_full_state` streamed at `bridge.setpoint_hz`,
+//! `notify_setpoints_stop`, land; every high-level command to the dry-run group.
+
+use std::collections::BTreeMap;
+use std::process::{Command, Stdio};
+use std::time::Duration;
+
+use brswarm_e2e::{KillOnDrop, Scratch, brswarm, peer_python, realtime_lock, wait_output, workspace};
+use serde_json::Value;
+
+const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
+/// The lab-6cf-swap starts.
+const STARTS: [[f64; 3]; 6] =
+    [[-1.0, -1.5, 0.5], [0.0, -1.5, 0.5], [1.0, -1.5, 0.5], [-1.0, 1.5, 0.5], [0.0, 1.5, 0.5], [1.0, 1.5, 0.5]];
+
+#[test]
+fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
+    let Some(python) = peer_python("cyclonedds") else { return };
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    // crazyflies.yaml: cf1 sits 0.3 m off its start (so it must go_to it), cf7 is disabled.
+    let mut yaml = String::from("robots:\n");
+    for (i, name) in ROBOTS.iter().enumerate() {
+        let dx = if i == 0 { 0.3 } else { 0.0 };
+        yaml += &format!(
+            "  {name}:\n    enabled: true\n    uri: radio://0/80/2M/E7E7E7E70{i}\n    initial_position: [{}, {}, 0.0]\n    type: cf21\n",
+            STARTS[i][0] + dx,
+            STARTS[i][1]
+        );
+    }
+    yaml += "  cf7:\n    enabled: false\n    initial_position: [0.0, 0.0, 0.0]\n";
+    let yaml_path = scratch.path("crazyflies.yaml");
+    std::fs::write(&yaml_path, yaml).unwrap();
+
+    let domain = (150 + std::process::id() % 70).to_string();
+    let log = scratch.path("peer.jsonl");
+    let mut peer = KillOnDrop(
+        Command::new(python)
+            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
+            .args(["--robots", &ROBOTS.join(","), "--timeout", "150", "--domain", &domain])
+            .arg("--log")
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds Crazyswarm2 peer"),
+    );
+
+    let mut cmd = Command::new(brswarm());
+    cmd.current_dir(workspace())
+        .env("ROS_DOMAIN_ID", &domain)
+        .args(["launch", "configs/lab-6cf-swap.toml", "--set", "bridge.backend=crazyswarm2", "--dry-run"])
+        .args(["--run-id", "e2e-cs2-dry-run"])
+        .arg("--set")
+        .arg(format!("bridge.crazyflies_yaml={}", yaml_path.display()))
+        .args(["--set", "bridge.dds_interface=127.0.0.1"])
+        // Shorter and lighter than the lab run: the wire sequence is the point.
+        .args(["--set", "game.steps=60", "--set", "game.samples=2000"])
+        .arg("--set")
+        .arg(scratch.run_dir_set())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let out = wait_output(cmd.spawn().expect("start brswarm launch"), Duration::from_secs(180));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    let bridge_log = std::fs::read_to_string(scratch.path("runs/e2e-cs2-dry-run/logs/bridge.log")).unwrap_or_default();
+    assert!(out.status.success(), "launch failed\nstdout:\n{stdout}\nstderr:\n{stderr}\nbridge log:\n{bridge_log}");
+    assert!(stdout.contains("dry run"), "{stdout}");
+    std::thread::sleep(Duration::from_millis(300));
+    peer.terminate(Duration::from_secs(5));
+
+    let events: Vec<Value> = std::fs::read_to_string(&log)
+        .expect("peer log")
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("peer log line is JSON"))
+        .collect();
+    assert!(
+        !events.iter().any(|e| e["kind"] == "service" && e["service"].as_str().unwrap().ends_with("/emergency")),
+        "no emergency stop on a clean run"
+    );
+    let mut per_robot: BTreeMap<&str, Vec<&Value>> = BTreeMap::new();
+    for e in &events {
+        let robot = match e["kind"].as_str() {
+            Some("full_state") => e["robot"].as_str().unwrap(),
+            Some("service") => e["service"].as_str().unwrap().split('/').nth(1).unwrap(),
+            _ => continue,
+        };
+        per_robot.entry(robot).or_default().push(e);
+    }
+    assert!(!per_robot.contains_key("all"), "only per-robot services are used: {:?}", per_robot.get("all"));
+    for (i, name) in ROBOTS.iter().enumerate() {
+        let ev = per_robot.get(name).unwrap_or_else(|| panic!("{name}: nothing on the wire"));
+        // The sequence of kinds, consecutive full states collapsed.
+        let mut seq: Vec<String> = Vec::new();
+        for e in ev {
+            let k = if e["kind"] == "full_state" {
+                "full_state".to_string()
+            } else {
+                e["service"].as_str().unwrap().rsplit('/').next().unwrap().to_string()
+            };
+            if seq.last() != Some(&k) || k != "full_state" {
+                seq.push(k);
+            }
+        }
+        let mut expected = vec!["takeoff"];
+        if i == 0 {
+            expected.push("go_to");
+        }
+        expected.extend(["full_state", "notify_setpoints_stop", "land"]);
+        // Plans may go stale mid-run (hold = notify + go_to, then streaming again):
+        // accept those in the middle, but the frame must be exactly this.
+        assert_eq!(seq.first().map(String::as_str), Some("takeoff"), "{name}: {seq:?}");
+        assert_eq!(&seq[seq.len() - 3..], &["full_state", "notify_setpoints_stop", "land"], "{name}: {seq:?}");
+        if i == 0 {
+            assert_eq!(seq[1], "go_to", "{name} starts 0.3 m off its start: {seq:?}");
+        }
+        let _ = expected;
+
+        let svc = |s: &str| -> Vec<&Value> {
+            let full = format!("/{name}/{s}");
+            ev.iter().copied().filter(|e| e["kind"] == "service" && e["service"] == full.as_str()).collect()
+        };
+        let takeoffs = svc("takeoff");
+        let takeoff = &takeoffs[0]["request"];
+        assert_eq!(takeoff["group_mask"], 128, "dry run: group 8 ({name})");
+        assert!((takeoff["height"].as_f64().unwrap() - 0.5).abs() < 1e-6, "{name}: {takeoff}");
+        assert!(takeoff["duration"]["sec"].as_i64().unwrap() >= 1, "{name}: {takeoff}");
+        let lands = svc("land");
+        let land = &lands.last().unwrap()["request"];
+        assert_eq!(land["group_mask"], 128);
+        assert!((land["height"].as_f64().unwrap() - 0.04).abs() < 1e-6, "{name}: {land}");
+        let notifies = svc("notify_setpoints_stop");
+        let notify = &notifies.last().unwrap()["request"];
+        assert_eq!(notify["remain_valid_millisecs"], 100);
+        if i == 0 {
+            let gotos = svc("go_to");
+            let goal = &gotos[0]["request"]["goal"];
+            assert_eq!(
+                (goal["x"].as_f64(), goal["y"].as_f64(), goal["z"].as_f64()),
+                (Some(-1.0), Some(-1.5), Some(0.5))
+            );
+        }
+
+        let fs: Vec<&&Value> = ev.iter().filter(|e| e["kind"] == "full_state").collect();
+        assert!(fs.len() >= 100, "{name}: only {} FullState samples", fs.len());
+        let first = fs[0]["pos"].as_array().unwrap();
+        let d: f64 = (0..3).map(|k| (first[k].as_f64().unwrap() - STARTS[i][k]).powi(2)).sum::<f64>().sqrt();
+        assert!(d < 0.3, "{name}: first setpoint {first:?} is {d} m from its start");
+        for f in &fs {
+            assert_eq!(f["frame_id"], "world");
+            let p: Vec<f64> = f["pos"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+            assert!(
+                p[0].abs() <= 2.1 && p[1].abs() <= 2.7 && (0.0..=2.0).contains(&p[2]),
+                "{name}: outside the fence {p:?}"
+            );
+            let v: f64 = f["vel"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap().powi(2)).sum::<f64>().sqrt();
+            assert!(v <= 1.5 + 1e-9, "{name}: setpoint speed {v} above bridge.max_speed_mps");
+            assert_eq!(f["quat"], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
+        }
+        // Streamed at bridge.setpoint_hz (50 Hz): the stamps' rate over the stream.
+        let stamps: Vec<f64> = fs.iter().map(|f| f["stamp"].as_f64().unwrap()).collect();
+        assert!(stamps.windows(2).all(|w| w[1] >= w[0]), "{name}: stamps go back");
+        let rate = (stamps.len() - 1) as f64 / (stamps[stamps.len() - 1] - stamps[0]);
+        assert!((30.0..=60.0).contains(&rate), "{name}: streamed at {rate:.1} Hz");
+        // The travelled direction: towards the goal (y flips sign).
+        let last = fs[fs.len() - 1]["pos"].as_array().unwrap();
+        let dy = last[1].as_f64().unwrap() - first[1].as_f64().unwrap();
+        assert!(dy * -STARTS[i][1].signum() > 0.2, "{name}: moved only {dy} m towards the other side");
+    }
+}

@@ -1,0 +1,238 @@
+//! `brswarm fly CONFIG --trajectories DIR`: plan-then-fly (the paper's physical
+//! experiment). Uploads each agent's minimum-snap trajectory (`brswarm sim
+//! --trajectory-csv DIR`) to its Crazyflie through Crazyswarm2 and flies them all at once.
+//!
+//! Sequence: wait for the server (`/all/emergency`), per robot `takeoff` to
+//! `bridge.takeoff_height_m`, `go_to` the trajectory's first point, `upload_trajectory`
+//! (id 1, all pieces), `start_trajectory` (absolute, `--timescale`), wait for the
+//! longest trajectory, `land`. ctrl-c lands at once; a second ctrl-c calls
+//! `/all/emergency`. `--dry-run` addresses every command to the unused group 8 (README,
+//! "Dry run").
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use brswarm_bridge::{
+    Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M, MAX_PIECES, PiecewisePoly,
+    TAKEOFF_SPEED_MPS, read_trajectory_csv,
+};
+use brswarm_config::RunConfig;
+use brswarm_ros2::{
+    CallPolicy, EmptyRequest, EmptyResponse, GoToRequest, LandRequest, Point, Ros2Node, ServiceCaller,
+    StartTrajectoryRequest, TakeoffRequest, TrajectoryPolynomialPiece, UploadTrajectoryRequest, type_names,
+};
+use brswarm_service::Shutdown;
+
+/// Options of `brswarm fly`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FlyArgs {
+    /// The run config (TOML): agent names, `[bridge]` Crazyswarm2 settings and limits.
+    pub config: PathBuf,
+    /// Folder of `<agent name>.csv` trajectories (`brswarm sim --trajectory-csv DIR`).
+    #[arg(long, value_name = "DIR")]
+    pub trajectories: PathBuf,
+    /// Override a config key by its dotted path (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Time scale of `start_trajectory` (> 0; 2 = twice as slow). Default 1.
+    #[arg(long, default_value_t = 1.0)]
+    pub timescale: f64,
+    /// Address every command to the unused group 8 (no drone executes them); point it at
+    /// Crazyswarm2's `backend:=sim` or the test peer.
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+/// Trajectory slot used on every drone.
+const TRAJECTORY_ID: u8 = 1;
+
+struct Robot {
+    name: String,
+    traj: PiecewisePoly,
+    takeoff: ServiceCaller<TakeoffRequest, EmptyResponse>,
+    go_to: ServiceCaller<GoToRequest, EmptyResponse>,
+    land: ServiceCaller<LandRequest, EmptyResponse>,
+    upload: ServiceCaller<UploadTrajectoryRequest, EmptyResponse>,
+    start: ServiceCaller<StartTrajectoryRequest, EmptyResponse>,
+}
+
+fn pieces(traj: &PiecewisePoly) -> Vec<TrajectoryPolynomialPiece> {
+    let f = |c: &[f64; 8]| c.iter().map(|v| *v as f32).collect::<Vec<f32>>();
+    traj.pieces
+        .iter()
+        .map(|p| TrajectoryPolynomialPiece {
+            poly_x: f(&p.coeffs[0]),
+            poly_y: f(&p.coeffs[1]),
+            poly_z: f(&p.coeffs[2]),
+            poly_yaw: f(&p.coeffs[3]),
+            duration: brswarm_ros2::Duration::from_secs_f64(p.duration_s),
+        })
+        .collect()
+}
+
+/// Sleeps `s` seconds unless ctrl-c comes first; true when it did.
+fn sleep_or_interrupt(shutdown: &Shutdown, s: f64) -> bool {
+    let until = Instant::now() + Duration::from_secs_f64(s.max(0.0));
+    while Instant::now() < until {
+        if shutdown.is_requested() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    shutdown.is_requested()
+}
+
+/// Runs `brswarm fly`.
+pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
+    let shutdown = Shutdown::install()?;
+    if !(args.timescale.is_finite() && args.timescale > 0.0) {
+        bail!("--timescale {}: must be a number > 0", args.timescale);
+    }
+    let mut sets = args.set.clone();
+    sets.push("bridge.backend=\"crazyswarm2\"".into());
+    if args.dry_run {
+        sets.push("bridge.dry_run=true".into());
+    }
+    let config = RunConfig::load(&args.config, &sets)?;
+    let params = Crazyswarm2Params::from_config(&config)?;
+    let group_mask = if args.dry_run { DRY_RUN_GROUP_MASK } else { 0 };
+    let (vmax, amax) = (config.bridge.max_speed_mps, config.bridge.max_accel_mps2);
+
+    let mut node = Ros2Node::open("/brswarm", "fly", &params.dds).context("joining ROS 2")?;
+    let emergency: ServiceCaller<EmptyRequest, EmptyResponse> = node.client("/all/emergency", &type_names::empty())?;
+    let mut robots = Vec::new();
+    for name in &params.names {
+        let path = args.trajectories.join(format!("{name}.csv"));
+        let traj = read_trajectory_csv(&path)?;
+        if traj.pieces.len() > MAX_PIECES {
+            bail!("{}: {} pieces exceed the Crazyflie's {MAX_PIECES}", path.display(), traj.pieces.len());
+        }
+        // Time stretched by the timescale: speeds / s, accelerations / s².
+        let s = args.timescale;
+        let peaks = traj.peaks(100);
+        if peaks.speed_mps.0 / s > vmax || peaks.accel_mps2.0 / (s * s) > amax {
+            bail!(
+                "{}: at timescale {s} it peaks at {:.2} m/s and {:.2} m/s², above bridge.max_speed_mps = {vmax} / bridge.max_accel_mps2 = {amax}",
+                path.display(),
+                peaks.speed_mps.0 / s,
+                peaks.accel_mps2.0 / (s * s)
+            );
+        }
+        let srv = |s: &str| format!("/{name}/{s}");
+        robots.push(Robot {
+            name: name.clone(),
+            traj,
+            takeoff: node.client(&srv("takeoff"), &type_names::takeoff())?,
+            go_to: node.client(&srv("go_to"), &type_names::go_to())?,
+            land: node.client(&srv("land"), &type_names::land())?,
+            upload: node.client(&srv("upload_trajectory"), &type_names::upload_trajectory())?,
+            start: node.client(&srv("start_trajectory"), &type_names::start_trajectory())?,
+        });
+    }
+    emergency.wait_for_service(&node, params.server_timeout).context("waiting for the Crazyswarm2 server")?;
+    for r in &robots {
+        r.takeoff.wait_for_service(&node, params.server_timeout)?;
+        r.go_to.wait_for_service(&node, params.server_timeout)?;
+        r.upload.wait_for_service(&node, params.server_timeout)?;
+        r.start.wait_for_service(&node, params.server_timeout)?;
+        r.land.wait_for_service(&node, params.server_timeout)?;
+    }
+    let policy: CallPolicy = params.policy;
+    println!("fly: {} drones, trajectories from {}", robots.len(), args.trajectories.display());
+
+    let result = fly(&robots, &params, group_mask, args.timescale, policy, &config, &shutdown);
+    // Every exit path lands (a second ctrl-c: emergency).
+    let land_result = land_all(&robots, &params, group_mask, policy, &shutdown, &emergency);
+    result.and(land_result)
+}
+
+fn fly(
+    robots: &[Robot],
+    params: &Crazyswarm2Params,
+    group_mask: u8,
+    timescale: f64,
+    policy: CallPolicy,
+    config: &RunConfig,
+    shutdown: &Shutdown,
+) -> anyhow::Result<()> {
+    let height = config.bridge.takeoff_height_m;
+    let mut wait_s: f64 = 1.0;
+    for (r, initial) in robots.iter().zip(&params.initial_m) {
+        let d = ((height - initial.z).max(0.0) / TAKEOFF_SPEED_MPS).max(1.0);
+        let req =
+            TakeoffRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(d) };
+        r.takeoff.call(&req, policy).with_context(|| format!("takeoff of {}", r.name))?;
+        wait_s = wait_s.max(d);
+    }
+    if sleep_or_interrupt(shutdown, wait_s + 0.2) {
+        return Ok(());
+    }
+    let mut wait_s: f64 = 1.0;
+    for (r, initial) in robots.iter().zip(&params.initial_m) {
+        let p0 = r.traj.position(0.0);
+        let here = nalgebra::Vector3::new(initial.x, initial.y, height);
+        let d = ((p0 - here).norm() / GO_TO_SPEED_MPS).max(1.0);
+        let req = GoToRequest {
+            group_mask,
+            relative: false,
+            goal: Point { x: p0.x, y: p0.y, z: p0.z },
+            yaw: 0.0,
+            duration: brswarm_ros2::Duration::from_secs_f64(d),
+        };
+        r.go_to.call(&req, policy).with_context(|| format!("go_to of {}", r.name))?;
+        wait_s = wait_s.max(d);
+    }
+    for r in robots {
+        let req = UploadTrajectoryRequest { trajectory_id: TRAJECTORY_ID, piece_offset: 0, pieces: pieces(&r.traj) };
+        r.upload.call(&req, policy).with_context(|| format!("upload_trajectory of {}", r.name))?;
+    }
+    if sleep_or_interrupt(shutdown, wait_s + 0.2) {
+        return Ok(());
+    }
+    let req = StartTrajectoryRequest {
+        group_mask,
+        trajectory_id: TRAJECTORY_ID,
+        timescale: timescale as f32,
+        reversed: false,
+        relative: false,
+    };
+    for r in robots {
+        r.start.call(&req, policy).with_context(|| format!("start_trajectory of {}", r.name))?;
+    }
+    let longest = robots.iter().map(|r| r.traj.duration_s()).fold(0.0, f64::max) * timescale;
+    println!("fly: trajectories started ({longest:.1} s)");
+    sleep_or_interrupt(shutdown, longest + 0.5);
+    Ok(())
+}
+
+fn land_all(
+    robots: &[Robot],
+    params: &Crazyswarm2Params,
+    group_mask: u8,
+    policy: CallPolicy,
+    shutdown: &Shutdown,
+    emergency: &ServiceCaller<EmptyRequest, EmptyResponse>,
+) -> anyhow::Result<()> {
+    let height = params.floor_z_m + LAND_HEIGHT_M;
+    let req = LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(3.0) };
+    let mut failed = Vec::new();
+    for r in robots {
+        if let Err(e) = r.land.call(&req, policy) {
+            failed.push(format!("land of {}: {e}", r.name));
+        }
+    }
+    println!("fly: landing");
+    let until = Instant::now() + Duration::from_secs(3);
+    while Instant::now() < until {
+        if shutdown.signals() >= 2 {
+            emergency.call(&EmptyRequest::default(), policy).context("/all/emergency")?;
+            bail!("interrupted twice: emergency stop sent");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    if !failed.is_empty() {
+        bail!("{}", failed.join("; "));
+    }
+    Ok(())
+}
