@@ -171,3 +171,79 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
         assert!(dy * -STARTS[i][1].signum() > 0.2, "{name}: moved only {dy} m towards the other side");
     }
 }
+
+/// Plan-then-fly on the wire: `brswarm sim --trajectory-csv` writes min-snap CSVs,
+/// `brswarm fly --dry-run` uploads and starts them through the Crazyswarm2 stand-in.
+#[test]
+fn plan_then_fly_uploads_and_starts_the_min_snap_trajectories() {
+    let Some(python) = peer_python("cyclonedds") else { return };
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let traj = scratch.path("traj");
+    let sets = ["game.steps=15", "game.samples=1000"];
+    let mut sim = Command::new(brswarm());
+    sim.current_dir(workspace()).args(["sim", "configs/lab-6cf-swap.toml", "--quiet", "--trajectory-csv"]).arg(&traj);
+    for s in sets {
+        sim.args(["--set", s]);
+    }
+    let out = sim.output().expect("brswarm sim");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = std::fs::read_to_string(traj.join("cf3.csv")).expect("cf3.csv");
+    let rows: Vec<&str> = csv.lines().collect();
+    assert!(rows[0].starts_with("duration,x^0,") && rows[0].ends_with(",yaw^7"), "{}", rows[0]);
+    assert!(rows.len() >= 3 && rows[1].split(',').count() == 33, "{csv}");
+
+    let domain = (150 + (std::process::id() + 37) % 70).to_string();
+    let log = scratch.path("peer.jsonl");
+    let mut peer = KillOnDrop(
+        Command::new(python)
+            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
+            .args(["--robots", &ROBOTS.join(","), "--timeout", "120", "--domain", &domain])
+            .arg("--log")
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds Crazyswarm2 peer"),
+    );
+    let mut fly = Command::new(brswarm());
+    fly.current_dir(workspace())
+        .env("ROS_DOMAIN_ID", &domain)
+        .args(["fly", "configs/lab-6cf-swap.toml", "--dry-run", "--trajectories"])
+        .arg(&traj)
+        .args(["--set", "bridge.dds_interface=127.0.0.1"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let out = wait_output(fly.spawn().expect("brswarm fly"), Duration::from_secs(120));
+    assert!(out.status.success(), "fly failed: {}", String::from_utf8_lossy(&out.stderr));
+    std::thread::sleep(Duration::from_millis(300));
+    peer.terminate(Duration::from_secs(5));
+    let events: Vec<Value> =
+        std::fs::read_to_string(&log).expect("peer log").lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    for name in ROBOTS {
+        let seq: Vec<&Value> = events
+            .iter()
+            .filter(|e| e["kind"] == "service" && e["service"].as_str().unwrap().starts_with(&format!("/{name}/")))
+            .collect();
+        let kinds: Vec<&str> = seq.iter().map(|e| e["service"].as_str().unwrap().rsplit('/').next().unwrap()).collect();
+        assert_eq!(kinds, ["takeoff", "go_to", "upload_trajectory", "start_trajectory", "land"], "{name}");
+        let up = &seq[2]["request"];
+        assert_eq!(up["trajectory_id"], 1);
+        let pieces = up["pieces"].as_array().unwrap();
+        let csv = std::fs::read_to_string(traj.join(format!("{name}.csv"))).unwrap();
+        assert_eq!(pieces.len(), csv.lines().count() - 1, "{name}: every CSV row uploaded");
+        for p in pieces {
+            for axis in ["poly_x", "poly_y", "poly_z", "poly_yaw"] {
+                assert_eq!(p[axis].as_array().unwrap().len(), 8, "{name}: 8 coefficients per axis");
+            }
+        }
+        // The first piece starts at the agent's start (c_0 of each axis).
+        let i = ROBOTS.iter().position(|r| *r == name).unwrap();
+        for (k, axis) in ["poly_x", "poly_y", "poly_z"].iter().enumerate() {
+            let c0 = pieces[0][axis][0].as_f64().unwrap();
+            assert!((c0 - STARTS[i][k]).abs() < 0.05, "{name} {axis}: starts at {c0}");
+        }
+        let st = &seq[3]["request"];
+        assert_eq!((st["group_mask"].as_u64(), st["trajectory_id"].as_u64()), (Some(128), Some(1)));
+        assert_eq!((st["relative"].as_bool(), st["reversed"].as_bool()), (Some(false), Some(false)));
+    }
+}

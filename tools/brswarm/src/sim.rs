@@ -25,8 +25,9 @@ pub struct SimArgs {
     pub json: Option<PathBuf>,
     /// Plan-then-fly: fit every agent's executed path with a minimum-snap piecewise
     /// polynomial (degree 7, pieces of `--piece-s`), check it against
-    /// `bridge.max_speed_mps` / `bridge.max_accel_mps2`, and write Crazyswarm trajectory
-    /// CSVs `DIR/<agent name>.csv` for `brswarm fly`.
+    /// `bridge.max_speed_mps` / `bridge.max_accel_mps2` (a trajectory that is too fast is
+    /// slowed down: time stretched by the factor the check reports, and said so), and
+    /// write Crazyswarm trajectory CSVs `DIR/<agent name>.csv` for `brswarm fly`.
     #[arg(long, value_name = "DIR")]
     pub trajectory_csv: Option<PathBuf>,
     /// Piece length of the exported trajectories, s (whole steps of `game.dt_s`; a

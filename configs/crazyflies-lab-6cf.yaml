@@ -1,0 +1,56 @@
+# Crazyswarm2 crazyflies.yaml for configs/lab-6cf-swap.toml (the robots section is what
+# brswarm reads: enabled robots, matched to the agents by name; initial_position is
+# where each drone sits on the floor before take-off). Give the Crazyswarm2 server the
+# same file (ros2 launch crazyflie launch.py crazyflies_yaml_file:=...). Edit the URIs
+# to your drones' radio addresses.
+robots:
+  cf1:
+    enabled: true
+    uri: radio://0/80/2M/E7E7E7E701
+    initial_position: [-1.0, -1.5, 0.0]
+    type: cf21
+  cf2:
+    enabled: true
+    uri: radio://0/80/2M/E7E7E7E702
+    initial_position: [0.0, -1.5, 0.0]
+    type: cf21
+  cf3:
+    enabled: true
+    uri: radio://0/80/2M/E7E7E7E703
+    initial_position: [1.0, -1.5, 0.0]
+    type: cf21
+  cf4:
+    enabled: true
+    uri: radio://0/90/2M/E7E7E7E704
+    initial_position: [-1.0, 1.5, 0.0]
+    type: cf21
+  cf5:
+    enabled: true
+    uri: radio://0/90/2M/E7E7E7E705
+    initial_position: [0.0, 1.5, 0.0]
+    type: cf21
+  cf6:
+    enabled: true
+    uri: radio://0/90/2M/E7E7E7E706
+    initial_position: [1.0, 1.5, 0.0]
+    type: cf21
+robot_types:
+  cf21:
+    motion_capture:
+      tracking: "librigidbodytracker"
+      marker: default_single_marker
+      dynamics: default
+    big_quad: false
+    battery:
+      voltage_warning: 3.8
+      voltage_critical: 3.7
+all:
+  firmware_params:
+    commander:
+      enHighLevel: 1
+    stabilizer:
+      estimator: 2
+      controller: 2
+    locSrv:
+      extPosStdDev: 1e-3
+      extQuatStdDev: 0.5e-1
