@@ -1,7 +1,7 @@
 //! # brswarm
 //!
 //! The `brswarm` command line as a library: `sim` (the game in one process),
-//! `launch` (the multi-process stack), `analyze` (post-mortem of a recording), `experiment` (the paper's experiments),
+//! `launch` (the multi-process stack), `analyze` (post-mortem of a recording), `fly` (plan-then-fly through Crazyswarm2), `experiment` (the paper's experiments),
 //! `bench` (throughput figures).
 //! The binary in `main.rs` only parses arguments and calls these.
 
@@ -9,6 +9,7 @@ pub mod analyze;
 pub mod bench;
 pub mod experiment;
 pub mod experiment_cli;
+pub mod fly;
 pub mod launch;
 pub mod plot;
 pub mod sim;
