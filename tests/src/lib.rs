@@ -209,6 +209,8 @@ pub fn rewrite_strategies(input: &Path, output: &Path, f: impl Fn(f64) -> f64) {
         out.write(ids[&m.channel.id], m.log_time, m.publish_time, &data).expect("copy message");
     }
     out.finish_file().expect("finish the copy");
+}
+
 /// The python of the venv with the peers' packages (`BRSWARM_PYTHON`, made by
 /// `.ci/run` from `tests/requirements.txt`), or `None` for a developer without it (the
 /// caller skips, printing why). Fails when `CI` is set but `BRSWARM_PYTHON` is not, or

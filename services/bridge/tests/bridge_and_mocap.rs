@@ -109,11 +109,12 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
 }
 
 #[test]
-fn unbuilt_backends_and_sources_exit_with_a_clear_error() {
+fn a_crazyswarm2_backend_without_a_server_exits_with_a_clear_error() {
     common::install_signal_handler();
-    let run = TestRun::new("unbuilt");
-    let err = brswarm_bridge::run(&run.args("", &["bridge.backend=crazyswarm2"])).unwrap_err();
-    assert!(err.to_string().contains("\"crazyswarm2\" is not built yet"), "{err}");
+    let run = TestRun::new("noserver");
+    let sets = ["bridge.backend=crazyswarm2", "bridge.server_timeout_s=1", "bridge.dds_interface=\"127.0.0.1\""];
+    let err = brswarm_bridge::run(&run.args("", &sets)).unwrap_err();
+    assert!(err.to_string().contains("/all/emergency did not appear"), "{err}");
 }
 
 #[test]

@@ -84,9 +84,7 @@ impl Recording<memmap2::Mmap> {
     /// only ever appends to a file it is still writing, and `open` refuses unfinished files).
     pub fn map(path: impl AsRef<Path>) -> Result<Self, RecordError> {
         let path = path.as_ref();
-        let io = |action: &'static str| {
-            move |source| RecordError::Io { action, path: path.to_path_buf(), source }
-        };
+        let io = |action: &'static str| move |source| RecordError::Io { action, path: path.to_path_buf(), source };
         let file = std::fs::File::open(path).map_err(io("opening"))?;
         // SAFETY: the map is read-only; a finished recording is never written again (the
         // recorder creates files with `create_new` and closes them when finished).
