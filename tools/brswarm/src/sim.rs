@@ -105,6 +105,9 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
     Ok(summary)
 }
 
+/// Samples per piece when looking for a trajectory's speed and acceleration peaks.
+const PEAK_SAMPLES_PER_PIECE: usize = 100;
+
 /// Fits, checks and writes one trajectory CSV per agent (`brswarm sim --trajectory-csv`).
 pub fn export_trajectories(
     config: &RunConfig,
@@ -130,8 +133,17 @@ pub fn export_trajectories(
                 brswarm_bridge::MAX_PIECES
             );
         }
-        let traj = brswarm_bridge::min_snap(&waypoints, &durations)
+        let mut traj = brswarm_bridge::min_snap(&waypoints, &durations)
             .with_context(|| format!("fitting agent {i} ({})", agent.name))?;
+        if traj.check_limits(vmax, amax).is_err() {
+            // Too fast for the drone: stretch time by the factor the limits need (1 % margin).
+            let p = traj.peaks(PEAK_SAMPLES_PER_PIECE);
+            let stretch = (p.speed_mps.0 / vmax).max((p.accel_mps2.0 / amax).sqrt()).max(1.0) * 1.01;
+            let slower: Vec<f64> = durations.iter().map(|d| d * stretch).collect();
+            traj = brswarm_bridge::min_snap(&waypoints, &slower)
+                .with_context(|| format!("refitting agent {i} ({})", agent.name))?;
+            println!("{}: slowed down {stretch:.2}x to respect bridge.max_speed_mps / max_accel_mps2", agent.name);
+        }
         let peaks = traj.check_limits(vmax, amax).with_context(|| {
             format!("agent {i} ({}): trajectory against bridge.max_speed_mps / max_accel_mps2", agent.name)
         })?;
