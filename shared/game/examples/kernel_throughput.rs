@@ -1,5 +1,5 @@
 //! Quick best-response throughput on every available kernel:
-//! `cargo run --release -p brswarm-game --example throughput -- [AGENTS] [H] [SAMPLES]`.
+//! `cargo run --release -p brswarm-game --example kernel_throughput -- [AGENTS] [H] [SAMPLES]`.
 
 use brswarm_game::{BestResponseInput, Game, GameParams, Kernel, Profile, Scenario, StreamKey};
 use std::time::Instant;
