@@ -62,9 +62,7 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
         }
         RunSource::Sim => {
             let game = run.config.game()?;
-            let mut truth: Vec<&Timed<brswarm_msgs::SimTruth>> = run.truth.iter().collect();
-            truth.sort_by_key(|t| t.value.step);
-            truth.dedup_by_key(|t| t.value.step);
+            let truth = run.truth_steps();
             let states: Vec<Vec<Vector3<f64>>> = truth
                 .iter()
                 .map(|t| t.value.position_m[..t.value.agent_count()].iter().map(|p| Vector3::from(*p)).collect())
@@ -72,9 +70,7 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             if states.is_empty() {
                 bail!("{}: no sim/truth messages: the sim recording is empty", run.config_label);
             }
-            let mut plans: Vec<&brswarm_msgs::Plan> = run.plans.iter().map(|p| &p.value).collect();
-            plans.sort_by_key(|p| p.header.cycle);
-            plans.dedup_by_key(|p| p.header.cycle);
+            let plans: Vec<&brswarm_msgs::Plan> = run.cycle_plans().into_iter().map(|p| &p.value).collect();
             let iterations: Vec<usize> = plans.iter().map(|p| p.iterations as usize).collect();
             let converged: Vec<bool> =
                 plans.iter().map(|p| p.stop_reason() == Ok(brswarm_msgs::StopReason::Converged)).collect();

@@ -27,31 +27,25 @@ pub fn executed_states(run: &RunFile) -> Vec<(f64, Vec<Vector3<f64>>)> {
     match run.source {
         RunSource::Sim => {
             let dt = run.config.game.dt_s;
-            let mut truth: Vec<_> = run.truth.iter().map(|t| &t.value).collect();
-            truth.sort_by_key(|t| t.step);
-            truth.dedup_by_key(|t| t.step);
-            truth
+            run.truth_steps()
                 .iter()
+                .map(|t| &t.value)
                 .map(|t| {
                     (t.step as f64 * dt, t.position_m[..t.agent_count()].iter().map(|p| Vector3::from(*p)).collect())
                 })
                 .collect()
         }
-        RunSource::Launch => {
-            let mut plans: Vec<_> = run.plans.iter().collect();
-            plans.sort_by_key(|p| p.value.header.cycle);
-            plans.dedup_by_key(|p| p.value.header.cycle);
-            plans
-                .iter()
-                .map(|p| {
-                    let v = &p.value;
-                    (
-                        p.log_time_ns.saturating_sub(t0) as f64 / 1e9,
-                        v.position_m[..v.agent_count()].iter().map(|q| Vector3::from(*q)).collect(),
-                    )
-                })
-                .collect()
-        }
+        RunSource::Launch => run
+            .cycle_plans()
+            .iter()
+            .map(|p| {
+                let v = &p.value;
+                (
+                    p.log_time_ns.saturating_sub(t0) as f64 / 1e9,
+                    v.position_m[..v.agent_count()].iter().map(|q| Vector3::from(*q)).collect(),
+                )
+            })
+            .collect(),
     }
 }
 
@@ -171,9 +165,7 @@ pub fn plot(run: &RunFile, summary: &Summary, dir: &Path) -> anyhow::Result<Vec<
     }
 
     let path = dir.join("ibr.png");
-    let mut plans: Vec<_> = run.plans.iter().map(|p| &p.value).collect();
-    plans.sort_by_key(|p| p.header.cycle);
-    plans.dedup_by_key(|p| p.header.cycle);
+    let plans: Vec<_> = run.cycle_plans().into_iter().map(|p| &p.value).collect();
     let mut it = Chart::new("IBR iterations per cycle (dots: converged)", "cycle", "iterations");
     let mut s = Series::line("iterations", color(0))
         .with_points(plans.iter().map(|p| Point::new(p.header.cycle as f64, f64::from(p.iterations))));

@@ -145,6 +145,22 @@ impl RunFile {
         Ok(())
     }
 
+    /// The committed plans, one per cycle, in cycle order (a repeated cycle counts once).
+    pub fn cycle_plans(&self) -> Vec<&Timed<Plan>> {
+        let mut plans: Vec<&Timed<Plan>> = self.plans.iter().collect();
+        plans.sort_by_key(|p| p.value.header.cycle);
+        plans.dedup_by_key(|p| p.value.header.cycle);
+        plans
+    }
+
+    /// The simulated truths, one per step, in step order (a repeated step counts once).
+    pub fn truth_steps(&self) -> Vec<&Timed<SimTruth>> {
+        let mut truth: Vec<&Timed<SimTruth>> = self.truth.iter().collect();
+        truth.sort_by_key(|t| t.value.step);
+        truth.dedup_by_key(|t| t.value.step);
+        truth
+    }
+
     /// Log time of the first message, ns (0 for an empty file).
     pub fn start_ns(&self) -> u64 {
         self.recording.summary().stats.as_ref().map_or(0, |s| s.message_start_time)
