@@ -1,13 +1,34 @@
 //! What the bridge is doing with one agent's drone.
 
+use brswarm_msgs::{SafetyReason, SafetyState};
+
 /// Why a drone holds its position.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum HoldReason {
     /// No plan for longer than the stale time (3 cycle periods).
     StalePlan,
     /// The agent's planner failed ([`AgentStatus::Failed`](brswarm_msgs::AgentStatus)): hold,
-    /// then land.
+    /// then land after `safety.planner_land_s` unless it is back.
     Failed,
+    /// This drone's mocap pose is not fresh (`safety.mocap_hold_s`).
+    MocapStale,
+    /// No `mocap/state` at all for `safety.mocap_hold_s`.
+    MocapSilent,
+    /// The coordinator planned from an invalid state of this drone (`state_valid = false`).
+    StateInvalid,
+}
+
+impl HoldReason {
+    /// The reason as the safety report records it.
+    pub const fn safety_reason(self) -> SafetyReason {
+        match self {
+            Self::StalePlan => SafetyReason::PlanStale,
+            Self::Failed => SafetyReason::PlannerFailed,
+            Self::MocapStale => SafetyReason::MocapStale,
+            Self::MocapSilent => SafetyReason::MocapSilent,
+            Self::StateInvalid => SafetyReason::StateInvalid,
+        }
+    }
 }
 
 /// The bridge's mode for one agent.
@@ -30,6 +51,8 @@ pub enum AgentMode {
     Landing,
     /// Down, and staying down.
     Landed,
+    /// Motors cut by an emergency stop; staying down.
+    Emergency,
 }
 
 impl AgentMode {
@@ -41,12 +64,25 @@ impl AgentMode {
             Self::Holding { .. } => "holding",
             Self::Landing => "landing",
             Self::Landed => "landed",
+            Self::Emergency => "emergency",
         }
     }
 
-    /// True for `Landing` and `Landed` (a landing is never undone by a plan).
+    /// True for `Landing`, `Landed` and `Emergency` (never undone by a plan).
     pub const fn is_down_or_going_down(&self) -> bool {
-        matches!(self, Self::Landing | Self::Landed)
+        matches!(self, Self::Landing | Self::Landed | Self::Emergency)
+    }
+
+    /// The state of the safety state machine this mode is in (`Waiting` and `Tracking`
+    /// are `Flying`).
+    pub const fn safety_state(&self) -> SafetyState {
+        match self {
+            Self::Waiting | Self::Tracking => SafetyState::Flying,
+            Self::Holding { .. } => SafetyState::Hold,
+            Self::Landing => SafetyState::Landing,
+            Self::Landed => SafetyState::Landed,
+            Self::Emergency => SafetyState::Emergency,
+        }
     }
 }
 

@@ -1,11 +1,14 @@
-//! The bridge core: plans in, setpoints and high-level commands out. No IPC.
+//! The bridge core: plans, mocap and commands in; setpoints, high-level commands and
+//! safety transitions out. No IPC.
 
-use brswarm_msgs::{AgentStatus, BridgeSetpoints, Command, Control, MAX_AGENTS, Plan};
+use brswarm_msgs::{
+    AgentStatus, BridgeSetpoints, Command, Control, MAX_AGENTS, MocapState, Plan, SafetyReason, SafetyReport,
+};
 use nalgebra::Vector3;
 
 use crate::{
-    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, HoldReason, PlanError, PlanTrack,
-    Reference, Setpoint,
+    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, HoldReason, LAND_RETRY_S, PlanError,
+    PlanTrack, Reference, Setpoint,
 };
 
 /// One agent's bookkeeping.
@@ -15,28 +18,46 @@ struct AgentSlot {
     reference: Reference,
     /// When the last usable plan for the agent arrived, s.
     last_plan_s: Option<f64>,
+    /// The last plan(s) since `last_plan_s` had this agent's state invalid.
+    plan_state_invalid: bool,
+    /// When this drone's pose was last fresh (tracked, not stale) in `mocap/state`, s.
+    last_fresh_pose_s: Option<f64>,
+    /// Since when its planner has been failed, s (`None`: not failed).
+    failed_since_s: Option<f64>,
     /// Where the drone holds (valid in `Holding`), m.
     hold_m: Vector3<f64>,
     /// Setpoints with any clamp applied.
     clamps: u64,
+    /// A `land` that failed is tried again at this time, s.
+    land_retry_s: Option<f64>,
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
-/// reference ([`Reference`]), streams clamped setpoints to a [`Backend`], and decides
-/// when drones hold and land.
+/// reference ([`Reference`]), streams clamped setpoints to a [`Backend`], and runs every
+/// drone's **safety state machine** (`docs/safety.md`): Flying → Hold → Landing → Landed,
+/// and Emergency from anywhere. Every transition is recorded with its reason in the
+/// [`SafetyReport`] ([`Bridge::safety`], published on `bridge/safety`).
 ///
-/// Rules (DESIGN §3):
+/// Rules (`docs/architecture.md`, "The safety chain"):
 /// - a plan (newer than the last one by its snapshot time) replans every agent whose
-///   status is `Ok` or `Late`, whose drone is flying, and who is waiting, tracking, or
-///   holding on a stale plan; its points are clamped into the geofence first (the
-///   reference stops at the fence instead of running into it), and the join into it
+///   status is `Ok` or `Late`, whose state in the plan's snapshot is valid, whose drone is
+///   flying with a fresh pose, and who is waiting, tracking, or holding for a cause that
+///   has cleared; its points are clamped into the geofence first, and the join into it
 ///   respects `bridge.max_accel_mps2` where the plan allows;
-/// - an agent without a plan for [`BridgeParams::stale_after_s`] holds where its
-///   reference is ([`Backend::hold`]); a later plan resumes it;
-/// - an agent whose status is `Failed` holds for [`BridgeParams::failed_hold_s`], then lands;
-/// - `Land` lands the addressed agents, `Stop` lands all (and the service exits once
-///   they are down); a landed agent stays down. `Start` takes off drones that are on
-///   the floor without having been told to land (the sim's drones start in the air).
+/// - **plan lost**: an agent without a usable plan for [`BridgeParams::stale_after_s`]
+///   holds where its reference is ([`Backend::hold`]; reason `plan-stale`, or
+///   `state-invalid` when plans came but planned from an invalid state), and lands
+///   [`BridgeParams::plan_land_s`] after its last usable plan;
+/// - **mocap lost** (armed by the first `mocap/state`): a drone whose pose has not been
+///   fresh for [`BridgeParams::mocap_hold_s`] holds (`mocap-stale`; `mocap-silent` when no
+///   `mocap/state` came at all), and lands [`BridgeParams::mocap_land_s`] after its last
+///   fresh pose;
+/// - **planner lost**: an agent whose status is `Failed` holds, and lands
+///   [`BridgeParams::planner_land_s`] after the failure unless its planner is back;
+/// - `Land` lands the addressed agents, `Stop` lands all, `Emergency` cuts every motor;
+///   a landed (or cut) agent stays down. `Start` takes off drones that are on the floor
+///   without having been told to land (the sim's drones start in the air). A `land` the
+///   backend refuses is retried every [`LAND_RETRY_S`].
 ///
 /// Times are `CLOCK_MONOTONIC` ns (as in the messages), measured on a bridge clock
 /// whose zero is `epoch_ns`.
@@ -44,7 +65,7 @@ struct AgentSlot {
 /// # Example
 /// ```
 /// use brswarm_bridge::{AgentMode, Backend, Bridge, BridgeParams, SimBackend};
-/// use brswarm_msgs::{BridgeSetpoints, Plan};
+/// use brswarm_msgs::{BridgeSetpoints, Plan, SafetyReason, SafetyState};
 /// let mut config = brswarm_config::RunConfig::default();
 /// config.scenario.agents = 2;
 /// config.bridge.sim_noise_m = 0.0;
@@ -54,6 +75,7 @@ struct AgentSlot {
 /// // A plan: agent 0 flies +y at 0.5 m/s from its start, agent 1 stays.
 /// let mut plan = Plan { n_agents: 2, horizon: 10, snapshot_mono_ns: 1, ..Plan::ZERO };
 /// for (i, start) in bridge.params().starts.clone().iter().enumerate() {
+///     plan.state_valid[i] = true; // planned from a tracked pose
 ///     let v = if i == 0 { [0.0, 0.5, 0.0] } else { [0.0; 3] };
 ///     for k in 0..10 {
 ///         plan.actions[i].actions[k] = v;
@@ -74,6 +96,13 @@ struct AgentSlot {
 /// }
 /// assert_eq!(bridge.mode(0).map(|m| m.as_str()), Some("holding"));
 /// assert!(!out.sent[0]);
+/// let report = bridge.safety();
+/// assert_eq!(report.state(0), Ok(SafetyState::Hold));
+/// assert_eq!(report.reason(0), Ok(SafetyReason::PlanStale));
+/// for k in 26..=100 {
+///     bridge.tick(k * 20_000_000, &mut out).unwrap(); // still nothing: 2 s in all
+/// }
+/// assert_eq!(bridge.safety().state(0), Ok(SafetyState::Landing));
 /// ```
 #[derive(Debug)]
 pub struct Bridge<B: Backend> {
@@ -82,6 +111,11 @@ pub struct Bridge<B: Backend> {
     epoch_ns: u64,
     agents: Vec<AgentSlot>,
     last_plan_ns: Option<u64>,
+    /// When the last `mocap/state` arrived, s (`None`: mocap supervision not armed yet).
+    last_mocap_s: Option<f64>,
+    /// When the first `mocap/state` arrived, s (a drone never seen counts from then).
+    mocap_armed_s: Option<f64>,
+    safety: SafetyReport,
     cycle: u64,
     seq: u64,
     errors: u64,
@@ -108,16 +142,24 @@ impl<B: Backend> Bridge<B> {
                 mode: AgentMode::Waiting,
                 reference: Reference::hover(*s).with_join_accel_limit(params.limits.max_accel_mps2),
                 last_plan_s: None,
+                plan_state_invalid: false,
+                last_fresh_pose_s: None,
+                failed_since_s: None,
                 hold_m: *s,
                 clamps: 0,
+                land_retry_s: None,
             })
             .collect();
+        let safety = SafetyReport { n_agents: params.starts.len() as u32, ..SafetyReport::ZERO };
         Ok(Self {
             backend,
             params,
             epoch_ns,
             agents,
             last_plan_ns: None,
+            last_mocap_s: None,
+            mocap_armed_s: None,
+            safety,
             cycle: 0,
             seq: 0,
             errors: 0,
@@ -150,7 +192,8 @@ impl<B: Backend> Bridge<B> {
         self.cycle
     }
 
-    /// Bad inputs so far (unusable plan parts, unknown commands, agent-count mismatches).
+    /// Bad inputs so far (unusable plan parts, unknown commands, agent-count mismatches,
+    /// refused backend commands).
     pub fn errors(&self) -> u64 {
         self.errors
     }
@@ -175,9 +218,55 @@ impl<B: Backend> Bridge<B> {
         self.agents.get(agent).map_or(0, |a| a.clamps)
     }
 
+    /// Every drone's safety state, the reason of its last transition, and since when
+    /// (`header` unset). `changed` has the bits of the drones that moved since the last
+    /// [`Bridge::take_safety`].
+    pub fn safety(&self) -> &SafetyReport {
+        &self.safety
+    }
+
+    /// The safety report, clearing its `changed` bits (the service publishes it).
+    pub fn take_safety(&mut self) -> SafetyReport {
+        let out = self.safety;
+        self.safety.changed = 0;
+        out
+    }
+
     /// Bridge-clock seconds of a `CLOCK_MONOTONIC` time.
     pub fn time_s(&self, mono_ns: u64) -> f64 {
         (i128::from(mono_ns) - i128::from(self.epoch_ns)) as f64 * 1e-9
+    }
+
+    fn mono_ns(&self, time_s: f64) -> u64 {
+        (self.epoch_ns as f64 + time_s * 1e9).max(0.0) as u64
+    }
+
+    /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision and notes
+    /// which drones' poses are fresh (valid and not stale).
+    pub fn on_mocap(&mut self, state: &MocapState, now_ns: u64) {
+        let now_s = self.time_s(now_ns);
+        self.last_mocap_s = Some(now_s);
+        self.mocap_armed_s.get_or_insert(now_s);
+        for agent in 0..state.agent_count().min(self.agents.len()) {
+            if state.valid[agent] && !state.stale[agent] {
+                self.agents[agent].last_fresh_pose_s = Some(now_s);
+            }
+        }
+    }
+
+    /// Why `agent` cannot be flown on a plan now, if it cannot (mocap or planner lost).
+    fn blocking_cause(&self, agent: usize, now_s: f64) -> Option<HoldReason> {
+        let slot = &self.agents[agent];
+        if let Some(armed) = self.last_mocap_s {
+            if now_s - armed > self.params.mocap_hold_s {
+                return Some(HoldReason::MocapSilent);
+            }
+            let fresh = slot.last_fresh_pose_s.unwrap_or(f64::NEG_INFINITY);
+            if now_s - fresh > self.params.mocap_hold_s {
+                return Some(HoldReason::MocapStale);
+            }
+        }
+        slot.failed_since_s.map(|_| HoldReason::Failed)
     }
 
     /// Takes a plan that arrived at `now_ns`. Returns how many agents' references it
@@ -203,51 +292,67 @@ impl<B: Backend> Bridge<B> {
                     continue;
                 }
             };
-            let mode = self.agents[agent].mode;
-            // A drone still on the floor (or taking off) waits for its take-off first.
-            let replannable = matches!(
-                mode,
-                AgentMode::Waiting | AgentMode::Tracking | AgentMode::Holding { reason: HoldReason::StalePlan, .. }
-            ) && self.backend.phase(agent) == DronePhase::Flying;
-            if !replannable {
+            if self.agents[agent].mode.is_down_or_going_down() {
                 continue;
             }
             match status {
-                AgentStatus::Failed => self.hold(agent, now_s, HoldReason::Failed),
-                AgentStatus::Ok | AgentStatus::Late => {
-                    match PlanTrack::from_plan(plan, agent, self.params.dt_s, t0_s) {
-                        Ok(mut track) => {
-                            let limits = self.params.limits;
-                            // Plan points outside the fence are moved onto it, so the
-                            // reference itself slows down and stops at the fence.
-                            track.points.iter_mut().for_each(|p| *p = limits.geofence.clamp(p));
-                            let slot = &mut self.agents[agent];
-                            let (start, _) = limits.clamp(&slot.reference.sample(now_s));
-                            slot.reference.replan_from(now_s, start, &track, self.params.blend_s);
-                            slot.last_plan_s = Some(now_s);
-                            slot.mode = AgentMode::Tracking;
-                            updated += 1;
-                        }
-                        Err(e) => self.note_error(e.to_string()),
-                    }
+                AgentStatus::Failed => {
+                    let slot = &mut self.agents[agent];
+                    slot.failed_since_s.get_or_insert(now_s);
+                    continue;
                 }
+                AgentStatus::Ok | AgentStatus::Late => self.agents[agent].failed_since_s = None,
+            }
+            if !plan.state_valid[agent] {
+                self.agents[agent].plan_state_invalid = true;
+                continue;
+            }
+            // A drone still on the floor (or taking off) waits for its take-off first.
+            if self.backend.phase(agent) != DronePhase::Flying || self.blocking_cause(agent, now_s).is_some() {
+                continue;
+            }
+            match PlanTrack::from_plan(plan, agent, self.params.dt_s, t0_s) {
+                Ok(mut track) => {
+                    let limits = self.params.limits;
+                    // Plan points outside the fence are moved onto it, so the
+                    // reference itself slows down and stops at the fence.
+                    track.points.iter_mut().for_each(|p| *p = limits.geofence.clamp(p));
+                    let slot = &mut self.agents[agent];
+                    let (start, _) = limits.clamp(&slot.reference.sample(now_s));
+                    slot.reference.replan_from(now_s, start, &track, self.params.blend_s);
+                    slot.last_plan_s = Some(now_s);
+                    slot.plan_state_invalid = false;
+                    let resumed = matches!(slot.mode, AgentMode::Holding { .. });
+                    slot.mode = AgentMode::Tracking;
+                    if resumed {
+                        self.record(agent, SafetyReason::None, now_s);
+                    }
+                    updated += 1;
+                }
+                Err(e) => self.note_error(e.to_string()),
             }
         }
         updated
     }
 
-    /// Takes a `control` command: `Land` lands the addressed agents, `Stop`
-    /// lands every agent, `Start` takes off drones on the floor that were not told to land.
-    pub fn on_control(&mut self, control: &Control) -> Result<(), BridgeError> {
+    /// Takes a `control` command at `now_ns`: `Land` lands the addressed agents, `Stop`
+    /// lands every agent, `Emergency` cuts every motor, `Start` takes off drones on the
+    /// floor that were not told to land. The command's reason (default `operator` for
+    /// `Land`, `run-end` for `Stop`) is recorded with each transition.
+    pub fn on_control(&mut self, control: &Control, now_ns: u64) -> Result<(), BridgeError> {
+        let reason = control.reason().unwrap_or(SafetyReason::None);
+        let or = |default| if reason == SafetyReason::None { default } else { reason };
+        let now_s = self.time_s(now_ns);
         match control.command() {
             Ok(Command::Land) => {
                 for agent in 0..self.agents.len() {
                     if control.addresses(agent) {
-                        self.land(agent)?;
+                        self.land(agent, or(SafetyReason::Operator), now_s);
                     }
                 }
             }
-            Ok(Command::Stop) => self.land_all()?,
+            Ok(Command::Stop) => self.land_all(or(SafetyReason::RunEnd), now_s),
+            Ok(Command::Emergency) => self.emergency(now_s)?,
             Ok(Command::Start) => self.take_off_waiting()?,
             Err(e) => self.note_error(e.to_string()),
         }
@@ -265,31 +370,57 @@ impl<B: Backend> Bridge<B> {
         Ok(())
     }
 
-    /// Lands `agent` (no effect when it is landing or landed, or unknown).
-    pub fn land(&mut self, agent: usize) -> Result<(), BridgeError> {
-        let Some(slot) = self.agents.get_mut(agent) else { return Ok(()) };
+    /// Lands `agent` for `reason` at `now_s` (bridge clock; no effect when it is landing,
+    /// landed or cut, or unknown). A backend that refuses the landing is counted in
+    /// [`Bridge::errors`] and asked again every [`LAND_RETRY_S`].
+    pub fn land(&mut self, agent: usize, reason: SafetyReason, now_s: f64) {
+        let Some(slot) = self.agents.get_mut(agent) else { return };
         if slot.mode.is_down_or_going_down() {
-            return Ok(());
+            return;
         }
         slot.mode = AgentMode::Landing;
-        self.backend.land(agent)?;
-        Ok(())
+        self.record(agent, reason, now_s);
+        self.try_land(agent, now_s);
     }
 
-    /// Lands every agent.
-    pub fn land_all(&mut self) -> Result<(), BridgeError> {
-        for agent in 0..self.agents.len() {
-            self.land(agent)?;
+    fn try_land(&mut self, agent: usize, now_s: f64) {
+        match self.backend.land(agent) {
+            Ok(()) => self.agents[agent].land_retry_s = None,
+            Err(e) => {
+                self.agents[agent].land_retry_s = Some(now_s + LAND_RETRY_S);
+                self.note_error(format!("landing drone {agent}: {e}"));
+            }
         }
+    }
+
+    /// Lands every agent for `reason` at `now_s` (bridge clock).
+    pub fn land_all(&mut self, reason: SafetyReason, now_s: f64) {
+        for agent in 0..self.agents.len() {
+            self.land(agent, reason, now_s);
+        }
+    }
+
+    /// Emergency stop at `now_s`: the backend cuts every motor (they fall); every agent
+    /// is `Emergency` and stays down. The backend's error is returned (after the modes
+    /// changed: nothing is flown any more either way).
+    pub fn emergency(&mut self, now_s: f64) -> Result<(), BridgeError> {
+        for agent in 0..self.agents.len() {
+            if !matches!(self.agents[agent].mode, AgentMode::Landed | AgentMode::Emergency) {
+                self.agents[agent].mode = AgentMode::Emergency;
+                self.record(agent, SafetyReason::Emergency, now_s);
+            }
+        }
+        self.backend.emergency()?;
         Ok(())
     }
 
     /// Advances the backend to `now_ns` and applies time-driven transitions (stale plans,
-    /// failed holds ending in a landing, landings completed).
+    /// lost mocap, failed planners, landings completed).
     pub fn poll(&mut self, now_ns: u64) -> Result<(), BridgeError> {
         let now_s = self.time_s(now_ns);
         self.backend.poll(now_s)?;
-        self.update_modes(now_s)
+        self.update_modes(now_s);
+        Ok(())
     }
 
     /// One setpoint period at `now_ns`: applies transitions, samples every tracking
@@ -298,7 +429,7 @@ impl<B: Backend> Bridge<B> {
     /// point with `sent = false`.
     pub fn tick(&mut self, now_ns: u64, out: &mut BridgeSetpoints) -> Result<(), BridgeError> {
         let now_s = self.time_s(now_ns);
-        self.update_modes(now_s)?;
+        self.update_modes(now_s);
         let header = out.header;
         *out = BridgeSetpoints { header, seq: self.seq, n_agents: self.agents.len() as u32, ..BridgeSetpoints::ZERO };
         self.seq += 1;
@@ -317,7 +448,7 @@ impl<B: Backend> Bridge<B> {
                 }
                 AgentMode::Holding { .. } => Setpoint::hover(slot.hold_m),
                 AgentMode::Waiting | AgentMode::Tracking => Setpoint::hover(slot.reference.end_m()),
-                AgentMode::Landing | AgentMode::Landed => continue,
+                AgentMode::Landing | AgentMode::Landed | AgentMode::Emergency => continue,
             };
             out.position_m[i] = shown.position_m.into();
             out.velocity_m_s[i] = shown.velocity_m_s.into();
@@ -347,18 +478,12 @@ impl<B: Backend> Bridge<B> {
 
     /// A short status for the `health` message, e.g. `"flying: tracking 5, holding 1"`.
     pub fn status_message(&self) -> String {
-        let mut counts = [0usize; 5];
+        let names = ["waiting", "tracking", "holding", "landing", "landed", "emergency"];
+        let mut counts = [0usize; 6];
         for slot in &self.agents {
-            let k = match slot.mode {
-                AgentMode::Waiting => 0,
-                AgentMode::Tracking => 1,
-                AgentMode::Holding { .. } => 2,
-                AgentMode::Landing => 3,
-                AgentMode::Landed => 4,
-            };
+            let k = names.iter().position(|n| *n == slot.mode.as_str()).unwrap_or(0);
             counts[k] += 1;
         }
-        let names = ["waiting", "tracking", "holding", "landing", "landed"];
         let parts: Vec<String> =
             names.iter().zip(counts).filter(|(_, n)| *n > 0).map(|(name, n)| format!("{name} {n}")).collect();
         let clamps: u64 = self.agents.iter().map(|a| a.clamps).sum();
@@ -372,37 +497,99 @@ impl<B: Backend> Bridge<B> {
     fn hold(&mut self, agent: usize, now_s: f64, reason: HoldReason) {
         let limits = self.params.limits;
         let slot = &mut self.agents[agent];
+        if let AgentMode::Holding { reason: held, .. } = slot.mode {
+            if held != reason {
+                slot.mode = AgentMode::Holding { since_s: now_s, reason };
+                self.record(agent, reason.safety_reason(), now_s);
+            }
+            return; // already hovering at its hold point
+        }
         let (here, _) = limits.clamp(&slot.reference.sample(now_s));
         slot.hold_m = here.position_m;
         slot.reference.hover_at(here.position_m);
         slot.mode = AgentMode::Holding { since_s: now_s, reason };
+        self.record(agent, reason.safety_reason(), now_s);
         if let Err(e) = self.backend.hold(agent, here.position_m) {
             self.note_error(e.to_string());
         }
     }
 
-    fn update_modes(&mut self, now_s: f64) -> Result<(), BridgeError> {
-        for agent in 0..self.agents.len() {
-            let phase = self.backend.phase(agent);
-            let slot = &self.agents[agent];
-            match slot.mode {
-                AgentMode::Tracking if slot.last_plan_s.is_none_or(|t| now_s - t > self.params.stale_after_s) => {
-                    self.hold(agent, now_s, HoldReason::StalePlan);
-                }
-                AgentMode::Holding { since_s, reason: HoldReason::Failed }
-                    if now_s - since_s >= self.params.failed_hold_s =>
-                {
-                    self.land(agent)?;
-                }
-                AgentMode::Landing if phase == DronePhase::Landed => self.agents[agent].mode = AgentMode::Landed,
-                AgentMode::Tracking | AgentMode::Holding { .. } if phase == DronePhase::Landed => {
-                    self.agents[agent].mode = AgentMode::Landed;
-                    self.note_error(format!("drone {agent} landed without being told to"));
-                }
-                _ => {}
+    /// The cause that lands `agent` now, if its hold has lasted too long.
+    fn landing_cause(&self, agent: usize, now_s: f64) -> Option<SafetyReason> {
+        let slot = &self.agents[agent];
+        let p = &self.params;
+        if let Some(armed) = self.last_mocap_s {
+            if now_s - armed > p.mocap_land_s {
+                return Some(SafetyReason::MocapSilent);
+            }
+            // a drone never seen since the mocap started counts from then
+            let since = slot.last_fresh_pose_s.or(self.mocap_armed_s).unwrap_or(armed);
+            if now_s - since > p.mocap_land_s {
+                return Some(SafetyReason::MocapStale);
             }
         }
-        Ok(())
+        if slot.failed_since_s.is_some_and(|t| now_s - t >= p.planner_land_s) {
+            return Some(SafetyReason::PlannerFailed);
+        }
+        // (a failed planner's drone follows the planner rule above: plans still come)
+        let plan_lost = !matches!(slot.mode, AgentMode::Waiting)
+            && slot.failed_since_s.is_none()
+            && slot.last_plan_s.is_none_or(|t| now_s - t > p.plan_land_s);
+        if plan_lost {
+            return Some(if slot.plan_state_invalid { SafetyReason::StateInvalid } else { SafetyReason::PlanStale });
+        }
+        None
+    }
+
+    fn update_modes(&mut self, now_s: f64) {
+        for agent in 0..self.agents.len() {
+            let phase = self.backend.phase(agent);
+            let mode = self.agents[agent].mode;
+            match mode {
+                AgentMode::Landing if phase == DronePhase::Landed => {
+                    self.agents[agent].mode = AgentMode::Landed;
+                    let reason = self.safety.reason(agent).unwrap_or(SafetyReason::None);
+                    self.record(agent, reason, now_s);
+                }
+                AgentMode::Landing => {
+                    if self.agents[agent].land_retry_s.is_some_and(|t| now_s >= t) {
+                        self.try_land(agent, now_s);
+                    }
+                }
+                AgentMode::Landed | AgentMode::Emergency => {}
+                AgentMode::Waiting | AgentMode::Tracking | AgentMode::Holding { .. } if phase == DronePhase::Landed => {
+                    if mode != AgentMode::Waiting {
+                        self.agents[agent].mode = AgentMode::Landed;
+                        self.record(agent, SafetyReason::Unexpected, now_s);
+                        self.note_error(format!("drone {agent} landed without being told to"));
+                    }
+                }
+                AgentMode::Waiting | AgentMode::Tracking | AgentMode::Holding { .. } => {
+                    if let Some(reason) = self.landing_cause(agent, now_s) {
+                        self.land(agent, reason, now_s);
+                        continue;
+                    }
+                    let slot = &self.agents[agent];
+                    let plan_stale = mode == AgentMode::Tracking
+                        && slot.last_plan_s.is_none_or(|t| now_s - t > self.params.stale_after_s);
+                    let cause = self.blocking_cause(agent, now_s).or(plan_stale.then_some(
+                        if slot.plan_state_invalid { HoldReason::StateInvalid } else { HoldReason::StalePlan },
+                    ));
+                    if let Some(reason) = cause
+                        && (mode != AgentMode::Waiting || phase == DronePhase::Flying)
+                    {
+                        self.hold(agent, now_s, reason);
+                    }
+                }
+            }
+        }
+    }
+
+    /// Records `agent`'s current mode as a safety transition for `reason` at `now_s`.
+    fn record(&mut self, agent: usize, reason: SafetyReason, now_s: f64) {
+        let state = self.agents[agent].mode.safety_state();
+        let at = self.mono_ns(now_s);
+        self.safety.set(agent, state, reason, at);
     }
 
     fn note_error(&mut self, text: String) {

@@ -68,7 +68,7 @@ pub use limits::SetpointLimits;
 pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
-pub use params::{BridgeParams, FAILED_HOLD_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use params::{BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};

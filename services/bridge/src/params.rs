@@ -8,10 +8,11 @@ use crate::{Geofence, REPLAN_BLEND_S, SetpointLimits};
 /// A plan older than this many cycle periods (`coordinator.cycle_hz`) is stale: its
 /// drones hold position.
 pub const STALE_PLAN_CYCLES: f64 = 3.0;
-/// How long a drone whose planner failed holds position before it lands, s.
-pub const FAILED_HOLD_S: f64 = 1.0;
-/// Longest a shutdown waits for the drones to land, s.
+/// Longest a shutdown waits for the drones to land, s (from 2 m at the sim's and
+/// Crazyswarm2's 0.25–0.5 m/s descent: ≤ 8 s, plus margin for retried service calls).
 pub const LAND_TIMEOUT_S: f64 = 30.0;
+/// A failed `land` is tried again after this long while the drone is still airborne, s.
+pub const LAND_RETRY_S: f64 = 0.5;
 
 /// Everything the bridge core needs to know about the run.
 ///
@@ -22,7 +23,8 @@ pub const LAND_TIMEOUT_S: f64 = 30.0;
 /// assert_eq!(p.setpoint_hz, 50.0);
 /// assert_eq!(p.dt_s, 0.2);
 /// assert!((p.stale_after_s - 0.3).abs() < 1e-12); // 3 cycles at 10 Hz
-/// assert_eq!(p.failed_hold_s, 1.0);
+/// assert_eq!(p.planner_land_s, 3.0);
+/// assert_eq!((p.mocap_hold_s, p.mocap_land_s, p.plan_land_s), (0.3, 1.5, 1.5));
 /// assert_eq!(p.blend_s, 0.3);
 /// assert_eq!(p.takeoff_height_m, 0.3);
 /// assert_eq!((p.limits.max_speed_mps, p.limits.max_accel_mps2), (1.5, 3.0));
@@ -38,8 +40,17 @@ pub struct BridgeParams {
     /// Age of the last plan after which a drone holds, s ([`STALE_PLAN_CYCLES`] /
     /// `coordinator.cycle_hz`, default 0.3).
     pub stale_after_s: f64,
-    /// Hold time of a failed agent's drone before it lands, s (default [`FAILED_HOLD_S`]).
-    pub failed_hold_s: f64,
+    /// Hold time of a failed agent's drone before it lands, s (`safety.planner_land_s`,
+    /// default 3.0).
+    pub planner_land_s: f64,
+    /// A drone without a fresh mocap pose this long holds, s (`safety.mocap_hold_s`,
+    /// default 0.3).
+    pub mocap_hold_s: f64,
+    /// ... and lands this long after its last fresh pose, s (`safety.mocap_land_s`,
+    /// default 1.5).
+    pub mocap_land_s: f64,
+    /// A drone without a usable plan this long lands, s (`safety.plan_land_s`, default 1.5).
+    pub plan_land_s: f64,
     /// Time to blend into a new plan, s (default [`REPLAN_BLEND_S`] = 0.3).
     pub blend_s: f64,
     /// Take-off height, m (`bridge.takeoff_height_m`, default 0.3).
@@ -60,7 +71,10 @@ impl BridgeParams {
             setpoint_hz: b.setpoint_hz,
             dt_s: config.game.dt_s,
             stale_after_s: STALE_PLAN_CYCLES / config.coordinator.cycle_hz,
-            failed_hold_s: FAILED_HOLD_S,
+            planner_land_s: config.safety.planner_land_s,
+            mocap_hold_s: config.safety.mocap_hold_s,
+            mocap_land_s: config.safety.mocap_land_s,
+            plan_land_s: config.safety.plan_land_s,
             blend_s: REPLAN_BLEND_S,
             takeoff_height_m: b.takeoff_height_m,
             limits: SetpointLimits {

@@ -3,7 +3,7 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::{BridgeBackend, RunConfig};
-use brswarm_msgs::{BridgeSetpoints, Control, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
+use brswarm_msgs::{BridgeSetpoints, Control, MocapState, Plan, ProcessKind, SafetyReason, SimTruth, monotonic_ns, topic};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 use iceoryx2::prelude::CallbackProgression;
 
@@ -67,12 +67,16 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
     bridge.take_off_waiting()?;
 
     let plans = ctx.bus.subscriber(topic::PLAN)?;
+    let mocap = ctx.bus.subscriber(topic::MOCAP_STATE)?;
     let controls = ctx.bus.subscriber(topic::CONTROL)?;
+    let safety_pub = ctx.bus.publisher(topic::BRIDGE_SAFETY)?;
     let truth_pub = ctx.bus.publisher(topic::SIM_TRUTH)?;
     let setpoints_pub = ctx.bus.publisher(topic::BRIDGE_SETPOINTS)?;
     let waitset = ctx.bus.waitset()?;
     let _plan_guard = plans.attach(&waitset)?;
     let _control_guard = controls.attach(&waitset)?;
+    let _mocap_guard = mocap.attach(&waitset)?;
+    let mut last_safety: Option<Instant> = None;
 
     let truth_every = truth_every_steps(sim_rate_hz);
     let step_ns = 1e9 / sim_rate_hz;
@@ -88,19 +92,33 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
 
     loop {
         let now = monotonic_ns();
+        mocap.drain_with(|m: &MocapState| bridge.on_mocap(m, now))?;
         plans.drain_with(|plan: &Plan| {
             bridge.on_plan(plan, now);
         })?;
         commands.clear();
         controls.drain_into(&mut commands)?;
         for c in &commands {
-            bridge.on_control(c)?;
+            if let Err(e) = bridge.on_control(c, now) {
+                // The modes changed already (a refused emergency still stops streaming).
+                publish_errors += 1;
+                eprintln!("bridge: command {:?}: {e}", c.command());
+            }
         }
         if landing_since_ns.is_none() && ctx.should_stop()? {
-            bridge.land_all()?;
+            let reason = if ctx.shutdown.is_requested() { SafetyReason::Operator } else { SafetyReason::RunEnd };
+            bridge.land_all(reason, bridge.time_s(now));
             landing_since_ns = Some(now);
         }
         bridge.poll(now)?;
+        if bridge.safety().changed != 0 || last_safety.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
+            let mut report = bridge.take_safety();
+            report.header = ctx.bus.header(bridge.cycle());
+            if safety_pub.publish(&report).is_err() {
+                publish_errors += 1;
+            }
+            last_safety = Some(Instant::now());
+        }
 
         if let Some(step) = bridge.backend().sim_step()
             && step >= next_truth_step
@@ -152,8 +170,16 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
             let still_flying = bridge.airborne_count();
             if ctx.shutdown.signals() >= 2 {
                 // Second ctrl-c: motors off.
-                let emergency = bridge.backend_mut().emergency();
-                return Err(BridgeError::Interrupted { still_flying, emergency: emergency.err() });
+                let emergency = bridge.emergency(bridge.time_s(now));
+                let mut report = bridge.take_safety();
+                report.header = ctx.bus.header(bridge.cycle());
+                let _ = safety_pub.publish(&report);
+                std::thread::sleep(EXIT_LINGER);
+                let emergency = match emergency {
+                    Err(BridgeError::Backend(e)) => Some(e),
+                    _ => None,
+                };
+                return Err(BridgeError::Interrupted { still_flying, emergency });
             }
             if now.saturating_sub(since) as f64 * 1e-9 > LAND_TIMEOUT_S {
                 return Err(BridgeError::LandTimeout { timeout_s: LAND_TIMEOUT_S, still_flying });

@@ -1,7 +1,9 @@
 //! The raw channels of a run's recording: one per service, with its schema and expected rate.
 
 use brswarm_config::{BridgeBackend, RunConfig};
-use brswarm_msgs::{BridgeSetpoints, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, SimTruth, TopicId};
+use brswarm_msgs::{
+    BridgeSetpoints, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, SafetyReport, SimTruth, TopicId,
+};
 use brswarm_record::ChannelSpec;
 
 /// Heartbeats per second of one process (`brswarm_service::HEARTBEAT_PERIOD` = 200 ms).
@@ -30,6 +32,7 @@ pub fn channel_spec(topic: TopicId, config: &RunConfig) -> ChannelSpec {
         TopicId::IbrStrategy => ChannelSpec::of::<IbrStrategy>(name),
         TopicId::Plan => ChannelSpec::of::<Plan>(name),
         TopicId::BridgeSetpoints => ChannelSpec::of::<BridgeSetpoints>(name),
+        TopicId::BridgeSafety => ChannelSpec::of::<SafetyReport>(name),
         TopicId::Health => ChannelSpec::of::<Health>(name),
         TopicId::Control => ChannelSpec::of::<Control>(name),
     };
@@ -50,6 +53,7 @@ fn describe(topic: TopicId) -> (&'static str, &'static str) {
         TopicId::IbrStrategy => ("planner i", "none (not every agent answers every round)"),
         TopicId::Plan => ("coordinator", "none"),
         TopicId::BridgeSetpoints => ("bridge", "seq gaps"),
+        TopicId::BridgeSafety => ("bridge", "transition-count gaps"),
         TopicId::Health => ("every process", "heartbeat gaps per pid"),
         TopicId::Control => ("launcher", "seq gaps"),
     }
@@ -91,6 +95,7 @@ pub fn expected_rate_hz(topic: TopicId, config: &RunConfig) -> f64 {
         TopicId::IbrStrategy => cycle_hz * iterations * agents,
         TopicId::Plan => cycle_hz,
         TopicId::BridgeSetpoints => config.bridge.setpoint_hz,
+        TopicId::BridgeSafety => HEARTBEATS_HZ,
         TopicId::Health => HEARTBEATS_HZ * (agents + OTHER_PROCESSES as f64),
         TopicId::Control => 0.0,
     }

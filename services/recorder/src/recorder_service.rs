@@ -7,7 +7,8 @@ use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
 use brswarm_msgs::{
-    BridgeSetpoints, Bus, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, ProcessKind, SimTruth, TopicId,
+    BridgeSetpoints, Bus, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, ProcessKind, SafetyReport, SimTruth,
+    TopicId,
     topic,
 };
 use brswarm_record::{ChannelId, RecorderOptions, RecorderStats, RunMetadata};
@@ -200,6 +201,9 @@ fn subscribe_all(bus: &Bus, channels: &[ChannelId]) -> Result<Vec<Box<dyn Tap>>,
             TopicId::Plan => Box::new(TopicTap::<Plan>::new(bus.subscriber(topic::PLAN)?, channel)),
             TopicId::BridgeSetpoints => {
                 Box::new(TopicTap::<BridgeSetpoints>::new(bus.subscriber(topic::BRIDGE_SETPOINTS)?, channel))
+            }
+            TopicId::BridgeSafety => {
+                Box::new(TopicTap::<SafetyReport>::new(bus.subscriber(topic::BRIDGE_SAFETY)?, channel))
             }
             TopicId::Health => Box::new(TopicTap::<Health>::new(bus.subscriber(topic::HEALTH)?, channel)),
             TopicId::Control => Box::new(TopicTap::<Control>::new(bus.subscriber(topic::CONTROL)?, channel)),

@@ -1,16 +1,48 @@
-//! `[launch]`: how `brswarm launch` places processes and where it writes.
+//! `[launch]`: how `brswarm launch` places, supervises and restarts processes.
 
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
 
-/// `[launch]`: planner core pinning and the run directory.
+use crate::ConfigError;
+
+/// What the launcher does when a planner process crashes (`launch.restart`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RestartPolicy {
+    /// Never restart: the planner's agent fails, its drone holds, then lands. The default.
+    #[default]
+    Never,
+    /// Restart a crashed or hung planner with back-off (`launch.restart_backoff_s`,
+    /// doubling) up to `launch.restart_limit` times per run; its drone holds meanwhile
+    /// and resumes when the planner rejoins (at the next cycle).
+    Planners,
+}
+
+impl RestartPolicy {
+    /// Every policy, in the order the docs list them.
+    pub const ALL: [Self; 2] = [Self::Never, Self::Planners];
+
+    /// The config spelling: `never` or `planners`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Never => "never",
+            Self::Planners => "planners",
+        }
+    }
+}
+
+/// `[launch]`: planner core pinning, the run directory, the watchdog and restarts.
 ///
 /// # Example
 /// ```
-/// let l = brswarm_config::LaunchConfig::default();
+/// use brswarm_config::{LaunchConfig, RestartPolicy};
+/// let l = LaunchConfig::default();
 /// assert!(l.cores.is_empty()); // empty: all online cores
 /// assert_eq!(l.run_dir, std::path::PathBuf::from("runs"));
+/// assert_eq!(l.watchdog_s, 2.0);
+/// assert_eq!(l.restart, RestartPolicy::Never);
+/// assert_eq!((l.restart_limit, l.restart_backoff_s), (3, 0.5));
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -21,10 +53,61 @@ pub struct LaunchConfig {
     /// `launch.run_dir`: directory that receives `<run-id>/run.mcap`, not empty.
     /// Default `"runs"`.
     pub run_dir: PathBuf,
+    /// `launch.watchdog_s`: a process alive but without a heartbeat for this long is
+    /// hung and treated like a dead one (s), ≥ 1 (heartbeats come at 5 Hz). Default 2.0.
+    pub watchdog_s: f64,
+    /// `launch.restart`: `never` | `planners` ([`RestartPolicy`]). Default `never`.
+    pub restart: RestartPolicy,
+    /// `launch.restart_limit`: restarts per run with `restart = "planners"`, all planners
+    /// together. Default 3.
+    pub restart_limit: usize,
+    /// `launch.restart_backoff_s`: wait before the first restart of a planner (s), ≥ 0;
+    /// doubles with each further restart of the same planner. Default 0.5.
+    pub restart_backoff_s: f64,
 }
 
 impl Default for LaunchConfig {
     fn default() -> Self {
-        Self { cores: Vec::new(), run_dir: PathBuf::from("runs") }
+        Self {
+            cores: Vec::new(),
+            run_dir: PathBuf::from("runs"),
+            watchdog_s: 2.0,
+            restart: RestartPolicy::Never,
+            restart_limit: 3,
+            restart_backoff_s: 0.5,
+        }
+    }
+}
+
+impl LaunchConfig {
+    /// Checks every key of the section, naming the key, its value and why.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (k, core) in self.cores.iter().enumerate() {
+            if self.cores[..k].contains(core) {
+                return Err(ConfigError::invalid(
+                    "launch.cores",
+                    format!("{:?}", self.cores),
+                    format!("core {core} is listed twice"),
+                ));
+            }
+        }
+        if self.run_dir.as_os_str().is_empty() {
+            return Err(ConfigError::invalid("launch.run_dir", "\"\"", "must not be empty"));
+        }
+        if !(self.watchdog_s.is_finite() && self.watchdog_s >= 1.0) {
+            return Err(ConfigError::invalid(
+                "launch.watchdog_s",
+                format!("{:?}", self.watchdog_s),
+                "must be finite and >= 1 s (heartbeats come every 0.2 s; a loaded machine delays them)",
+            ));
+        }
+        if !(self.restart_backoff_s.is_finite() && self.restart_backoff_s >= 0.0) {
+            return Err(ConfigError::invalid(
+                "launch.restart_backoff_s",
+                format!("{:?}", self.restart_backoff_s),
+                "must be finite and >= 0 (s)",
+            ));
+        }
+        Ok(())
     }
 }

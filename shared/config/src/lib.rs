@@ -8,7 +8,8 @@
 //! ([`RewardConfig`]), `[prior]` ([`PriorConfig`]), `[workspace]`
 //! ([`WorkspaceConfig`]), `[[obstacles]]` ([`ObstacleConfig`]), `[agent.<i>]`
 //! ([`AgentConfig`]), `[coordinator]` ([`CoordinatorConfig`]), `[bridge]`
-//! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]) and `[launch]` ([`LaunchConfig`]).
+//! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]), `[safety]` ([`SafetyConfig`]) and
+//! `[launch]` ([`LaunchConfig`]).
 //! [`schema::KEYS`] lists every key.
 //!
 //! # Example
@@ -43,6 +44,7 @@ pub mod obstacle;
 pub mod prior;
 pub mod reward;
 pub mod run_config;
+pub mod safety;
 pub mod scenario;
 pub mod schema;
 pub mod set;
@@ -54,10 +56,11 @@ pub use bridge::{BridgeBackend, BridgeConfig, ServiceMappingKind};
 pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
 pub use game::GameConfig;
-pub use launch::LaunchConfig;
+pub use launch::{LaunchConfig, RestartPolicy};
 pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;
 pub use prior::PriorConfig;
+pub use safety::SafetyConfig;
 pub use reward::RewardConfig;
 pub use run_config::RunConfig;
 pub use scenario::{ScenarioConfig, ScenarioKind};

@@ -10,7 +10,7 @@ use toml::Table;
 
 use crate::{
     AgentConfig, BridgeConfig, ConfigError, CoordinatorConfig, GameConfig, LaunchConfig, MocapConfig, ObstacleConfig,
-    PriorConfig, RewardConfig, ScenarioConfig, ScenarioKind, WorkspaceConfig, schema, set::apply_set,
+    PriorConfig, RewardConfig, SafetyConfig, ScenarioConfig, ScenarioKind, WorkspaceConfig, schema, set::apply_set,
 };
 
 /// One run's configuration: the TOML file, after `--set` overrides.
@@ -59,7 +59,9 @@ pub struct RunConfig {
     pub bridge: BridgeConfig,
     /// `[mocap]`: where poses come from.
     pub mocap: MocapConfig,
-    /// `[launch]`: core pinning and the run directory.
+    /// `[safety]`: when the bridge holds and lands drones on its own.
+    pub safety: SafetyConfig,
+    /// `[launch]`: core pinning, the run directory, the watchdog and restarts.
     pub launch: LaunchConfig,
 }
 

@@ -90,6 +90,8 @@ pub const SERVICE_MAPPINGS: &[&str] = &["cyclone", "enhanced", "basic"];
 pub const MOCAP_SOURCES: &[&str] = &["sim", "natnet", "poses", "replay"];
 /// Allowed `mocap.natnet_connection` strings.
 pub const NATNET_CONNECTIONS: &[&str] = &["auto", "multicast", "unicast"];
+/// `launch.restart` spellings.
+pub const RESTART_POLICIES: &[&str] = &["never", "planners"];
 
 /// Every config key. Units and defaults are documented on the struct fields
 /// ([`crate::RunConfig`] and its sections).
@@ -173,6 +175,14 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.replay_loop", Bool),
     key("launch.cores", CountList),
     key("launch.run_dir", Str),
+    key("launch.watchdog_s", Float),
+    key("launch.restart", Enum(RESTART_POLICIES)),
+    key("launch.restart_limit", Count),
+    key("launch.restart_backoff_s", Float),
+    key("safety.mocap_hold_s", Float),
+    key("safety.mocap_land_s", Float),
+    key("safety.plan_land_s", Float),
+    key("safety.planner_land_s", Float),
 ];
 
 /// What sits under a table at one key.
@@ -522,6 +532,11 @@ mod tests {
         }
         assert_eq!(BRIDGE_BACKENDS, BridgeBackend::ALL.map(|k| k.as_str()));
         assert_eq!(MOCAP_SOURCES, MocapSource::ALL.map(|k| k.as_str()));
+        assert_eq!(RESTART_POLICIES, crate::RestartPolicy::ALL.map(|k| k.as_str()));
+        for name in RESTART_POLICIES {
+            let v: crate::RestartPolicy = Value::String(name.to_string()).try_into().expect("known policy");
+            assert_eq!(v.as_str(), *name);
+        }
         assert_eq!(NATNET_CONNECTIONS, crate::NatnetConnection::ALL.map(|k| k.as_str()));
         for name in NATNET_CONNECTIONS {
             let v: crate::NatnetConnection = Value::String(name.to_string()).try_into().expect("known mode");

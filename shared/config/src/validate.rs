@@ -407,18 +407,18 @@ impl RunConfig {
 
         self.validate_mocap_sources()?;
 
-        let l = &self.launch;
-        for (k, core) in l.cores.iter().enumerate() {
-            if l.cores[..k].contains(core) {
-                return Err(ConfigError::invalid(
-                    "launch.cores",
-                    format!("{:?}", l.cores),
-                    format!("core {core} is listed twice"),
-                ));
-            }
-        }
-        if l.run_dir.as_os_str().is_empty() {
-            return Err(ConfigError::invalid("launch.run_dir", "\"\"", "must not be empty"));
+        self.launch.validate()?;
+        self.safety.validate()?;
+        let stale_plan_s = 3.0 / c.cycle_hz;
+        if self.safety.plan_land_s <= stale_plan_s {
+            return Err(ConfigError::invalid(
+                "safety.plan_land_s",
+                num(self.safety.plan_land_s),
+                format!(
+                    "must be > 3 cycle periods ({stale_plan_s:?} s at coordinator.cycle_hz = {:?}): drones hold on a stale plan first",
+                    c.cycle_hz
+                ),
+            ));
         }
         Ok(())
     }

@@ -13,5 +13,8 @@ u8_enum! {
         Stop = 2 => "stop",
         /// Land the addressed drones now and keep them down (the run goes on for the others).
         Land = 3 => "land",
+        /// Emergency stop: motors off at once, every drone, wherever it is (they fall).
+        /// Crazyswarm2: `/all/emergency`; sim: motors cut (recorded). A second ctrl-c.
+        Emergency = 4 => "emergency",
     }
 }

@@ -5,7 +5,7 @@ use postcard_schema::Schema;
 use serde::{Deserialize, Serialize};
 
 use crate::payload::impl_payload;
-use crate::{Command, Header, UnknownVariant, topic};
+use crate::{Command, Header, SafetyReason, UnknownVariant, topic};
 
 /// A run-level command for the whole stack (or, for [`Command::Land`], some agents).
 ///
@@ -23,6 +23,8 @@ pub struct Control {
     pub agents_mask: u32,
     /// A [`Command`] as `u8` (see [`Control::command`]); 0 is no command.
     pub command: u8,
+    /// Why: a [`SafetyReason`] as `u8` (see [`Control::reason`]); 0 = none given.
+    pub reason: u8,
 }
 
 impl Control {
@@ -30,11 +32,22 @@ impl Control {
     pub const ALL_AGENTS: u32 = u32::MAX;
 
     /// All fields zero: no command.
-    pub const ZERO: Self = Self { header: Header::ZERO, seq: 0, agents_mask: 0, command: 0 };
+    pub const ZERO: Self = Self { header: Header::ZERO, seq: 0, agents_mask: 0, command: 0, reason: 0 };
 
     /// A command for every agent.
     pub fn new(header: Header, seq: u64, command: Command) -> Self {
-        Self { header, seq, agents_mask: Self::ALL_AGENTS, command: command.into() }
+        Self { header, seq, agents_mask: Self::ALL_AGENTS, command: command.into(), reason: 0 }
+    }
+
+    /// This command with a reason (what the bridge records as the cause of a landing).
+    pub fn because(mut self, reason: SafetyReason) -> Self {
+        self.reason = reason.into();
+        self
+    }
+
+    /// The decoded reason ([`SafetyReason::None`] when none was given).
+    pub fn reason(&self) -> Result<SafetyReason, UnknownVariant> {
+        SafetyReason::try_from(self.reason)
     }
 
     /// The decoded command.

@@ -16,10 +16,14 @@ pub const IBR_STRATEGY: &str = "ibr/strategy";
 pub const PLAN: &str = "plan";
 /// What the bridge sent to each drone ([`BridgeSetpoints`](crate::BridgeSetpoints)).
 pub const BRIDGE_SETPOINTS: &str = "bridge/setpoints";
+/// Every drone's safety state and its transitions ([`SafetyReport`](crate::SafetyReport)),
+/// from the bridge.
+pub const BRIDGE_SAFETY: &str = "bridge/safety";
 /// Heartbeats and error counters ([`Health`](crate::Health)), from every process.
 pub const HEALTH: &str = "health";
 /// Run-level commands ([`Control`](crate::Control)), from the launcher.
 pub const CONTROL: &str = "control";
 
 /// Every service name, in [`TopicId::ALL`](crate::TopicId::ALL) order.
-pub const ALL: [&str; 8] = [SIM_TRUTH, MOCAP_STATE, IBR_ROUND, IBR_STRATEGY, PLAN, BRIDGE_SETPOINTS, HEALTH, CONTROL];
+pub const ALL: [&str; 9] =
+    [SIM_TRUTH, MOCAP_STATE, IBR_ROUND, IBR_STRATEGY, PLAN, BRIDGE_SETPOINTS, BRIDGE_SAFETY, HEALTH, CONTROL];

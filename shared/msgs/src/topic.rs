@@ -3,7 +3,8 @@
 use core::marker::PhantomData;
 
 use crate::{
-    BridgeSetpoints, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, SimTruth, TopicId, TopicLimits,
+    BridgeSetpoints, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, SafetyReport, SimTruth, TopicId,
+    TopicLimits,
 };
 
 /// A brswarm service together with the payload type it carries.
@@ -71,6 +72,8 @@ pub const IBR_STRATEGY: Topic<IbrStrategy> = Topic::new(TopicId::IbrStrategy);
 pub const PLAN: Topic<Plan> = Topic::new(TopicId::Plan);
 /// `bridge/setpoints` carries [`BridgeSetpoints`].
 pub const BRIDGE_SETPOINTS: Topic<BridgeSetpoints> = Topic::new(TopicId::BridgeSetpoints);
+/// `bridge/safety` carries [`SafetyReport`].
+pub const BRIDGE_SAFETY: Topic<SafetyReport> = Topic::new(TopicId::BridgeSafety);
 /// `health` carries [`Health`].
 pub const HEALTH: Topic<Health> = Topic::new(TopicId::Health);
 /// `control` carries [`Control`].

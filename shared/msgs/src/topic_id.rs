@@ -18,6 +18,8 @@ pub enum TopicId {
     Plan,
     /// `bridge/setpoints`
     BridgeSetpoints,
+    /// `bridge/safety`
+    BridgeSafety,
     /// `health`
     Health,
     /// `control`
@@ -26,13 +28,14 @@ pub enum TopicId {
 
 impl TopicId {
     /// Every service, in a fixed order.
-    pub const ALL: [TopicId; 8] = [
+    pub const ALL: [TopicId; 9] = [
         TopicId::SimTruth,
         TopicId::MocapState,
         TopicId::IbrRound,
         TopicId::IbrStrategy,
         TopicId::Plan,
         TopicId::BridgeSetpoints,
+        TopicId::BridgeSafety,
         TopicId::Health,
         TopicId::Control,
     ];
@@ -50,6 +53,7 @@ impl TopicId {
             TopicId::IbrStrategy => services::IBR_STRATEGY,
             TopicId::Plan => services::PLAN,
             TopicId::BridgeSetpoints => services::BRIDGE_SETPOINTS,
+            TopicId::BridgeSafety => services::BRIDGE_SAFETY,
             TopicId::Health => services::HEALTH,
             TopicId::Control => services::CONTROL,
         }

@@ -97,7 +97,7 @@ impl ServiceContext {
         while let Some(c) = self.control_sub.try_receive()? {
             match c.command() {
                 Ok(Command::Stop) => self.stop = true,
-                Ok(Command::Land) => self.land = true,
+                Ok(Command::Land | Command::Emergency) => self.land = true,
                 Ok(Command::Start) | Err(_) => {}
             }
         }

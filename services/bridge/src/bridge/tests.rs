@@ -3,7 +3,7 @@
 use super::*;
 use crate::SimBackend;
 use brswarm_config::RunConfig;
-use brswarm_msgs::Header;
+use brswarm_msgs::{Header, SafetyState};
 
 const MS: u64 = 1_000_000;
 
@@ -26,6 +26,7 @@ fn plan_from_truth(b: &Bridge<SimBackend>, cycle: u64, now_ns: u64, velocities: 
     let mut plan = Plan { n_agents: n as u32, horizon: 10, snapshot_mono_ns: now_ns, ..Plan::ZERO };
     plan.header.cycle = cycle;
     for (i, v) in velocities.iter().enumerate().take(n) {
+        plan.state_valid[i] = true;
         let p0 = b.backend().true_state(i).expect("a drone").position_m;
         for k in 0..10 {
             plan.actions[i].actions[k] = (*v).into();
@@ -110,12 +111,13 @@ fn a_stale_plan_holds_and_a_fresh_one_resumes() {
     let mut b = bridge_of(&c);
     let v = [Vector3::new(0.6, 0.0, 0.0), Vector3::zeros()];
     fly(&mut b, 0, 1000 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
-    // The coordinator goes quiet: after 3 cycle periods (0.3 s) the drones hold.
+    // The coordinator goes quiet for 1 s (less than safety.plan_land_s): after 3 cycle
+    // periods (0.3 s) the drones hold.
     let mut held_at = None;
     fly(
         &mut b,
         1000 * MS,
-        2500 * MS,
+        2000 * MS,
         |_, _, _| None,
         |b, out| {
             if held_at.is_none() && matches!(b.mode(0), Some(AgentMode::Holding { .. })) {
@@ -129,7 +131,7 @@ fn a_stale_plan_holds_and_a_fresh_one_resumes() {
     assert!((64..=66).contains(&held_at), "held at tick {held_at}");
     assert!(matches!(b.mode(0), Some(AgentMode::Holding { reason: HoldReason::StalePlan, .. })));
     let p = b.backend().true_state(0).expect("drone");
-    assert!(p.velocity_m_s.norm() < 0.03, "the drone stopped: {:?}", p.velocity_m_s);
+    assert!(p.velocity_m_s.norm() < 0.05, "the drone stopped: {:?}", p.velocity_m_s);
     let x_hold = p.position_m.x;
     let moved = x_hold - b.params().starts[0].x;
     assert!(moved > 0.6 * 1.0 && moved < 0.6 * 1.4, "held after {moved} m");
@@ -137,8 +139,8 @@ fn a_stale_plan_holds_and_a_fresh_one_resumes() {
     let mut first = true;
     fly(
         &mut b,
-        2500 * MS,
-        3500 * MS,
+        2000 * MS,
+        3000 * MS,
         |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
         |b, out| {
             if out.sent[0] && first {
@@ -155,7 +157,7 @@ fn a_stale_plan_holds_and_a_fresh_one_resumes() {
 }
 
 #[test]
-fn a_failed_agent_holds_one_second_then_lands() {
+fn a_failed_agent_holds_planner_land_s_then_lands() {
     let c = config(2);
     let mut b = bridge_of(&c);
     let v = [Vector3::new(0.5, 0.0, 0.0), Vector3::new(-0.5, 0.0, 0.0)];
@@ -164,7 +166,7 @@ fn a_failed_agent_holds_one_second_then_lands() {
     fly(
         &mut b,
         0,
-        4000 * MS,
+        6000 * MS,
         |b, cycle, t| {
             let mut plan = plan_from_truth(b, cycle, t, &v);
             if t >= 1000 * MS {
@@ -185,7 +187,9 @@ fn a_failed_agent_holds_one_second_then_lands() {
     let held = failed_from_ns.expect("agent 1 held");
     let landing = landing_seen_ns.expect("agent 1 landed");
     let hold_s = (landing - held) as f64 * 1e-9;
-    assert!((hold_s - 1.0).abs() < 0.03, "held {hold_s} s before landing");
+    assert!((hold_s - 3.0).abs() < 0.03, "held {hold_s} s before landing");
+    assert_eq!(b.safety().state(1), Ok(SafetyState::Landed));
+    assert_eq!(b.safety().reason(1), Ok(SafetyReason::PlannerFailed));
     assert_eq!(b.mode(1), Some(AgentMode::Landed));
     assert_eq!(b.backend().phase(1), DronePhase::Landed);
     assert_eq!(b.backend().true_state(1).expect("drone").position_m.z, 0.0);
@@ -200,7 +204,7 @@ fn land_addresses_agents_and_stop_lands_everyone() {
     fly(&mut b, 0, 500 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
     let mut land = Control::new(Header::ZERO, 1, Command::Land);
     land.agents_mask = 0b010;
-    b.on_control(&land).expect("land");
+    b.on_control(&land, 500 * MS).expect("land");
     assert_eq!(b.mode(1), Some(AgentMode::Landing));
     fly(
         &mut b,
@@ -215,14 +219,14 @@ fn land_addresses_agents_and_stop_lands_everyone() {
     assert_eq!(b.mode(0), Some(AgentMode::Tracking));
     assert_eq!(b.status_message(), "flying: tracking 2, landed 1");
 
-    b.on_control(&Control::new(Header::ZERO, 2, Command::Stop)).expect("stop");
+    b.on_control(&Control::new(Header::ZERO, 2, Command::Stop), 2500 * MS).expect("stop");
     assert_eq!(b.state(), BridgeState::Landing);
     fly(&mut b, 2500 * MS, 4500 * MS, |_, _, _| None, |_, _| {});
     assert_eq!(b.state(), BridgeState::Landed);
     assert_eq!(b.airborne_count(), 0);
     assert_eq!(b.status_message(), "landed: landed 3");
     // Start does not lift drones that were told to land.
-    b.on_control(&Control::new(Header::ZERO, 3, Command::Start)).expect("start");
+    b.on_control(&Control::new(Header::ZERO, 3, Command::Start), 4500 * MS).expect("start");
     assert!((0..3).all(|i| b.backend().phase(i) == DronePhase::Landed));
 }
 
@@ -237,7 +241,7 @@ fn start_takes_off_a_drone_found_on_the_floor() {
     let plan = plan_from_truth(&b, 1, 2000 * MS, &[Vector3::new(0.5, 0.0, 0.0), Vector3::zeros()]);
     assert_eq!(b.on_plan(&plan, 2000 * MS), 1);
     assert_eq!(b.mode(0), Some(AgentMode::Waiting));
-    b.on_control(&Control::new(Header::ZERO, 1, Command::Start)).expect("start");
+    b.on_control(&Control::new(Header::ZERO, 1, Command::Start), 2000 * MS).expect("start");
     fly(&mut b, 2000 * MS, 4000 * MS, |_, _, _| None, |_, _| {});
     assert_eq!(b.backend().phase(0), DronePhase::Flying);
     assert!((b.backend().true_state(0).expect("drone").position_m.z - 0.3).abs() < 0.02);
@@ -313,7 +317,7 @@ fn bad_plans_are_counted_and_ignored() {
     assert_eq!(b.on_plan(&huge, 400 * MS), 2);
     // an unknown command is counted
     let odd = Control { command: 77, ..Control::ZERO };
-    b.on_control(&odd).expect("not fatal");
+    b.on_control(&odd, 400 * MS).expect("not fatal");
     assert_eq!(b.errors(), 5);
 }
 
@@ -323,4 +327,200 @@ fn the_agent_count_must_match_the_backend() {
     let backend = SimBackend::from_config(&config(2)).expect("sim");
     let err = Bridge::new(backend, BridgeParams::from_config(&c), 0).unwrap_err();
     assert!(err.to_string().contains("3 agents") && err.to_string().contains("2 drones"), "{err}");
+}
+
+/// A `mocap/state` with every drone of `b` at its true position; `fresh(i)` false makes
+/// drone i untracked.
+fn mocap_of(b: &Bridge<SimBackend>, fresh: impl Fn(usize) -> bool) -> MocapState {
+    let mut m = MocapState { n_agents: b.agent_count() as u32, ..MocapState::ZERO };
+    for i in 0..b.agent_count() {
+        m.position_m[i] = b.backend().true_state(i).expect("drone").position_m.into();
+        m.valid[i] = fresh(i);
+        m.stale[i] = !fresh(i);
+    }
+    m
+}
+
+/// Like [`fly`], with a `mocap/state` every 10 ms from `make_mocap` while it returns one.
+fn fly_with_mocap(
+    b: &mut Bridge<SimBackend>,
+    from_ns: u64,
+    to_ns: u64,
+    mut make_plan: impl FnMut(&Bridge<SimBackend>, u64, u64) -> Option<Plan>,
+    mut make_mocap: impl FnMut(&Bridge<SimBackend>, u64) -> Option<MocapState>,
+    mut each_tick: impl FnMut(&Bridge<SimBackend>, u64),
+) {
+    let mut out = BridgeSetpoints::ZERO;
+    let mut t = from_ns;
+    while t < to_ns {
+        t += 2 * MS;
+        if t.is_multiple_of(10 * MS)
+            && let Some(m) = make_mocap(b, t)
+        {
+            b.on_mocap(&m, t);
+        }
+        if t.is_multiple_of(100 * MS)
+            && let Some(plan) = make_plan(b, t / (100 * MS), t)
+        {
+            b.on_plan(&plan, t + 5 * MS);
+        }
+        b.poll(t).expect("poll");
+        if t.is_multiple_of(20 * MS) {
+            b.tick(t, &mut out).expect("tick");
+            each_tick(b, t);
+        }
+    }
+}
+
+/// When (ns) `agent` first entered `state` in a run, recorded by `each_tick`.
+struct FirstSeen(Vec<(SafetyState, Option<u64>)>);
+
+impl FirstSeen {
+    fn new() -> Self {
+        Self([SafetyState::Hold, SafetyState::Landing, SafetyState::Landed].iter().map(|s| (*s, None)).collect())
+    }
+    fn see(&mut self, b: &Bridge<SimBackend>, agent: usize, t: u64) {
+        for (s, at) in &mut self.0 {
+            if at.is_none() && b.safety().state(agent) == Ok(*s) {
+                *at = Some(t);
+            }
+        }
+    }
+    fn at(&self, s: SafetyState) -> f64 {
+        self.0.iter().find(|(x, _)| *x == s).and_then(|(_, t)| *t).unwrap_or_else(|| panic!("never {s}")) as f64
+            * 1e-9
+    }
+}
+
+#[test]
+fn a_drone_losing_its_pose_holds_then_lands_while_the_others_fly_on() {
+    let c = config(3);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.4, 0.0, 0.0), Vector3::new(0.0, 0.4, 0.0), Vector3::zeros()];
+    let mut seen = FirstSeen::new();
+    fly_with_mocap(
+        &mut b,
+        0,
+        4000 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        // drone 1 untracked from 1.0 s on
+        |b, t| Some(mocap_of(b, |i| i != 1 || t < 1000 * MS)),
+        |b, t| seen.see(b, 1, t),
+    );
+    // last fresh pose at 0.99 s: hold once older than 0.3 s, land once older than 1.5 s
+    assert!((seen.at(SafetyState::Hold) - 1.3).abs() < 0.03, "held at {}", seen.at(SafetyState::Hold));
+    assert!((seen.at(SafetyState::Landing) - 2.5).abs() < 0.03, "landing at {}", seen.at(SafetyState::Landing));
+    assert_eq!(b.safety().state(1), Ok(SafetyState::Landed));
+    assert_eq!(b.safety().reason(1), Ok(SafetyReason::MocapStale));
+    assert!(b.backend().true_state(1).expect("drone").position_m.z <= 0.05);
+    // the hold did not fly the plan on: the drone stopped near where it was at 1.3 s
+    for i in [0, 2] {
+        assert_eq!(b.safety().state(i), Ok(SafetyState::Flying), "agent {i} flies on");
+        assert_eq!(b.mode(i), Some(AgentMode::Tracking));
+    }
+    assert!(b.safety().landed_mono_ns[1] > 0 && b.safety().landed_mono_ns[0] == 0);
+}
+
+#[test]
+fn a_silent_mocap_source_holds_every_drone_then_lands_them_all() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.4, 0.0, 0.0), Vector3::new(-0.4, 0.0, 0.0)];
+    let mut seen = FirstSeen::new();
+    fly_with_mocap(
+        &mut b,
+        0,
+        4500 * MS,
+        // the coordinator goes on planning from the last positions (as it did)
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |b, t| (t < 1000 * MS).then(|| mocap_of(b, |_| true)),
+        |b, t| seen.see(b, 0, t),
+    );
+    assert!((seen.at(SafetyState::Hold) - 1.3).abs() < 0.03);
+    assert!((seen.at(SafetyState::Landing) - 2.5).abs() < 0.03);
+    for i in 0..2 {
+        assert_eq!(b.safety().state(i), Ok(SafetyState::Landed));
+        assert_eq!(b.safety().reason(i), Ok(SafetyReason::MocapSilent));
+        assert!(b.backend().true_state(i).expect("drone").position_m.z <= 0.05);
+    }
+    assert!(b.safety().all_down());
+}
+
+#[test]
+fn a_silent_coordinator_holds_then_lands_and_a_short_gap_resumes() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.4, 0.0, 0.0), Vector3::zeros()];
+    // a 0.6 s gap: hold, then resume
+    fly_with_mocap(
+        &mut b,
+        0,
+        2000 * MS,
+        |b, cycle, t| (!(1000 * MS..1600 * MS).contains(&t)).then(|| plan_from_truth(b, cycle, t, &v)),
+        |b, _| Some(mocap_of(b, |_| true)),
+        |_, _| {},
+    );
+    assert_eq!(b.safety().state(0), Ok(SafetyState::Flying));
+    assert!(b.safety().transitions >= 4, "hold and resume of both: {:?}", b.safety());
+    // then silence for good
+    let mut seen = FirstSeen::new();
+    fly_with_mocap(&mut b, 2000 * MS, 5000 * MS, |_, _, _| None, |b, _| Some(mocap_of(b, |_| true)), |b, t| {
+        seen.see(b, 0, t)
+    });
+    // the last plan came at 2.005 s: hold after 0.3 s, land after 1.5 s
+    assert!((seen.at(SafetyState::Hold) - 2.32).abs() < 0.03, "hold at {}", seen.at(SafetyState::Hold));
+    assert!((seen.at(SafetyState::Landing) - 3.52).abs() < 0.03, "land at {}", seen.at(SafetyState::Landing));
+    assert_eq!(b.safety().reason(0), Ok(SafetyReason::PlanStale));
+    assert!(b.safety().all_down());
+}
+
+#[test]
+fn plans_from_an_invalid_state_are_not_flown() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.4, 0.0, 0.0), Vector3::zeros()];
+    let mut seen = FirstSeen::new();
+    fly_with_mocap(
+        &mut b,
+        0,
+        4000 * MS,
+        |b, cycle, t| {
+            let mut plan = plan_from_truth(b, cycle, t, &v);
+            plan.state_valid[0] = t < 1000 * MS;
+            Some(plan)
+        },
+        |b, _| Some(mocap_of(b, |_| true)),
+        |b, t| seen.see(b, 0, t),
+    );
+    assert!((seen.at(SafetyState::Hold) - 1.22).abs() < 0.05, "hold at {}", seen.at(SafetyState::Hold));
+    assert_eq!(b.safety().reason(0), Ok(SafetyReason::StateInvalid));
+    assert_eq!(b.safety().state(0), Ok(SafetyState::Landed));
+    assert_eq!(b.safety().state(1), Ok(SafetyState::Flying));
+}
+
+#[test]
+fn emergency_cuts_every_motor_and_nothing_revives_them() {
+    let c = config(2);
+    let mut b = bridge_of(&c);
+    let v = [Vector3::new(0.4, 0.0, 0.0), Vector3::zeros()];
+    fly(&mut b, 0, 500 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
+    let e = Control::new(Header::ZERO, 1, Command::Emergency);
+    b.on_control(&e, 500 * MS).expect("emergency");
+    for i in 0..2 {
+        assert_eq!(b.mode(i), Some(AgentMode::Emergency));
+        assert_eq!(b.safety().state(i), Ok(SafetyState::Emergency));
+        assert_eq!(b.safety().reason(i), Ok(SafetyReason::Emergency));
+        assert_eq!(b.backend().phase(i), DronePhase::Landed);
+    }
+    fly(
+        &mut b,
+        500 * MS,
+        1500 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |_, out| assert!(!out.sent[0] && !out.sent[1]),
+    );
+    assert_eq!(b.state(), BridgeState::Landed);
+    assert!(b.safety().all_down());
+    assert_eq!(b.take_safety().changed, 0b11);
+    assert_eq!(b.take_safety().changed, 0);
 }

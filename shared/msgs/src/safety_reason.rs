@@ -1,0 +1,34 @@
+//! Why the bridge moved a drone to its current safety state.
+
+use crate::u8_enum::u8_enum;
+
+u8_enum! {
+    /// The cause of a safety transition ([`SafetyReport::reason`](crate::SafetyReport::reason),
+    /// [`Control::reason`](crate::Control::reason)).
+    pub enum SafetyReason {
+        /// No cause: the initial state, or flying normally.
+        None = 0 => "none",
+        /// The scenario ended (the coordinator's `finished` plan, the launcher's `stop`).
+        RunEnd = 1 => "run-end",
+        /// The operator asked (ctrl-c, a `land` command).
+        Operator = 2 => "operator",
+        /// This drone's mocap pose is stale (`safety.mocap_hold_s`, `safety.mocap_land_s`).
+        MocapStale = 3 => "mocap-stale",
+        /// The whole mocap source is silent: no `mocap/state` at all.
+        MocapSilent = 4 => "mocap-silent",
+        /// No fresh plan: the coordinator is silent, hung or dead (`safety.plan_land_s`).
+        PlanStale = 5 => "plan-stale",
+        /// The coordinator planned from an invalid state of this drone (`state_valid = false`).
+        StateInvalid = 6 => "state-invalid",
+        /// This drone's planner failed (crashed, hung, or silent for `dead_after` cycles).
+        PlannerFailed = 7 => "planner-failed",
+        /// A process of the stack died or hung (the launcher's watchdog).
+        ProcessFault = 8 => "process-fault",
+        /// The drones' link failed (Crazyswarm2 server lost, a backend error).
+        LinkLost = 9 => "link-lost",
+        /// An emergency stop (second ctrl-c, `emergency` command).
+        Emergency = 10 => "emergency",
+        /// The drone came down without being told to.
+        Unexpected = 11 => "unexpected",
+    }
+}
