@@ -103,6 +103,15 @@ pub trait Backend {
     /// The simulation step counter, if the backend is a simulation (it publishes
     /// `sim/truth` when it advances).
     fn sim_step(&self) -> Option<u64>;
+
+    /// Takes drone `agent` as airborne at `position_m` (m) although this backend did not
+    /// fly it up: the lander (`brswarm-bridge --land-from`) takes over drones a dead
+    /// bridge left in the air, so that `land` reaches them. Default: nothing to do (the
+    /// sim's drones are created where they are).
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        let _ = (agent, position_m);
+        Ok(())
+    }
 }
 
 impl<B: Backend + ?Sized> Backend for Box<B> {
@@ -138,5 +147,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn sim_step(&self) -> Option<u64> {
         (**self).sim_step()
+    }
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        (**self).assume_airborne(agent, position_m)
     }
 }

@@ -225,10 +225,12 @@ impl<B: Backend> Bridge<B> {
         &self.safety
     }
 
-    /// The safety report, clearing its `changed` bits (the service publishes it).
+    /// The safety report, clearing its `changed` bits and counting it in `seq` (the
+    /// service publishes it).
     pub fn take_safety(&mut self) -> SafetyReport {
         let out = self.safety;
         self.safety.changed = 0;
+        self.safety.seq += 1;
         out
     }
 
@@ -531,10 +533,9 @@ impl<B: Backend> Bridge<B> {
         if slot.failed_since_s.is_some_and(|t| now_s - t >= p.planner_land_s) {
             return Some(SafetyReason::PlannerFailed);
         }
-        // (a failed planner's drone follows the planner rule above: plans still come)
-        let plan_lost = !matches!(slot.mode, AgentMode::Waiting)
-            && slot.failed_since_s.is_none()
-            && slot.last_plan_s.is_none_or(|t| now_s - t > p.plan_land_s);
+        // (a failed planner's drone follows the planner rule above: plans still come; a
+        // drone that never had a plan waits for the coordinator's start-up)
+        let plan_lost = slot.failed_since_s.is_none() && slot.last_plan_s.is_some_and(|t| now_s - t > p.plan_land_s);
         if plan_lost {
             return Some(if slot.plan_state_invalid { SafetyReason::StateInvalid } else { SafetyReason::PlanStale });
         }
@@ -572,9 +573,12 @@ impl<B: Backend> Bridge<B> {
                     let slot = &self.agents[agent];
                     let plan_stale = mode == AgentMode::Tracking
                         && slot.last_plan_s.is_none_or(|t| now_s - t > self.params.stale_after_s);
-                    let cause = self.blocking_cause(agent, now_s).or(plan_stale.then_some(
-                        if slot.plan_state_invalid { HoldReason::StateInvalid } else { HoldReason::StalePlan },
-                    ));
+                    let cause =
+                        self.blocking_cause(agent, now_s).or(plan_stale.then_some(if slot.plan_state_invalid {
+                            HoldReason::StateInvalid
+                        } else {
+                            HoldReason::StalePlan
+                        }));
                     if let Some(reason) = cause
                         && (mode != AgentMode::Waiting || phase == DronePhase::Flying)
                     {

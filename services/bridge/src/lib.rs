@@ -72,7 +72,7 @@ pub use params::{BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};
-pub use service::{EXIT_LINGER, PROCESS_NAME, make_backend, run, run_with};
+pub use service::{EXIT_LINGER, LANDER_NAME, PROCESS_NAME, make_backend, run, run_lander, run_with};
 pub use setpoint::Setpoint;
 pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};
 pub use sim_drone::{

@@ -1,7 +1,10 @@
-//! `brswarm-bridge --run-id ID --config FILE [--set KEY=VALUE]...`: the Crazyswarm bridge.
+//! `brswarm-bridge --run-id ID --config FILE [--set KEY=VALUE]... [--land-from POSITIONS]`:
+//! the Crazyswarm bridge, or (with `--land-from`) the lander the launcher starts when the
+//! bridge died.
 
 use anyhow::Context as _;
 use clap::Parser;
+use nalgebra::Vector3;
 
 /// Streams the committed plans to the drones (bridge.backend: sim | crazyswarm2).
 #[derive(Debug, Parser)]
@@ -9,9 +12,37 @@ use clap::Parser;
 struct Cli {
     #[command(flatten)]
     service: brswarm_service::ServiceArgs,
+    /// Land every drone now from these positions (m), `x,y,z;x,y,z;...` one per agent:
+    /// the lander the launcher starts after the bridge died or hung.
+    #[arg(long, value_name = "POSITIONS", value_parser = parse_positions)]
+    land_from: Option<Positions>,
+}
+
+#[derive(Debug, Clone)]
+struct Positions(Vec<Vector3<f64>>);
+
+fn parse_positions(text: &str) -> Result<Positions, String> {
+    let mut out = Vec::new();
+    for (i, part) in text.split(';').enumerate() {
+        let xyz: Vec<f64> = part
+            .split(',')
+            .map(|v| v.trim().parse::<f64>().map_err(|e| format!("position {i} ({part:?}): {e}")))
+            .collect::<Result<_, _>>()?;
+        match xyz[..] {
+            [x, y, z] if xyz.iter().all(|v| v.is_finite()) => out.push(Vector3::new(x, y, z)),
+            _ => return Err(format!("position {i} ({part:?}): expected three finite numbers x,y,z (m)")),
+        }
+    }
+    Ok(Positions(out))
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
-    brswarm_bridge::run(&cli.service).with_context(|| format!("brswarm-bridge (run {})", cli.service.run_id))
+    let run = &cli.service.run_id;
+    match &cli.land_from {
+        Some(p) => {
+            brswarm_bridge::run_lander(&cli.service, &p.0).with_context(|| format!("brswarm-bridge lander (run {run})"))
+        }
+        None => brswarm_bridge::run(&cli.service).with_context(|| format!("brswarm-bridge (run {run})")),
+    }
 }

@@ -3,7 +3,9 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::{BridgeBackend, RunConfig};
-use brswarm_msgs::{BridgeSetpoints, Control, MocapState, Plan, ProcessKind, SafetyReason, SimTruth, monotonic_ns, topic};
+use brswarm_msgs::{
+    BridgeSetpoints, Control, MocapState, Plan, ProcessKind, SafetyReason, SimTruth, monotonic_ns, topic,
+};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 use iceoryx2::prelude::CallbackProgression;
 
@@ -57,8 +59,61 @@ pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {
     run_with(&mut ctx, backend, params)
 }
 
+/// The *lander*: a bridge started by the launcher after the bridge died or hung, to land
+/// every drone from its last known position `positions_m` (m, one per agent).
+///
+/// Sim backend: simulated drones hovering at `positions_m` (the dead bridge's drones,
+/// from its last `sim/truth`), landed at once and recorded. Crazyswarm2 backend: connects,
+/// takes every robot as airborne at `positions_m`, and lands it. Node name
+/// `bridge-lander`; reason `process-fault`.
+pub fn run_lander(args: &ServiceArgs, positions_m: &[nalgebra::Vector3<f64>]) -> Result<(), BridgeError> {
+    let mut ctx = ServiceContext::start(ProcessKind::Bridge, LANDER_NAME, None, args)?;
+    let mut params = BridgeParams::from_config(&ctx.config);
+    if positions_m.len() != params.starts.len() {
+        let e = BridgeError::AgentCount {
+            backend: "lander",
+            config: params.starts.len(),
+            backend_agents: positions_m.len(),
+        };
+        ctx.report_error(&e)?;
+        return Err(e);
+    }
+    params.starts = positions_m.to_vec();
+    let backend: Box<dyn Backend> = match ctx.config.bridge.backend {
+        BridgeBackend::Sim => {
+            Box::new(SimBackend::new(crate::SimDroneParams::from_config(&ctx.config), positions_m, ctx.config.seed())?)
+        }
+        BridgeBackend::Crazyswarm2 => match make_backend(&ctx.config) {
+            Ok(mut b) => {
+                for (agent, p) in positions_m.iter().enumerate() {
+                    b.assume_airborne(agent, *p)?;
+                }
+                b
+            }
+            Err(e) => {
+                ctx.report_error(&e)?;
+                return Err(e.into());
+            }
+        },
+    };
+    run_landing(&mut ctx, backend, params, Some(SafetyReason::ProcessFault))
+}
+
+/// The lander's node name on the bus.
+pub const LANDER_NAME: &str = "bridge-lander";
+
 /// [`run`] with a given backend and parameters (tests, other backends).
 pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: BridgeParams) -> Result<(), BridgeError> {
+    run_landing(ctx, backend, params, None)
+}
+
+/// [`run_with`], landing every drone at once for `land_now` when given (the lander).
+fn run_landing<B: Backend>(
+    ctx: &mut ServiceContext,
+    backend: B,
+    params: BridgeParams,
+    land_now: Option<SafetyReason>,
+) -> Result<(), BridgeError> {
     let sim_rate_hz = ctx.config.bridge.sim_rate_hz;
     let epoch_ns = monotonic_ns();
     let period_ns = ((1e9 / params.setpoint_hz).round() as u64).max(1);
@@ -89,6 +144,10 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
     let mut last_status: Option<Instant> = None;
     let mut publish_errors = 0u64;
     let mut deadline_misses = 0u64;
+    if let Some(reason) = land_now {
+        bridge.land_all(reason, 0.0);
+        landing_since_ns = Some(epoch_ns);
+    }
 
     loop {
         let now = monotonic_ns();

@@ -53,7 +53,7 @@ fn describe(topic: TopicId) -> (&'static str, &'static str) {
         TopicId::IbrStrategy => ("planner i", "none (not every agent answers every round)"),
         TopicId::Plan => ("coordinator", "none"),
         TopicId::BridgeSetpoints => ("bridge", "seq gaps"),
-        TopicId::BridgeSafety => ("bridge", "transition-count gaps"),
+        TopicId::BridgeSafety => ("bridge", "seq gaps"),
         TopicId::Health => ("every process", "heartbeat gaps per pid"),
         TopicId::Control => ("launcher", "seq gaps"),
     }

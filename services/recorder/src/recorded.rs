@@ -1,7 +1,7 @@
 //! What the recorder knows about each payload: its loss counter and whether it stops the run.
 
 use brswarm_msgs::{
-    BridgeSetpoints, Command, Control, Health, IbrRound, IbrStrategy, MocapState, Payload, Plan, SimTruth,
+    BridgeSetpoints, Command, Control, Health, IbrRound, IbrStrategy, MocapState, Payload, Plan, SafetyReport, SimTruth,
 };
 
 use crate::Probe;
@@ -44,6 +44,13 @@ impl Recorded for Plan {}
 
 impl Recorded for BridgeSetpoints {
     /// `seq`: one per setpoint period.
+    fn probe(&self) -> Probe {
+        Probe::Counter { source: 0, value: self.seq }
+    }
+}
+
+impl Recorded for SafetyReport {
+    /// `seq`: one per report (every transition and a 5 Hz heartbeat).
     fn probe(&self) -> Probe {
         Probe::Counter { source: 0, value: self.seq }
     }

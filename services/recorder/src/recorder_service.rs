@@ -7,9 +7,8 @@ use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
 use brswarm_msgs::{
-    BridgeSetpoints, Bus, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, ProcessKind, SafetyReport, SimTruth,
-    TopicId,
-    topic,
+    BridgeSetpoints, Bus, Control, Health, IbrRound, IbrStrategy, MocapState, Plan, ProcessKind, SafetyReport,
+    SimTruth, TopicId, topic,
 };
 use brswarm_record::{ChannelId, RecorderOptions, RecorderStats, RunMetadata};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceContext};

@@ -30,6 +30,8 @@ use crate::{Header, MAX_AGENTS, SafetyReason, SafetyState, UnknownVariant, topic
 pub struct SafetyReport {
     /// Run, cycle of the plan being executed and publication time.
     pub header: Header,
+    /// Report counter, +1 per published report (loss detection).
+    pub seq: u64,
     /// Transitions since the bridge started (all drones).
     pub transitions: u64,
     /// Number of agents in the run (≤ [`MAX_AGENTS`]).
@@ -50,6 +52,7 @@ impl SafetyReport {
     /// All fields zero: every drone flying, no reason, nothing changed.
     pub const ZERO: Self = Self {
         header: Header::ZERO,
+        seq: 0,
         transitions: 0,
         n_agents: 0,
         changed: 0,

@@ -34,6 +34,19 @@ pub struct AgentSummary {
     /// `landed` (on the floor), `holding` (moved < 5 cm over the last second) or `moving`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub final_state: Option<String>,
+    /// `launch` only: the drone's last state in the bridge's safety state machine
+    /// (`flying`, `hold`, `landing`, `landed`, `emergency`; `docs/safety.md`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub safety_state: Option<String>,
+    /// `launch` only: when the drone touched down (or its motors were cut), s from the
+    /// start of the first cycle; `null` while it was not down.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub landed_at_s: Option<f64>,
+    /// `launch` only: why it got to that state (`run-end`, `operator`, `mocap-stale`,
+    /// `mocap-silent`, `plan-stale`, `state-invalid`, `planner-failed`, `process-fault`,
+    /// `link-lost`, `emergency`, `unexpected`; `none` while flying normally).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// IBR statistics over the cycles of a run.
@@ -56,9 +69,21 @@ pub struct TimingSummary {
     pub deadline_misses: u64,
 }
 
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
+}
+
 /// The summary of one run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
+    /// False when the run never started (no cycle was planned): then `agents` is empty and
+    /// no metric was computed. Written only when false.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub started: bool,
     /// The config file the run was made from.
     pub config: String,
     /// Run seed.
@@ -115,10 +140,14 @@ impl Summary {
                 min_separation_m: m.min_separation_m,
                 status: None,
                 final_state: None,
+                safety_state: None,
+                landed_at_s: None,
+                reason: None,
             })
             .collect();
         let cycles = ibr_iterations.len().max(1) as f64;
         Self {
+            started: true,
             config: config.to_string(),
             seed,
             steps: ibr_iterations.len(),
@@ -133,6 +162,25 @@ impl Summary {
                 iterations_mean: ibr_iterations.iter().sum::<usize>() as f64 / cycles,
                 converged_fraction: ibr_converged.iter().filter(|c| **c).count() as f64 / cycles,
             },
+            timing,
+        }
+    }
+
+    /// The summary of a run that never planned a cycle: no agents, no metrics.
+    pub fn never_started(config: &str, seed: u64, dt_s: f64, timing: Option<TimingSummary>) -> Self {
+        Self {
+            started: false,
+            config: config.to_string(),
+            seed,
+            steps: 0,
+            dt_s,
+            agents: Vec::new(),
+            min_separation_m: 0.0,
+            collisions: 0,
+            obstacle_penetrations: 0,
+            bounds_violations: 0,
+            shield_interventions: 0,
+            ibr: IbrSummary { iterations_mean: 0.0, converged_fraction: 0.0 },
             timing,
         }
     }
@@ -152,14 +200,23 @@ impl Summary {
     pub fn table(&self) -> String {
         use std::fmt::Write;
         let mut s = String::new();
-        let _ = writeln!(
+        if !self.started {
+            let _ = writeln!(s, "the run never started: no cycle was planned (nothing to summarise)");
+            return s;
+        }
+        let safety = self.agents.iter().any(|a| a.safety_state.is_some());
+        let _ = write!(
             s,
             "{:>3} {:<8} {:>6} {:>8} {:>10} {:>7} {:>9} {:>10} {:>9}",
             "id", "name", "beta", "samples", "travel m", "reached", "t_goal s", "goal err m", "min sep m"
         );
+        if safety {
+            let _ = write!(s, "  {:<9} {:>8} {}", "safety", "down at", "reason");
+        }
+        s.push('\n');
         for a in &self.agents {
             let t = a.time_to_goal_s.map_or_else(|| "-".to_string(), |t| format!("{t:.1}"));
-            let _ = writeln!(
+            let _ = write!(
                 s,
                 "{:>3} {:<8} {:>6.3} {:>8} {:>10.3} {:>7} {:>9} {:>10.3} {:>9.3}",
                 a.id,
@@ -172,6 +229,12 @@ impl Summary {
                 a.final_goal_error_m,
                 a.min_separation_m
             );
+            if safety {
+                let down = a.landed_at_s.map_or_else(|| "-".to_string(), |t| format!("{t:.1} s"));
+                let state = a.safety_state.as_deref().unwrap_or("-");
+                let _ = write!(s, "  {state:<9} {down:>8} {}", a.reason.as_deref().unwrap_or("-"));
+            }
+            s.push('\n');
         }
         let _ = writeln!(
             s,

@@ -387,8 +387,7 @@ impl FirstSeen {
         }
     }
     fn at(&self, s: SafetyState) -> f64 {
-        self.0.iter().find(|(x, _)| *x == s).and_then(|(_, t)| *t).unwrap_or_else(|| panic!("never {s}")) as f64
-            * 1e-9
+        self.0.iter().find(|(x, _)| *x == s).and_then(|(_, t)| *t).unwrap_or_else(|| panic!("never {s}")) as f64 * 1e-9
     }
 }
 
@@ -464,9 +463,14 @@ fn a_silent_coordinator_holds_then_lands_and_a_short_gap_resumes() {
     assert!(b.safety().transitions >= 4, "hold and resume of both: {:?}", b.safety());
     // then silence for good
     let mut seen = FirstSeen::new();
-    fly_with_mocap(&mut b, 2000 * MS, 5000 * MS, |_, _, _| None, |b, _| Some(mocap_of(b, |_| true)), |b, t| {
-        seen.see(b, 0, t)
-    });
+    fly_with_mocap(
+        &mut b,
+        2000 * MS,
+        5000 * MS,
+        |_, _, _| None,
+        |b, _| Some(mocap_of(b, |_| true)),
+        |b, t| seen.see(b, 0, t),
+    );
     // the last plan came at 2.005 s: hold after 0.3 s, land after 1.5 s
     assert!((seen.at(SafetyState::Hold) - 2.32).abs() < 0.03, "hold at {}", seen.at(SafetyState::Hold));
     assert!((seen.at(SafetyState::Landing) - 3.52).abs() < 0.03, "land at {}", seen.at(SafetyState::Landing));

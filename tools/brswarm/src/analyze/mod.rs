@@ -58,6 +58,9 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             for p in &run.plans {
                 log.push(&p.value);
             }
+            for r in run.load::<brswarm_msgs::SafetyReport>(brswarm_msgs::TopicId::BridgeSafety)? {
+                log.push_safety(&r.value);
+            }
             stack_summary(&run.config_label, &run.config, &log)
         }
         RunSource::Sim => {

@@ -49,6 +49,10 @@ pub struct Child {
     status: Option<ExitStatus>,
     /// True once the launcher asked it to stop (an exit after that is expected).
     pub stopping: bool,
+    /// When this incarnation was started.
+    pub started: Instant,
+    /// Times it was restarted.
+    pub restarts: u32,
 }
 
 impl Child {
@@ -70,7 +74,16 @@ impl Child {
         }
     }
 
-    fn signal(&self, sig: i32) {
+    /// The last `n` lines of its log (empty without a log).
+    pub fn log_tail(&self, n: usize) -> Vec<String> {
+        let Some(path) = &self.spec.log else { return Vec::new() };
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
+        lines[lines.len().saturating_sub(n)..].iter().map(|l| l.to_string()).collect()
+    }
+
+    /// Sends `sig` to it if it still runs (SIGKILL also ends a stopped process).
+    pub fn signal(&self, sig: i32) {
         if self.status.is_none() {
             // SAFETY: kill(2) on our own child's pid; no memory is touched.
             unsafe {
@@ -86,7 +99,8 @@ pub struct Children {
     list: Vec<Child>,
 }
 
-fn describe(status: ExitStatus) -> String {
+/// `exit code N` or `killed by signal N`.
+pub fn describe(status: ExitStatus) -> String {
     match (status.code(), status.signal()) {
         (Some(c), _) => format!("exit code {c}"),
         (None, Some(s)) => format!("killed by signal {s}"),
@@ -101,29 +115,35 @@ impl Children {
     pub fn spawn_all(specs: Vec<ChildSpec>) -> anyhow::Result<Self> {
         let mut me = Self::default();
         for spec in specs {
-            let mut cmd = std::process::Command::new(&spec.program);
-            cmd.args(&spec.args).stdin(Stdio::null()).process_group(0);
-            if let Some(log) = &spec.log {
-                let f = File::create(log).with_context(|| format!("creating {}", log.display()))?;
-                cmd.stdout(f.try_clone()?).stderr(f);
-            }
-            // SAFETY: prctl is async-signal-safe; it only sets this child's parent-death signal.
-            unsafe {
-                cmd.pre_exec(|| {
-                    libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
-                    Ok(())
-                });
-            }
-            let process = cmd.spawn().with_context(|| {
-                format!(
-                    "starting {} ({}); build the binaries first: cargo build --release --bins",
-                    spec.name,
-                    spec.program.display()
-                )
-            })?;
-            me.list.push(Child { spec, process, status: None, stopping: false });
+            me.spawn(spec)?;
         }
         Ok(me)
+    }
+
+    /// Starts one more process (its log is truncated).
+    pub fn spawn(&mut self, spec: ChildSpec) -> anyhow::Result<()> {
+        let process = start(&spec, false)?;
+        self.list.push(Child { spec, process, status: None, stopping: false, started: Instant::now(), restarts: 0 });
+        Ok(())
+    }
+
+    /// Starts `name` again with the same arguments (its log is appended to); the
+    /// previous incarnation must have exited.
+    pub fn respawn(&mut self, name: &str) -> anyhow::Result<()> {
+        let Some(c) = self.list.iter_mut().find(|c| c.spec.name == name) else {
+            anyhow::bail!("no process named {name}");
+        };
+        anyhow::ensure!(c.status.is_some(), "{name} still runs");
+        c.process = start(&c.spec, true)?;
+        c.status = None;
+        c.started = Instant::now();
+        c.restarts += 1;
+        Ok(())
+    }
+
+    /// The child with process id `pid`.
+    pub fn by_pid(&self, pid: u32) -> Option<&Child> {
+        self.list.iter().find(|c| c.process.id() == pid)
     }
 
     /// Updates every child's exit status.
@@ -185,6 +205,36 @@ impl Children {
             })
             .collect()
     }
+}
+
+/// Spawns `spec` in its own process group with SIGTERM on the launcher's death.
+fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> {
+    let mut cmd = std::process::Command::new(&spec.program);
+    cmd.args(&spec.args).stdin(Stdio::null()).process_group(0);
+    if let Some(log) = &spec.log {
+        let f = File::options()
+            .create(true)
+            .write(true)
+            .append(append)
+            .truncate(!append)
+            .open(log)
+            .with_context(|| format!("creating {}", log.display()))?;
+        cmd.stdout(f.try_clone()?).stderr(f);
+    }
+    // SAFETY: prctl is async-signal-safe; it only sets this child's parent-death signal.
+    unsafe {
+        cmd.pre_exec(|| {
+            libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            Ok(())
+        });
+    }
+    cmd.spawn().with_context(|| {
+        format!(
+            "starting {} ({}); build the binaries first: cargo build --release --bins",
+            spec.name,
+            spec.program.display()
+        )
+    })
 }
 
 impl Drop for Children {

@@ -2,26 +2,41 @@
 //!
 //! Creates the run id and `runs/<run-id>/`, writes the effective config there, starts
 //! recorder, mocap, bridge, one planner per agent (pinned to cores round-robin over
-//! `launch.cores`) and the coordinator as separate OS processes, supervises them,
-//! ends the run when the coordinator reports the scenario finished, lands the drones,
-//! finalizes the recording, prints the summary and the MCAP path. ctrl-c lands the
-//! drones, finalizes the recording and exits 0; a failed process makes it exit
-//! non-zero naming the process.
+//! `launch.cores`) and the coordinator as separate OS processes, and supervises them
+//! (`docs/safety.md`, "The launcher"):
+//!
+//! - the run ends when the coordinator reports the scenario finished, at ctrl-c, when a
+//!   vital process (coordinator, mocap, bridge, recorder) dies or hangs (no heartbeat for
+//!   `launch.watchdog_s`: it is killed and treated as dead), or when the bridge's safety
+//!   state machine has put every drone down on its own;
+//! - a planner that dies or hangs is restarted with `launch.restart = "planners"`
+//!   (back-off, `launch.restart_limit`); its drone holds meanwhile;
+//! - then every drone lands (`land` on `control`, with the reason); a dead bridge is
+//!   replaced by a *lander* (`brswarm-bridge --land-from`) that lands the drones from
+//!   their last known positions; a second ctrl-c sends `emergency` (motors off);
+//! - a recording cut short by a dead recorder is recovered up to its last chunk;
+//! - it prints the summary (or that the run never started), the MCAP path, and exits
+//!   non-zero naming every fault, with the last lines of the failed process's log.
 
 mod children;
 mod plan_log;
 mod run_id;
+mod watchdog;
 
-pub use children::{Child, ChildSpec, Children};
+pub use children::{Child, ChildSpec, Children, describe};
 pub use plan_log::PlanLog;
 pub use run_id::new_run_id;
+pub use watchdog::Watchdog;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
-use brswarm_config::RunConfig;
-use brswarm_msgs::{AgentStatus, Bus, Command, Control, Health, MocapState, Plan, ProcessKind, topic};
+use brswarm_config::{RestartPolicy, RunConfig};
+use brswarm_msgs::{
+    AgentStatus, Bus, Command, Control, Health, MocapState, Plan, Publisher, SafetyReason, SafetyReport, SimTruth,
+    Subscriber, topic,
+};
 use brswarm_service::Shutdown;
 
 use crate::summary::Summary;
@@ -57,10 +72,17 @@ pub struct LaunchArgs {
     pub planner_args: Vec<String>,
 }
 
-/// How long the launcher waits for the drones to land after `land` (s).
-const LAND_TIMEOUT: Duration = Duration::from_secs(8);
 /// How long processes get to exit after `stop` before SIGTERM, then SIGKILL.
 const STOP_TIMEOUT: Duration = Duration::from_secs(10);
+/// Lines of a failed process's log printed with its fault.
+const LOG_TAIL_LINES: usize = 6;
+
+/// How long the launcher waits for every drone to be down after `land`: the bridge's own
+/// landing limit ([`brswarm_bridge::LAND_TIMEOUT_S`], 30 s: from 2 m at 0.25 m/s is 8 s,
+/// plus retried service calls), plus a margin for a lander to start.
+pub fn land_wait() -> Duration {
+    Duration::from_secs_f64(brswarm_bridge::LAND_TIMEOUT_S + 5.0)
+}
 
 /// What a launch produced.
 #[derive(Debug)]
@@ -73,10 +95,13 @@ pub struct LaunchOutcome {
     pub mcap: PathBuf,
     /// The summary.
     pub summary: Summary,
-    /// Processes that failed, with why.
+    /// What went wrong (a process failed or hung, drones landed on their own), each with
+    /// why; empty for a clean run.
     pub failures: Vec<String>,
     /// True when the run was ended by ctrl-c.
     pub interrupted: bool,
+    /// True when an emergency stop was sent (second ctrl-c).
+    pub emergency: bool,
 }
 
 fn bin_dir(args: &LaunchArgs) -> anyhow::Result<PathBuf> {
@@ -98,6 +123,154 @@ pub fn planner_cores(config: &RunConfig, agents: usize) -> Vec<usize> {
         config.launch.cores.clone()
     };
     (0..agents).map(|i| cores[i % cores.len()]).collect()
+}
+
+/// Why the flight phase ended.
+#[derive(Debug, Clone, PartialEq)]
+enum FlightEnd {
+    /// The coordinator finished the scenario.
+    Finished,
+    /// ctrl-c.
+    Interrupted,
+    /// A vital process died or hung.
+    Fault,
+    /// Every drone is down on its own (the bridge's safety state machine).
+    AllDown,
+}
+
+/// The ports the launcher reads and writes.
+struct Ports {
+    control: Publisher<Control>,
+    plans: Subscriber<Plan>,
+    health: Subscriber<Health>,
+    safety: Subscriber<SafetyReport>,
+    truth: Subscriber<SimTruth>,
+    mocap: Subscriber<MocapState>,
+}
+
+/// The supervisor's state through the run.
+struct Supervisor {
+    children: Children,
+    watchdog: Watchdog,
+    log: PlanLog,
+    /// Faults, in the order they happened.
+    faults: Vec<String>,
+    /// Planners waiting for a restart, and when.
+    pending_restarts: Vec<(String, Instant)>,
+    restarts: usize,
+    /// Last known position of every drone (sim truth, else mocap), m.
+    positions: Vec<[f64; 3]>,
+    from_truth: bool,
+    lander: bool,
+    seq: u64,
+    bus_header: Box<dyn Fn() -> brswarm_msgs::Header>,
+}
+
+impl Supervisor {
+    fn send(&mut self, ports: &Ports, cmd: Command, reason: SafetyReason) -> anyhow::Result<()> {
+        self.seq += 1;
+        ports.control.publish(&Control::new((self.bus_header)(), self.seq, cmd).because(reason))?;
+        Ok(())
+    }
+
+    /// Reads every port: plans, safety reports, positions, heartbeats.
+    fn drain(&mut self, ports: &Ports) -> anyhow::Result<()> {
+        let log = &mut self.log;
+        ports.plans.drain_with(|p: &Plan| log.push(p))?;
+        ports.safety.drain_with(|r: &SafetyReport| log.push_safety(r))?;
+        let w = &mut self.watchdog;
+        ports.health.drain_with(|h: &Health| w.on_health(h))?;
+        let (pos, from_truth) = (&mut self.positions, &mut self.from_truth);
+        ports.truth.drain_with(|t: &SimTruth| {
+            *from_truth = true;
+            for (i, p) in pos.iter_mut().enumerate().take(t.agent_count()) {
+                *p = t.position_m[i];
+            }
+        })?;
+        ports.mocap.drain_with(|m: &MocapState| {
+            if !*from_truth {
+                for (i, p) in pos.iter_mut().enumerate().take(m.agent_count()) {
+                    if m.valid[i] {
+                        *p = m.position_m[i];
+                    }
+                }
+            }
+        })?;
+        Ok(())
+    }
+
+    fn fault(&mut self, name: &str, what: String) {
+        let mut text = format!("{name} {what}");
+        if let Some(c) = self.children.get(name) {
+            let tail = c.log_tail(LOG_TAIL_LINES);
+            if !tail.is_empty() {
+                text.push_str(&format!(
+                    "; last lines of {}:\n    {}",
+                    c.spec.log.as_ref().map_or_else(String::new, |p| p.display().to_string()),
+                    tail.join("\n    ")
+                ));
+            }
+        }
+        eprintln!("fault: {text}");
+        self.faults.push(text);
+    }
+
+    /// Kills hung processes (they are dead from now on). Returns their names.
+    fn kill_hung(&mut self) -> Vec<String> {
+        let now = Instant::now();
+        let mut hung = Vec::new();
+        for c in self.children.iter() {
+            if c.exit_status().is_none() && !c.stopping && self.watchdog.is_hung(c.pid(), now) {
+                let silent = self.watchdog.silent_for(c.pid(), now).unwrap_or_default();
+                hung.push((c.spec.name.clone(), c.pid(), silent));
+            }
+        }
+        let mut names = Vec::new();
+        for (name, pid, silent) in hung {
+            if let Some(c) = self.children.get(&name) {
+                c.signal(libc::SIGKILL);
+            }
+            self.watchdog.forget(pid);
+            self.fault(
+                &name,
+                format!(
+                    "hung: no heartbeat for {:.1} s (watchdog {:.1} s); killed",
+                    silent.as_secs_f64(),
+                    self.watchdog.timeout().as_secs_f64()
+                ),
+            );
+            names.push(name);
+        }
+        names
+    }
+
+    /// Processes that exited unexpectedly since the last look (not asked to stop).
+    fn newly_dead(&mut self, seen: &mut Vec<(String, u32)>) -> Vec<(String, String)> {
+        self.children.poll();
+        let mut out = Vec::new();
+        for c in self.children.iter() {
+            if let Some(status) = c.exit_status()
+                && !c.stopping
+                && !seen.contains(&(c.spec.name.clone(), c.restarts))
+            {
+                seen.push((c.spec.name.clone(), c.restarts));
+                out.push((c.spec.name.clone(), describe(status)));
+            }
+        }
+        out
+    }
+
+    /// Starts the lander: a bridge that lands every drone from its last known position.
+    fn start_lander(&mut self, lander: ChildSpec) -> anyhow::Result<()> {
+        if self.lander {
+            return Ok(());
+        }
+        self.lander = true;
+        let positions: Vec<String> = self.positions.iter().map(|p| format!("{},{},{}", p[0], p[1], p[2])).collect();
+        let spec = lander.arg("--land-from").arg(positions.join(";"));
+        eprintln!("bridge lost: starting a lander for the drones at their last known positions");
+        self.children.spawn(spec)
+    }
 }
 
 /// Runs the stack and returns its outcome; the caller decides the exit code.
@@ -123,10 +296,14 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     let bins = bin_dir(args)?;
 
     let bus = Bus::open(&run_id, "launcher")?;
-    let control = bus.publisher(topic::CONTROL)?;
-    let plans = bus.subscriber(topic::PLAN)?;
-    let health = bus.subscriber(topic::HEALTH)?;
-    let mocap = bus.subscriber(topic::MOCAP_STATE)?;
+    let ports = Ports {
+        control: bus.publisher(topic::CONTROL)?,
+        plans: bus.subscriber(topic::PLAN)?,
+        health: bus.subscriber(topic::HEALTH)?,
+        safety: bus.subscriber(topic::BRIDGE_SAFETY)?,
+        truth: bus.subscriber(topic::SIM_TRUTH)?,
+        mocap: bus.subscriber(topic::MOCAP_STATE)?,
+    };
 
     let common = |name: &str, bin: &str| {
         ChildSpec::new(name, bins.join(bin))
@@ -162,6 +339,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         specs.push(s);
     }
     specs.push(common("coordinator", "brswarm-coordinator"));
+    let lander = common("bridge-lander", "brswarm-bridge");
 
     println!("run {run_id}: {n} agents, planners on cores {cores:?}, folder {}", run_dir.display());
     if config.bridge.dry_run {
@@ -175,90 +353,209 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
             }
         );
     }
-    let mut children = Children::spawn_all(specs)?;
-    let mut log = PlanLog::default();
-    let mut last_mocap: Option<MocapState> = None;
-    let mut seq = 0u64;
-    let mut send = |cmd: Command| -> anyhow::Result<()> {
-        seq += 1;
-        control.publish(&Control::new(bus.header(0), seq, cmd))?;
-        Ok(())
+    let run_bus = Bus::open(&run_id, "launcher-clock")?;
+    let starts: Vec<[f64; 3]> = game.scenario.agents.iter().map(|a| a.start.into()).collect();
+    let mut sup = Supervisor {
+        children: Children::spawn_all(specs)?,
+        watchdog: Watchdog::new(Duration::from_secs_f64(config.launch.watchdog_s)),
+        log: PlanLog::default(),
+        faults: Vec::new(),
+        pending_restarts: Vec::new(),
+        restarts: 0,
+        positions: starts,
+        from_truth: false,
+        lander: false,
+        seq: 0,
+        bus_header: Box::new(move || run_bus.header(0)),
     };
-    let mut interrupted = false;
-    let mut fatal: Option<String> = None;
-    let started = Instant::now();
     let waitset = bus.waitset()?;
-    let _guard = plans.attach(&waitset)?;
-    // Supervise until the coordinator ends the scenario, a vital process fails, or ctrl-c.
-    loop {
+    let _plan_guard = ports.plans.attach(&waitset)?;
+    let _safety_guard = ports.safety.attach(&waitset)?;
+
+    // Phase 1, flight: until the scenario ends, a vital process fails, every drone is
+    // down on its own, or ctrl-c.
+    let mut dead_seen: Vec<(String, u32)> = Vec::new();
+    let end = loop {
         let _ = waitset.wait_and_process_once_with_timeout(
             |_| iceoryx2::prelude::CallbackProgression::Stop,
             Duration::from_millis(50),
         );
-        plans.drain_with(|p: &Plan| log.push(p))?;
-        health.drain_with(|_h: &Health| {})?;
-        if let Some(m) = mocap.latest()? {
-            last_mocap = Some(m);
-        }
+        sup.drain(&ports)?;
         if shutdown.is_requested() {
-            interrupted = true;
-            println!("ctrl-c: landing, finalizing the recording");
-            break;
+            println!(
+                "ctrl-c: landing every drone, finalizing the recording (ctrl-c again: emergency stop, motors off)"
+            );
+            break FlightEnd::Interrupted;
         }
-        children.poll();
-        if let Some(c) = children.get("coordinator")
-            && let Some(status) = c.exit_status()
-        {
-            if !status.success() {
-                fatal = Some(format!("coordinator exited with {status}"));
+        let mut lost: Vec<String> = sup.kill_hung();
+        for (name, how) in sup.newly_dead(&mut dead_seen) {
+            if name == "coordinator" && how == "exit code 0" {
+                continue;
             }
-            break;
+            if !lost.contains(&name) {
+                sup.fault(&name, format!("died ({how})"));
+                lost.push(name);
+            }
         }
-        if let Some(dead) = children.first_failed_vital() {
-            fatal = Some(dead);
-            break;
+        let mut vital_lost = false;
+        for name in lost {
+            if name.starts_with("planner-") {
+                if config.launch.restart == RestartPolicy::Planners && sup.restarts < config.launch.restart_limit {
+                    let k = sup.children.get(&name).map_or(0, |c| c.restarts);
+                    let backoff = config.launch.restart_backoff_s * f64::from(1u32 << k.min(10));
+                    sup.pending_restarts.push((name.clone(), Instant::now() + Duration::from_secs_f64(backoff)));
+                    sup.restarts += 1;
+                    eprintln!(
+                        "{name}: restarting in {backoff:.1} s (restart {} of {})",
+                        sup.restarts, config.launch.restart_limit
+                    );
+                } else {
+                    eprintln!(
+                        "{name}: not restarted (launch.restart = {:?}); its drone holds, then lands",
+                        config.launch.restart.as_str()
+                    );
+                }
+            } else if name == "bridge" {
+                sup.start_lander(lander.clone())?;
+                vital_lost = true;
+            } else if name != "bridge-lander" {
+                vital_lost = true;
+            }
         }
-        let _ = started;
-    }
-    // Land, then stop everyone and collect the last plans.
-    send(Command::Land)?;
+        let now = Instant::now();
+        let due: Vec<String> =
+            sup.pending_restarts.iter().filter(|(_, at)| *at <= now).map(|(n, _)| n.clone()).collect();
+        sup.pending_restarts.retain(|(_, at)| *at > now);
+        for name in due {
+            sup.children.poll();
+            match sup.children.respawn(&name) {
+                Ok(()) => eprintln!("{name}: restarted"),
+                Err(e) => sup.fault(&name, format!("could not be restarted: {e:#}")),
+            }
+        }
+        if vital_lost {
+            break FlightEnd::Fault;
+        }
+        if sup.children.get("coordinator").is_some_and(|c| c.exit_status().is_some_and(|s| s.success())) {
+            break FlightEnd::Finished;
+        }
+        if sup.log.started() && sup.log.safety.is_some_and(|s| s.all_down()) {
+            break FlightEnd::AllDown;
+        }
+    };
+
+    // Phase 2, landing: every drone down (the bridge, or the lander if the bridge is gone).
+    let reason = match end {
+        FlightEnd::Finished => SafetyReason::RunEnd,
+        FlightEnd::Interrupted => SafetyReason::Operator,
+        FlightEnd::Fault | FlightEnd::AllDown => SafetyReason::ProcessFault,
+    };
+    sup.send(&ports, Command::Land, reason)?;
     let land_started = Instant::now();
-    let mut landed = false;
-    while land_started.elapsed() < LAND_TIMEOUT {
-        let mut all_landed = false;
-        health.drain_with(|h: &Health| {
-            if h.kind() == Ok(ProcessKind::Bridge) && h.message().starts_with("landed") {
-                all_landed = true;
+    let mut emergency = false;
+    let all_down = loop {
+        sup.drain(&ports)?;
+        if sup.log.safety.is_some_and(|s| s.all_down()) {
+            break true;
+        }
+        if !emergency && shutdown.signals() >= 2 {
+            println!("second ctrl-c: emergency stop, motors off");
+            sup.send(&ports, Command::Emergency, SafetyReason::Emergency)?;
+            emergency = true;
+        }
+        sup.children.poll();
+        for (name, how) in sup.newly_dead(&mut dead_seen) {
+            if !name.starts_with("planner-") && name != "coordinator" {
+                sup.fault(&name, format!("died while landing ({how})"));
             }
-        })?;
-        plans.drain_with(|p: &Plan| log.push(p))?;
-        children.poll();
-        if all_landed || children.get("bridge").is_none_or(|b| b.exit_status().is_some()) {
-            landed = all_landed;
-            break;
+            if name == "bridge" {
+                sup.start_lander(lander.clone())?;
+            }
+        }
+        for name in sup.kill_hung() {
+            if name == "bridge" {
+                sup.start_lander(lander.clone())?;
+            }
+        }
+        let bridges_gone =
+            ["bridge", "bridge-lander"].iter().all(|b| sup.children.get(b).is_none_or(|c| c.exit_status().is_some()));
+        if bridges_gone || land_started.elapsed() > land_wait() {
+            break false;
         }
         std::thread::sleep(Duration::from_millis(20));
+    };
+    // Phase 3: stop everyone, collect the last plans and reports.
+    sup.send(&ports, Command::Stop, reason)?;
+    sup.children.wait_all(STOP_TIMEOUT);
+    sup.drain(&ports)?;
+    if !all_down {
+        let what = format!("did not report every drone down within {:.0} s of `land`", land_wait().as_secs_f64());
+        sup.fault("bridge", what);
     }
-    send(Command::Stop)?;
-    children.wait_all(STOP_TIMEOUT);
-    plans.drain_with(|p: &Plan| log.push(p))?;
-    if !landed {
-        eprintln!("warning: the bridge did not report all drones landed within {LAND_TIMEOUT:?}");
-    }
-    drop(_guard);
-    let _ = last_mocap;
+    drop((_plan_guard, _safety_guard));
 
-    let summary = stack_summary(&args.config.display().to_string(), &config, &log)?;
-    let mut failures = children.failures();
-    if let Some(f) = fatal {
-        failures.insert(0, f);
+    // A recording cut short (the recorder died or hung) is recovered up to its last chunk.
+    let recorder_failed = sup.children.get("recorder").is_some_and(|c| c.exit_status().is_some_and(|s| !s.success()));
+    if recorder_failed || brswarm_record::Recording::open(&mcap).is_err() {
+        let cut = run_dir.join("run.cut.mcap");
+        std::fs::rename(&mcap, &cut).with_context(|| format!("moving {} aside", mcap.display()))?;
+        match brswarm_record::recover(&cut, &mcap) {
+            Ok(r) => eprintln!(
+                "recording recovered up to its last complete chunk: {} messages in {}",
+                r.messages,
+                mcap.display()
+            ),
+            Err(e) => sup.faults.push(format!("recording {} could not be recovered: {e}", cut.display())),
+        }
+    }
+
+    let summary = stack_summary(&args.config.display().to_string(), &config, &sup.log)?;
+    let mut failures = sup.faults.clone();
+    for f in sup.children.failures() {
+        let name = f.split(' ').next().unwrap_or_default().to_string();
+        if !failures.iter().any(|x| x.starts_with(&name)) {
+            failures.push(f);
+        }
+    }
+    if end == FlightEnd::AllDown {
+        failures.insert(0, format!("every drone landed on its own ({})", landing_reasons(&summary)));
+    } else if let Some(text) = safety_faults(&summary) {
+        failures.push(text);
     }
     summary.write_json(&run_dir.join("summary.json"))?;
     if let Some(p) = &args.json {
         summary.write_json(p)?;
     }
-    drop(children);
-    Ok(LaunchOutcome { run_id, run_dir, mcap, summary, failures, interrupted })
+    Ok(LaunchOutcome {
+        run_id,
+        run_dir,
+        mcap,
+        summary,
+        failures,
+        interrupted: end == FlightEnd::Interrupted,
+        emergency,
+    })
+}
+
+/// `cf1 mocap-silent, cf2 mocap-silent, ...`: each agent's safety reason.
+fn landing_reasons(summary: &Summary) -> String {
+    let parts: Vec<String> =
+        summary.agents.iter().map(|a| format!("{} {}", a.name, a.reason.as_deref().unwrap_or("unknown"))).collect();
+    parts.join(", ")
+}
+
+/// Drones that the safety state machine put down for a fault (not the run's end or the
+/// operator), as one failure line, if any.
+fn safety_faults(summary: &Summary) -> Option<String> {
+    let faulty: Vec<String> = summary
+        .agents
+        .iter()
+        .filter(|a| !matches!(a.reason.as_deref(), None | Some("none" | "run-end" | "operator" | "process-fault")))
+        .map(|a| {
+            format!("{} {} ({})", a.name, a.safety_state.as_deref().unwrap_or("?"), a.reason.as_deref().unwrap_or("?"))
+        })
+        .collect();
+    (!faulty.is_empty()).then(|| format!("drones landed by the safety state machine: {}", faulty.join(", ")))
 }
 
 /// The summary of a stack run from its committed plans: the run summary `launch` prints and
@@ -268,6 +565,9 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
     let game = config.game()?;
     let n = game.scenario.len();
     let timing = Some(log.timing());
+    if !log.started() {
+        return Ok(Summary::never_started(config_label, config.seed(), 1.0 / config.coordinator.cycle_hz, timing));
+    }
     let (states, iterations, converged) = log.episode();
     let metrics = brswarm_game::EpisodeMetrics::compute(
         &game.scenario,
@@ -285,6 +585,14 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
             a.final_state = Some(log.final_state(a.id, config.coordinator.cycle_hz.ceil() as usize, floor).to_string());
         }
     }
+    if let (Some(report), Some(t0)) = (log.safety, log.start_mono_ns()) {
+        for a in summary.agents.iter_mut().filter(|a| a.id < report.agent_count()) {
+            a.safety_state = Some(report.state(a.id).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()));
+            a.reason = Some(report.reason(a.id).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()));
+            let landed = report.landed_mono_ns[a.id];
+            a.landed_at_s = (landed != 0).then(|| (landed.saturating_sub(t0) as f64 * 1e-9 * 1e3).round() / 1e3);
+        }
+    }
     Ok(summary)
 }
 
@@ -295,10 +603,10 @@ pub fn run(args: &LaunchArgs) -> anyhow::Result<()> {
     println!("recording: {}", out.mcap.display());
     println!("summary:   {}", out.run_dir.join("summary.json").display());
     if out.interrupted {
-        println!("run interrupted by ctrl-c");
+        println!("run interrupted by ctrl-c{}", if out.emergency { " (emergency stop sent)" } else { "" });
     }
     if !out.failures.is_empty() {
-        bail!("processes failed: {}", out.failures.join("; "));
+        bail!("the run failed:\n  - {}", out.failures.join("\n  - "));
     }
     Ok(())
 }

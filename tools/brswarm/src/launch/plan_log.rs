@@ -1,6 +1,6 @@
 //! The committed plans of a run, one per cycle: the source of the run summary.
 
-use brswarm_msgs::{AgentStatus, Plan, StopReason};
+use brswarm_msgs::{AgentStatus, Plan, SafetyReport, StopReason};
 use nalgebra::Vector3;
 
 use crate::summary::TimingSummary;
@@ -24,6 +24,8 @@ pub struct CycleRecord {
     pub finished: bool,
     /// Per agent: the planner's status in this cycle.
     pub status: Vec<AgentStatus>,
+    /// When the cycle started, `CLOCK_MONOTONIC` ns.
+    pub start_mono_ns: u64,
 }
 
 /// The plans of a run in cycle order (duplicates of a cycle are ignored).
@@ -31,6 +33,8 @@ pub struct CycleRecord {
 pub struct PlanLog {
     /// One record per cycle, in order of arrival.
     pub cycles: Vec<CycleRecord>,
+    /// The bridge's latest safety report (the one with the most transitions).
+    pub safety: Option<SafetyReport>,
 }
 
 impl PlanLog {
@@ -50,7 +54,26 @@ impl PlanLog {
             late_rounds: p.late_rounds[..n].iter().map(|&l| u64::from(l)).sum(),
             finished: p.finished,
             status: (0..n).map(|i| p.status(i).unwrap_or(AgentStatus::Failed)).collect(),
+            start_mono_ns: p.cycle_start_mono_ns,
         });
+    }
+
+    /// Adds a `bridge/safety` report: kept when it has at least as many transitions as
+    /// the one held (periodic reports repeat the states; only transitions change them).
+    pub fn push_safety(&mut self, r: &SafetyReport) {
+        if self.safety.is_none_or(|s| r.transitions >= s.transitions) {
+            self.safety = Some(*r);
+        }
+    }
+
+    /// When the run's first cycle started, `CLOCK_MONOTONIC` ns (`None` before any plan).
+    pub fn start_mono_ns(&self) -> Option<u64> {
+        self.cycles.iter().filter(|c| !c.finished).map(|c| c.start_mono_ns).min()
+    }
+
+    /// True when at least one cycle was planned (not only the final plan).
+    pub fn started(&self) -> bool {
+        self.cycles.iter().any(|c| !c.finished)
     }
 
     /// The executed states (one per cycle), IBR iterations and convergence per cycle.
