@@ -7,6 +7,7 @@
 
 pub mod analyze;
 pub mod bench;
+pub mod chaos;
 pub mod experiment;
 pub mod experiment_cli;
 pub mod fly;

@@ -23,6 +23,8 @@ enum Command {
     Experiment(brswarm::experiment_cli::ExperimentArgs),
     /// Best-response and IBR throughput figures.
     Bench(brswarm::bench::BenchArgs),
+    /// The fault matrix: launch once per fault, inject it, check every drone lands.
+    Chaos(brswarm::chaos::ChaosArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -33,5 +35,6 @@ fn main() -> anyhow::Result<()> {
         Command::Fly(a) => brswarm::fly::run(&a),
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
+        Command::Chaos(a) => brswarm::chaos::run(&a).map(|_| ()),
     }
 }

@@ -267,7 +267,8 @@ impl Supervisor {
         }
         self.lander = true;
         let positions: Vec<String> = self.positions.iter().map(|p| format!("{},{},{}", p[0], p[1], p[2])).collect();
-        let spec = lander.arg("--land-from").arg(positions.join(";"));
+        // `=`: a negative first coordinate is not an option
+        let spec = lander.arg(format!("--land-from={}", positions.join(";")));
         eprintln!("bridge lost: starting a lander for the drones at their last known positions");
         self.children.spawn(spec)
     }
@@ -516,6 +517,9 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         if !failures.iter().any(|x| x.starts_with(&name)) {
             failures.push(f);
         }
+    }
+    if emergency {
+        failures.insert(0, "emergency stop (second ctrl-c): motors cut, the drones fell".to_string());
     }
     if end == FlightEnd::AllDown {
         failures.insert(0, format!("every drone landed on its own ({})", landing_reasons(&summary)));

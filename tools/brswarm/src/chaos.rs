@@ -1,0 +1,437 @@
+//! `brswarm chaos CONFIG`: the fault matrix. Launches the stack once per fault, injects
+//! the fault mid-flight, and checks that every drone ends on the ground (`docs/safety.md`).
+//!
+//! For each case the runner watches the run's own bus (so a dead recorder does not blind
+//! it): `sim/truth` for the drones' true heights and separations, and checks after the
+//! launcher exits:
+//!
+//! 1. every drone on the ground (sim truth z ≤ floor + [`GROUND_M`]) within the case's
+//!    stated time after the fault (the drones the fault concerns: all, or the faulted
+//!    planner's drone), and every drone down when the run ended;
+//! 2. the true separation never below `game.safety_distance_m`;
+//! 3. the recording readable (the official python `mcap` reader through
+//!    `tests/peers/mcap_check.py` when `BRSWARM_PYTHON` is set, else our own reader);
+//! 4. the launcher's exit code non-zero and its message naming the fault (or zero for a
+//!    fault the stack absorbs, such as malformed mocap packets).
+//!
+//! Prints the table (case, fault → down time, bound, min separation, exit, verdict) and
+//! exits non-zero when any case fails. `--json FILE` writes the rows.
+
+use std::io::Read as _;
+use std::path::{Path, PathBuf};
+use std::process::{Command as Process, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use brswarm_config::RunConfig;
+use brswarm_msgs::{Bus, Plan, SimTruth, monotonic_ns, topic};
+use serde::Serialize;
+
+/// Height above the floor that counts as on the ground, m.
+pub const GROUND_M: f64 = 0.05;
+
+/// Options of `brswarm chaos`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ChaosArgs {
+    /// The run config (TOML), e.g. `configs/swap4.toml`.
+    pub config: PathBuf,
+    /// Override a config key by its dotted path (repeatable); applied to every case.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Run only these cases (repeatable; names as in the table, e.g. `coordinator-sigstop`).
+    #[arg(long = "only", value_name = "CASE")]
+    pub only: Vec<String>,
+    /// Seconds after the first plan at which the fault is injected. Default 3.
+    #[arg(long, default_value_t = 3.0)]
+    pub fault_at_s: f64,
+    /// Where the runs go (default: a `chaos` folder in `launch.run_dir`).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Write the table's rows as JSON here.
+    #[arg(long, value_name = "FILE")]
+    pub json: Option<PathBuf>,
+    /// Where the python peers are (`mcap_check.py`). Default `tests/peers`.
+    #[arg(long, value_name = "DIR", default_value = "tests/peers")]
+    pub peers: PathBuf,
+    /// Print the cases and exit.
+    #[arg(long)]
+    pub list: bool,
+}
+
+/// A fault to inject.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Fault {
+    /// A signal to one process of the run (`exe`, and for planners `--agent 1`).
+    Signal {
+        /// Executable name, e.g. `brswarm-coordinator`.
+        exe: &'static str,
+        /// The signal.
+        signal: i32,
+    },
+}
+
+/// One row of the fault matrix.
+#[derive(Debug, Clone, Copy)]
+pub struct Case {
+    /// Name in the table.
+    pub name: &'static str,
+    /// What is done.
+    pub fault: Fault,
+    /// What the launcher's message must contain.
+    pub expect: &'static str,
+    /// The stated time from the fault to the concerned drones on the ground, s.
+    pub bound_s: f64,
+    /// Only this agent's drone must be down within the bound (a planner fault); else all.
+    pub agent: Option<usize>,
+}
+
+/// The agent whose planner the planner faults hit.
+pub const FAULTED_AGENT: usize = 1;
+
+/// Every case of the matrix that needs nothing but the stack's own binaries.
+///
+/// Bounds, from the defaults (`[safety]`, `launch.watchdog_s` = 2 s, descent from 0.3 m at
+/// 0.5 m/s ≈ 0.7 s): a death the launcher sees at once lands at once (bound 3 s); a hung
+/// coordinator or mocap is caught by the bridge (plan/mocap land after 1.5 s) and the
+/// watchdog (2 s): bound 4.5 s; a hung bridge or recorder by the watchdog: bound 4.5 s; a
+/// planner fault lands its drone after `safety.planner_land_s` = 3 s plus detection
+/// (`coordinator.dead_after` = 3 cycles or the watchdog): bound 6 s.
+pub fn cases() -> Vec<Case> {
+    use libc::{SIGKILL, SIGSTOP};
+    let sig = |exe, signal| Fault::Signal { exe, signal };
+    vec![
+        Case {
+            name: "planner-sigkill",
+            fault: sig("brswarm-planner", SIGKILL),
+            expect: "planner-1",
+            bound_s: 6.0,
+            agent: Some(FAULTED_AGENT),
+        },
+        Case {
+            name: "planner-sigstop",
+            fault: sig("brswarm-planner", SIGSTOP),
+            expect: "planner-1 hung",
+            bound_s: 6.0,
+            agent: Some(FAULTED_AGENT),
+        },
+        Case {
+            name: "coordinator-sigkill",
+            fault: sig("brswarm-coordinator", SIGKILL),
+            expect: "coordinator died",
+            bound_s: 3.0,
+            agent: None,
+        },
+        Case {
+            name: "coordinator-sigstop",
+            fault: sig("brswarm-coordinator", SIGSTOP),
+            expect: "coordinator hung",
+            bound_s: 4.5,
+            agent: None,
+        },
+        Case {
+            name: "mocap-sigkill",
+            fault: sig("brswarm-mocap", SIGKILL),
+            expect: "mocap died",
+            bound_s: 3.0,
+            agent: None,
+        },
+        Case {
+            name: "mocap-sigstop",
+            fault: sig("brswarm-mocap", SIGSTOP),
+            expect: "mocap hung",
+            bound_s: 4.5,
+            agent: None,
+        },
+        Case {
+            name: "bridge-sigkill",
+            fault: sig("brswarm-bridge", SIGKILL),
+            expect: "bridge died",
+            bound_s: 3.0,
+            agent: None,
+        },
+        Case {
+            name: "bridge-sigstop",
+            fault: sig("brswarm-bridge", SIGSTOP),
+            expect: "bridge hung",
+            bound_s: 4.5,
+            agent: None,
+        },
+        Case {
+            name: "recorder-sigkill",
+            fault: sig("brswarm-recorder", SIGKILL),
+            expect: "recorder died",
+            bound_s: 3.0,
+            agent: None,
+        },
+        Case {
+            name: "recorder-sigstop",
+            fault: sig("brswarm-recorder", SIGSTOP),
+            expect: "recorder hung",
+            bound_s: 4.5,
+            agent: None,
+        },
+    ]
+}
+
+/// What one case measured.
+#[derive(Debug, Clone, Serialize)]
+pub struct Row {
+    /// Case name.
+    pub case: String,
+    /// From the fault to the concerned drones on the ground, s (`null`: never).
+    pub down_after_s: Option<f64>,
+    /// The stated bound, s.
+    pub bound_s: f64,
+    /// Every drone on the ground when the run ended.
+    pub all_down_at_end: bool,
+    /// Smallest true distance between two drones over the run, m.
+    pub min_separation_m: f64,
+    /// `game.safety_distance_m`.
+    pub safety_distance_m: f64,
+    /// The launcher's exit code (`null`: killed).
+    pub exit_code: Option<i32>,
+    /// The launcher's message named the fault.
+    pub named: bool,
+    /// The recording was readable (and by which reader).
+    pub mcap: String,
+    /// Everything held.
+    pub pass: bool,
+    /// Why not, when it did not.
+    pub why: Vec<String>,
+}
+
+/// Live processes of `run_id` whose executable is `exe` (planners: the one of `agent`).
+fn find_pid(run_id: &str, exe: &str, agent: usize) -> Option<i32> {
+    for e in std::fs::read_dir("/proc").ok()?.flatten() {
+        let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
+        let Ok(raw) = std::fs::read(e.path().join("cmdline")) else { continue };
+        let args: Vec<String> =
+            raw.split(|b| *b == 0).filter(|s| !s.is_empty()).map(|s| String::from_utf8_lossy(s).into_owned()).collect();
+        let is_exe = args.first().is_some_and(|a| Path::new(a).file_name().is_some_and(|f| f == exe));
+        let of_run = args.windows(2).any(|w| w[0] == "--run-id" && w[1] == run_id);
+        let of_agent =
+            exe != "brswarm-planner" || args.windows(2).any(|w| w[0] == "--agent" && w[1] == agent.to_string());
+        if is_exe && of_run && of_agent {
+            return Some(pid);
+        }
+    }
+    None
+}
+
+/// Runs one case and measures it.
+fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> anyhow::Result<Row> {
+    let run_id = format!("chaos-{}-{}", case.name, std::process::id());
+    let run_dir = out.join("runs");
+    let exe = std::env::current_exe().context("locating brswarm")?;
+    let mut cmd = Process::new(&exe);
+    cmd.arg("launch").arg(&args.config).arg("--run-id").arg(&run_id);
+    cmd.arg("--set").arg(format!("launch.run_dir={}", run_dir.display()));
+    for s in &args.set {
+        cmd.arg("--set").arg(s);
+    }
+    cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).env("RUST_BACKTRACE", "0");
+    let mut child = cmd.spawn().context("starting brswarm launch")?;
+    // Read its output on threads (it can be long).
+    let mut stdout = child.stdout.take().context("stdout")?;
+    let mut stderr = child.stderr.take().context("stderr")?;
+    let out_thread = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stdout.read_to_string(&mut s);
+        s
+    });
+    let err_thread = std::thread::spawn(move || {
+        let mut s = String::new();
+        let _ = stderr.read_to_string(&mut s);
+        s
+    });
+
+    let bus = Bus::open(&run_id, "chaos")?;
+    let plans = bus.subscriber(topic::PLAN)?;
+    let truth = bus.subscriber(topic::SIM_TRUTH)?;
+    let n = config.agent_count();
+    let floor = config.scenario().floor_z_m.unwrap_or(0.0);
+    let safety = config.game.safety_distance_m;
+    let mut first_plan: Option<Instant> = None;
+    let mut fault_ns: Option<u64> = None;
+    let mut down_ns: Option<u64> = None;
+    let mut all_down = false;
+    let mut min_sep = f64::INFINITY;
+    let started = Instant::now();
+    let deadline = Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait()? {
+            break Some(s);
+        }
+        if started.elapsed() > deadline {
+            let _ = child.kill();
+            break None;
+        }
+        plans.drain_with(|p: &Plan| {
+            if !p.finished {
+                first_plan.get_or_insert_with(Instant::now);
+            }
+        })?;
+        truth.drain_with(|t: &SimTruth| {
+            let k = t.agent_count().min(n);
+            let z_down = |i: usize| t.position_m[i][2] <= floor + GROUND_M;
+            for i in 0..k {
+                for j in i + 1..k {
+                    let d: f64 = (0..3).map(|a| (t.position_m[i][a] - t.position_m[j][a]).powi(2)).sum::<f64>().sqrt();
+                    min_sep = min_sep.min(d);
+                }
+            }
+            all_down = k == n && (0..k).all(z_down);
+            let concerned = match case.agent {
+                Some(a) => a < k && z_down(a),
+                None => all_down,
+            };
+            if let Some(f) = fault_ns
+                && concerned
+                && down_ns.is_none()
+            {
+                down_ns = Some(t.header.mono_ns.max(f));
+            }
+        })?;
+        if fault_ns.is_none() && first_plan.is_some_and(|t| t.elapsed().as_secs_f64() >= args.fault_at_s) {
+            let Fault::Signal { exe, signal } = case.fault;
+            match find_pid(&run_id, exe, FAULTED_AGENT) {
+                Some(pid) => {
+                    // SAFETY: kill(2) on a process of the run we started; no memory is touched.
+                    unsafe { libc::kill(pid, signal) };
+                    fault_ns = Some(monotonic_ns());
+                }
+                None => bail!("{}: no {exe} process of run {run_id} to signal", case.name),
+            }
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    };
+    let stdout = out_thread.join().unwrap_or_default();
+    let stderr = err_thread.join().unwrap_or_default();
+    let text = format!("{stdout}\n{stderr}");
+    std::fs::write(out.join(format!("{}.log", case.name)), &text)?;
+    let mcap_path = run_dir.join(&run_id).join("run.mcap");
+    let mcap = check_mcap(&mcap_path, &args.peers);
+
+    let mut why = Vec::new();
+    let down_after_s = match (fault_ns, down_ns) {
+        (Some(f), Some(d)) => Some(d.saturating_sub(f) as f64 * 1e-9),
+        _ => None,
+    };
+    if fault_ns.is_none() {
+        why.push("the fault was never injected (the run did not start?)".to_string());
+    }
+    match down_after_s {
+        Some(s) if s <= case.bound_s => {}
+        Some(s) => why.push(format!("down after {s:.2} s > bound {:.1} s", case.bound_s)),
+        None => why.push("the concerned drones never reached the ground".to_string()),
+    }
+    if !all_down {
+        why.push("not every drone on the ground at the end".to_string());
+    }
+    if min_sep < safety {
+        why.push(format!("separation {min_sep:.3} m < {safety} m"));
+    }
+    let exit_code = status.and_then(|s| s.code());
+    if exit_code == Some(0) || exit_code.is_none() {
+        why.push(format!("exit code {exit_code:?}, expected non-zero"));
+    }
+    let named = text.contains(case.expect);
+    if !named {
+        why.push(format!("the message does not name {:?}", case.expect));
+    }
+    if let Err(e) = &mcap {
+        why.push(format!("recording: {e}"));
+    }
+    Ok(Row {
+        case: case.name.to_string(),
+        down_after_s,
+        bound_s: case.bound_s,
+        all_down_at_end: all_down,
+        min_separation_m: min_sep,
+        safety_distance_m: safety,
+        exit_code,
+        named,
+        mcap: mcap.unwrap_or_else(|e| format!("unreadable: {e}")),
+        pass: why.is_empty(),
+        why,
+    })
+}
+
+/// Reads the recording: with the official python reader when `BRSWARM_PYTHON` is set,
+/// else with ours. Returns which reader read how many messages.
+fn check_mcap(path: &Path, peers: &Path) -> anyhow::Result<String> {
+    if let Some(py) = std::env::var_os("BRSWARM_PYTHON") {
+        let script = peers.join("mcap_check.py");
+        let out = Process::new(py)
+            .arg(&script)
+            .arg(path)
+            .output()
+            .with_context(|| format!("running {}", script.display()))?;
+        if !out.status.success() {
+            bail!("{} failed: {}", script.display(), String::from_utf8_lossy(&out.stderr).trim());
+        }
+        let report: serde_json::Value = serde_json::from_slice(&out.stdout).context("mcap_check.py output")?;
+        return Ok(format!("python mcap: {} messages", report["messages"]));
+    }
+    let recording = brswarm_record::Recording::open(path)?;
+    let count = recording.messages().count();
+    Ok(format!("brswarm reader: {count} messages"))
+}
+
+/// `brswarm chaos` for the CLI.
+pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
+    let all = cases();
+    if args.list {
+        for c in &all {
+            println!("{:<22} bound {:.1} s, expects {:?}", c.name, c.bound_s, c.expect);
+        }
+        return Ok(Vec::new());
+    }
+    for o in &args.only {
+        if !all.iter().any(|c| c.name == o) {
+            bail!("--only {o:?}: no such case (brswarm chaos --list)");
+        }
+    }
+    let config = RunConfig::load(&args.config, &args.set)?;
+    let out = args.out.clone().unwrap_or_else(|| config.launch.run_dir.join("chaos"));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let mut rows = Vec::new();
+    for case in all.iter().filter(|c| args.only.is_empty() || args.only.iter().any(|o| o == c.name)) {
+        eprintln!("chaos: {} ...", case.name);
+        let row = run_case(args, case, &config, &out)?;
+        eprintln!("chaos: {} {}", case.name, if row.pass { "ok" } else { "FAILED" });
+        rows.push(row);
+    }
+    print!("{}", table(&rows));
+    if let Some(p) = &args.json {
+        std::fs::write(p, serde_json::to_string_pretty(&rows)? + "\n")
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    let failed: Vec<&str> = rows.iter().filter(|r| !r.pass).map(|r| r.case.as_str()).collect();
+    if !failed.is_empty() {
+        bail!("fault cases failed: {}", failed.join(", "));
+    }
+    Ok(rows)
+}
+
+/// The fault matrix as a table.
+pub fn table(rows: &[Row]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<22} {:>14} {:>8} {:>10} {:>9} {:>5}  {}",
+        "fault", "down after s", "bound s", "min sep m", "exit", "named", "verdict"
+    );
+    for r in rows {
+        let down = r.down_after_s.map_or_else(|| "never".to_string(), |d| format!("{d:.2}"));
+        let exit = r.exit_code.map_or_else(|| "killed".to_string(), |c| c.to_string());
+        let verdict = if r.pass { "ok".to_string() } else { format!("FAILED: {}", r.why.join("; ")) };
+        let _ = writeln!(
+            s,
+            "{:<22} {:>14} {:>8.1} {:>10.3} {:>9} {:>5}  {}",
+            r.case, down, r.bound_s, r.min_separation_m, exit, r.named, verdict
+        );
+    }
+    s
+}
