@@ -257,3 +257,17 @@ impl Drop for KillOnDrop {
         let _ = self.0.wait();
     }
 }
+
+/// The true heights (m) of every drone in the last `sim/truth` message of a recording.
+pub fn last_truth_heights(path: &Path) -> Vec<f64> {
+    let recording = brswarm_record::Recording::open(path).expect("open the recording");
+    let mut last: Option<brswarm_msgs::SimTruth> = None;
+    for m in recording.messages() {
+        let m = m.expect("message");
+        if m.channel.topic == "sim/truth" {
+            last = Some(postcard::from_bytes(&m.data).expect("sim/truth"));
+        }
+    }
+    let t = last.expect("sim/truth recorded");
+    t.position_m[..t.agent_count()].iter().map(|p| p[2]).collect()
+}

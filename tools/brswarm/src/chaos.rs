@@ -225,10 +225,11 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let exe = std::env::current_exe().context("locating brswarm")?;
     let mut cmd = Process::new(&exe);
     cmd.arg("launch").arg(&args.config).arg("--run-id").arg(&run_id);
-    cmd.arg("--set").arg(format!("launch.run_dir={}", run_dir.display()));
     for s in &args.set {
         cmd.arg("--set").arg(s);
     }
+    // last, so the runs land where this runner looks
+    cmd.arg("--set").arg(format!("launch.run_dir={}", run_dir.display()));
     cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).env("RUST_BACKTRACE", "0");
     let mut child = cmd.spawn().context("starting brswarm launch")?;
     // Read its output on threads (it can be long).
