@@ -10,7 +10,7 @@
 //! deadlines), [`round_schedule`] (Jacobi / Gauss-Seidel rounds), [`RoundTiming`]
 //! (expected round durations), [`IbrCycle`] (one cycle of IBR as a state machine — with
 //! no deadline missed it equals `Game::ibr`), [`AgentBook`] (late, silent, failed
-//! planners), [`initial_profile`] (straight line, advanced plan, hold), [`Snapshot`],
+//! planners, rejoins), [`initial_profile`] (straight line, advanced plan, hold), [`Snapshot`],
 //! [`StartupGate`], [`run_end`], [`messages`] (`ibr/round` and `plan` payloads) and
 //! [`offline`] (the same cycle logic on a simulated clock, to measure IBR orders under
 //! the real-time budget without the stack). [`Coordinator`] is the process around them.
@@ -59,7 +59,7 @@ mod service;
 pub mod snapshot;
 pub mod startup_gate;
 
-pub use agent_book::{AgentBook, AgentRecord, FailReason};
+pub use agent_book::{AgentBook, AgentRecord, FailReason, Incarnation};
 pub use args::CoordinatorArgs;
 pub use cycle_budget::CycleBudget;
 pub use cycle_clock::CycleClock;

@@ -79,8 +79,12 @@ pub struct CoordinatorReport {
     pub cycles: Vec<CycleStats>,
     /// Cycles that began a period or more late.
     pub overruns: u64,
-    /// Planners that failed, with why, in the order they failed.
+    /// Planners that failed, with why, in the order they failed (a planner that failed,
+    /// rejoined and failed again is listed twice).
     pub failed: Vec<(usize, FailReason)>,
+    /// Planners that rejoined after a failure: (agent, first cycle it was asked again),
+    /// in order.
+    pub rejoined: Vec<(usize, u64)>,
 }
 
 /// The ports of the coordinator.
@@ -107,6 +111,7 @@ struct RunState {
     snapshot: Snapshot,
     stop: bool,
     failed: Vec<(usize, FailReason)>,
+    rejoined: Vec<(usize, u64)>,
     strategies: Vec<IbrStrategy>,
 }
 
@@ -144,13 +149,20 @@ impl Coordinator {
             snapshot: Snapshot::new(n),
             stop: false,
             failed: Vec::new(),
+            rejoined: Vec::new(),
             strategies: Vec::with_capacity(64),
         };
         self.ctx.health_mut().set_message("start-up: waiting for the stack");
         self.ctx.beat_now()?;
         if !self.startup(&ports, &mut state)? {
             publish_final(&mut self.ctx, &self.game, &ports, &mut state, 0)?;
-            return Ok(CoordinatorReport { end: RunEnd::Stopped, cycles: Vec::new(), overruns: 0, failed: Vec::new() });
+            return Ok(CoordinatorReport {
+                end: RunEnd::Stopped,
+                cycles: Vec::new(),
+                overruns: 0,
+                failed: Vec::new(),
+                rejoined: Vec::new(),
+            });
         }
         let waitset = self.ctx.bus.waitset()?;
         let _strategy_guard = ports.strategies.attach(&waitset)?;
@@ -171,6 +183,7 @@ impl Coordinator {
             ports.health.drain_into(&mut beats)?;
             for h in &beats {
                 gate.on_health(h);
+                note_heartbeat(&mut state.book, h);
             }
             if let Some(m) = ports.mocap.latest()? {
                 state.snapshot.update(&m);
@@ -243,6 +256,30 @@ impl Coordinator {
         Ok(newly)
     }
 
+    /// At the start of cycle `k`: failed agents whose new planner process beat on
+    /// `health` ([`AgentBook::replacement`]) and whose node `planner-<i>` of that pid is
+    /// alive rejoin (asked again from this cycle on, from their held plan). Returns them.
+    fn rejoin_planners(bus: &Bus, state: &mut RunState, k: u64) -> Result<Vec<usize>, CoordinatorError> {
+        let waiting: Vec<(usize, u32)> =
+            (0..state.book.len()).filter_map(|i| state.book.replacement(i).map(|pid| (i, pid))).collect();
+        if waiting.is_empty() {
+            return Ok(Vec::new());
+        }
+        let nodes = bus.nodes()?;
+        let mut back = Vec::new();
+        for (i, pid) in waiting {
+            let name = format!("planner-{i}");
+            let alive = nodes
+                .iter()
+                .any(|n| n.name == name && n.liveness == NodeLiveness::Alive && n.pid.is_none_or(|p| p == pid));
+            if alive && state.book.rejoin(i) {
+                state.rejoined.push((i, k));
+                back.push(i);
+            }
+        }
+        Ok(back)
+    }
+
     fn cycles(
         &mut self,
         ports: &Ports,
@@ -270,6 +307,13 @@ impl Coordinator {
                 state.snapshot.update(&m);
             }
             state.snapshot.expire(monotonic_ns(), stale_ns);
+            ports.health.drain_with(|h| note_heartbeat(&mut state.book, h))?;
+            let back = Self::rejoin_planners(&self.ctx.bus, state, k)?;
+            if !back.is_empty() {
+                let text = format!("cycle {k}: planner {back:?} rejoined");
+                self.ctx.health_mut().set_message(&text);
+                self.ctx.beat_now()?;
+            }
             let active = state.book.active();
             let elapsed_s = start.saturating_sub(t0) as f64 * 1e-9;
             let end = if stop_requested(&mut self.ctx, state)? {
@@ -281,7 +325,13 @@ impl Coordinator {
             if let Some(end) = end {
                 publish_final(&mut self.ctx, game, ports, state, k)?;
                 let overruns = state.clock.overruns();
-                return Ok(CoordinatorReport { end, cycles: stats, overruns, failed: state.failed.clone() });
+                return Ok(CoordinatorReport {
+                    end,
+                    cycles: stats,
+                    overruns,
+                    failed: state.failed.clone(),
+                    rejoined: state.rejoined.clone(),
+                });
             }
 
             state.book.begin_cycle();
@@ -372,9 +422,13 @@ impl Coordinator {
             let health = self.ctx.health_mut();
             health.header.cycle = k;
             health.deadline_misses = misses + overruns;
-            let failed = state.failed.len();
+            let failed = state.book.failed_count();
+            let rejoined = match state.book.rejoins() {
+                0 => String::new(),
+                r => format!(", {r} rejoined"),
+            };
             health.set_message(&format!(
-                "cycle {k}: {} it, {}, {late} late, {failed} failed",
+                "cycle {k}: {} it, {}, {late} late, {failed} failed{rejoined}",
                 outcome.iterations, outcome.stop
             ));
             previous = Some((outcome.profile, start));
@@ -387,11 +441,18 @@ impl Coordinator {
                 Self::sleep_until(waitset, next)?;
                 stop_requested(&mut self.ctx, state)?;
                 ports.strategies.drain_with(|s| state.book.heard(s.agent as usize))?;
-                ports.health.drain_with(|_| {})?;
+                ports.health.drain_with(|h| note_heartbeat(&mut state.book, h))?;
                 self.ctx.heartbeat()?;
             }
             k += 1;
         }
+    }
+}
+
+/// Feeds a planner's heartbeat (kind Planner, with an agent) to `book`; others are ignored.
+fn note_heartbeat(book: &mut AgentBook, h: &Health) {
+    if h.kind() == Ok(ProcessKind::Planner) && h.agent != Health::NO_AGENT {
+        book.on_heartbeat(h.agent as usize, h.pid, h.heartbeat);
     }
 }
 

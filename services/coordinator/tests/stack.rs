@@ -268,3 +268,96 @@ fn sixteen_planners_fit_the_bus_limits() {
     assert_eq!(log.plans[0].n_agents, 16);
     assert!(log.plans[..log.plans.len() - 1].iter().all(|p| p.rounds >= 16), "every agent had a turn");
 }
+
+const NEW_PLANNER_ENV: &str = "BRSWARM_COORDINATOR_NEW_PLANNER";
+
+/// Child side of `a_killed_planner_rejoins_when_a_new_one_starts`: a real planner service
+/// for agent 1 in a new process (another pid), until `control` Stop.
+#[test]
+#[ignore = "helper: run in a child process by a_killed_planner_rejoins_when_a_new_one_starts"]
+fn child_planner_that_replaces() {
+    let Ok(spec) = std::env::var(NEW_PLANNER_ENV) else { return };
+    let Some((run_id, config)) = spec.split_once('|') else { return };
+    let args = brswarm_service::ServiceArgs { run_id: run_id.into(), config: config.into(), set: Vec::new() };
+    let report = spawn_planner(args, 1, PlannerOptions::default()).join().expect("planner");
+    assert!(report.answered > 0, "the new planner was asked: {report:?}");
+}
+
+#[test]
+fn a_killed_planner_rejoins_when_a_new_one_starts() {
+    use brswarm_msgs::{Bus, ProcessKind, topic};
+    let run = TestRun::new("rejoin");
+    let toml =
+        config("gauss-seidel").replace("agents = 3", "agents = 2").replace("diameter_m = 2.0", "diameter_m = 3.0");
+    let path = run.config(&toml.replace("steps = 20", "steps = 60"));
+    let (starts, dt) = starts(&path);
+    let goal_1 = starts[0]; // a two-agent swap
+    let stop = Arc::new(AtomicBool::new(false));
+    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
+    let watcher = Bus::open(&run.id, "watcher").expect("bus");
+    let plans = watcher.subscriber(topic::PLAN).expect("sub");
+    let health = watcher.subscriber(topic::HEALTH).expect("sub");
+    let planner = spawn_planner(run.args(&path), 0, PlannerOptions::default());
+    let child = |env: &str, test: &str| {
+        std::process::Command::new(std::env::current_exe().expect("test binary"))
+            .args(["--exact", test, "--ignored", "--nocapture"])
+            .env(env, format!("{}|{}", run.id, path.display()))
+            .spawn()
+            .expect("child runs")
+    };
+    let mut dying = child(CHILD_ENV, "child_planner_that_dies");
+    let coordinator = spawn_coordinator(run.args(&path), CoordinatorOptions::default());
+    // once the coordinator reports agent 1 failed, a new planner process starts for it
+    let began = std::time::Instant::now();
+    let mut messages: Vec<String> = Vec::new();
+    let mut coordinator_messages = |h: &brswarm_msgs::Health| {
+        if h.kind() == Ok(ProcessKind::Coordinator) && messages.last().is_none_or(|m| m != h.message()) {
+            messages.push(h.message().to_string());
+        }
+    };
+    while !plans.drain().expect("plans").iter().any(|p| p.status(1) == Ok(AgentStatus::Failed)) {
+        health.drain_with(&mut coordinator_messages).expect("health");
+        assert!(began.elapsed() < Duration::from_secs(10), "agent 1 never failed");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    assert!(!dying.wait().expect("child").success(), "the child kills itself");
+    let mut replacing = child(NEW_PLANNER_ENV, "child_planner_that_replaces");
+    while !coordinator.is_finished() {
+        health.drain_with(&mut coordinator_messages).expect("health");
+        plans.drain().expect("plans");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let report = coordinator.join().expect("coordinator thread").expect("coordinator runs");
+    health.drain_with(&mut coordinator_messages).expect("health");
+    let log = world.join().expect("world");
+    send_stop(&run.id);
+    planner.join().expect("planner 0");
+    assert!(replacing.wait().expect("child").success(), "the new planner answered and stopped");
+    drop((plans, health, watcher));
+
+    assert_eq!(report.failed, vec![(1, FailReason::NodeDied)], "{report:?}");
+    assert_eq!(report.rejoined.len(), 1, "{report:?}");
+    let (agent, back_at) = report.rejoined[0];
+    assert_eq!(agent, 1);
+    let failed_at = log.plans.iter().position(|p| p.status(1) == Ok(AgentStatus::Failed)).expect("failed");
+    let back = usize::try_from(back_at).expect("cycle");
+    assert!(back > failed_at, "{failed_at} {back}");
+    assert!(log.plans[failed_at..back].iter().all(|p| p.status(1) == Ok(AgentStatus::Failed)));
+    let flying = &log.plans[back..log.plans.len() - 1];
+    assert!(flying.len() >= 5, "flown after the rejoin: {} cycles", flying.len());
+    assert_eq!(flying[0].header.cycle, back_at);
+    assert!(flying.iter().all(|p| p.status(1) != Ok(AgentStatus::Failed)), "asked again from the rejoin on");
+    let ok = flying.iter().filter(|p| p.status(1) == Ok(AgentStatus::Ok)).count();
+    assert!(ok * 2 >= flying.len(), "mostly on time after the rejoin: {ok} of {}", flying.len());
+    assert!(flying[0].actions[1].actions.iter().any(|a| *a != [0.0; 3]), "its plan moves again");
+    // the drone resumes: it held while failed, then flew towards its goal
+    let distance = |p: &brswarm_msgs::Plan| (nalgebra::Vector3::from(p.position_m[1]) - goal_1).norm();
+    let held = distance(&log.plans[back]);
+    let last = distance(log.plans.last().expect("plans"));
+    assert!(held - last > 1.0, "agent 1 flew on: {held:.2} m → {last:.2} m from its goal");
+    assert!(matches!(report.end, RunEnd::GoalsReached | RunEnd::FlightTimeOver), "{:?}", report.end);
+    // the coordinator's health says so
+    let rejoined = format!("cycle {back_at}: planner [1] rejoined");
+    assert!(messages.iter().any(|m| *m == rejoined), "{messages:?}");
+    assert!(messages.iter().any(|m| m.ends_with(" 0 failed, 1 rejoined")), "{messages:?}");
+}
