@@ -8,10 +8,14 @@ last 1, offering a 10 ms deadline (what Crazyswarm2's subscriber requests). Ever
 has a NaN orientation (position only) unless --orientation is given.
 
 Usage: poses_publisher.py --poses cf1=1,2,0.3;cf2=-1,0.5,0.4 [--domain N] [--rate HZ]
-                          [--timeout S] [--log FILE]
-Stops on SIGTERM/SIGINT or after --timeout seconds; --log gets one JSON line when it
-starts and one when it stops (with the number of messages written). Talks on loopback
-only unless CYCLONEDDS_URI is set by the caller.
+                          [--timeout S] [--stop-after S] [--log FILE]
+Stops on SIGTERM/SIGINT or after --timeout seconds. --stop-after S (a fault for the
+tests) stops publishing S seconds after it started but keeps the process (and its DDS
+writer) alive until SIGTERM or --timeout: the mocap source goes silent, the publisher
+does not leave. --log gets one JSON line when it starts (`"kind": "ready"`), one when it
+stops publishing early (`"kind": "silent"`, with the time in s and the messages written
+so far) and one when it stops (`"kind": "stopped"`, with the number of messages
+written). Talks on loopback only unless CYCLONEDDS_URI is set by the caller.
 """
 import argparse
 import json
@@ -104,8 +108,12 @@ def main():
     ap.add_argument("--rate", type=float, default=100.0)
     ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--orientation", action="store_true", help="identity orientation instead of NaN")
+    ap.add_argument("--stop-after", type=float, default=None,
+                    help="stop publishing after S seconds, stay alive until SIGTERM/--timeout")
     ap.add_argument("--log")
     args = ap.parse_args()
+    if args.stop_after is not None and not (math.isfinite(args.stop_after) and args.stop_after >= 0):
+        ap.error(f"--stop-after {args.stop_after}: must be a finite time >= 0 (s)")
     bodies = parse_poses(args.poses)
     stop = []
     signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
@@ -127,11 +135,18 @@ def main():
     writer = DataWriter(dp, topic, qos=qos)
     nan = float("nan")
     q = Quaternion(0.0, 0.0, 0.0, 1.0) if args.orientation else Quaternion(nan, nan, nan, nan)
-    emit(kind="ready", domain=args.domain, bodies=[b[0] for b in bodies])
+    emit(kind="ready", domain=args.domain, bodies=[b[0] for b in bodies], stop_after_s=args.stop_after)
     t0 = time.monotonic()
     period = 1.0 / args.rate
     written = 0
+    silent = False
     while not stop and time.monotonic() - t0 < args.timeout:
+        if args.stop_after is not None and time.monotonic() - t0 >= args.stop_after:
+            if not silent:
+                silent = True
+                emit(kind="silent", after_s=round(time.monotonic() - t0, 3), written=written)
+            time.sleep(0.02)
+            continue
         now = time.time()
         msg = NamedPoseArray(
             header=Header(stamp=Time(int(now), int((now % 1) * 1e9)), frame_id="world"),
@@ -140,7 +155,7 @@ def main():
         writer.write(msg)
         written += 1
         time.sleep(max(0.0, t0 + written * period - time.monotonic()))
-    emit(kind="stopped", written=written, nan_orientation=math.isnan(q.w))
+    emit(kind="stopped", written=written, nan_orientation=math.isnan(q.w), silent=silent)
     if log:
         log.close()
     return 0
