@@ -6,46 +6,14 @@
 //!
 //! Needs `cargo build --workspace --bins` first (it starts `target/<profile>/brswarm-mocap`).
 
-use std::path::Path;
-use std::process::{Child, Command, Stdio};
+mod common;
+
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::{bin_dir, poll_until};
+use brswarm_e2e::bin_dir;
 use brswarm_msgs::{Bus, Health, MocapState, ProcessKind, topic};
-
-/// A child process killed (and reaped) on drop.
-struct Killed(Child);
-
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// SIGTERM, then the exit status within 5 s.
-fn terminate(mut child: Killed) -> std::process::ExitStatus {
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe { libc::kill(child.0.id() as i32, libc::SIGTERM) };
-    poll_until(Duration::from_secs(5), || child.0.try_wait().ok().flatten())
-        .unwrap_or_else(|| panic!("process {} did not stop on SIGTERM", child.0.id()))
-}
-
-/// The log's JSON lines.
-fn log_lines(path: &Path) -> Vec<serde_json::Value> {
-    let text = std::fs::read_to_string(path).unwrap_or_default();
-    text.lines().filter_map(|l| serde_json::from_str(l).ok()).collect()
-}
-
-/// The first log line whose `event` is `event`, within `timeout`.
-fn wait_event(path: &Path, event: &str, timeout: Duration) -> serde_json::Value {
-    poll_until(timeout, || log_lines(path).into_iter().find(|l| l["event"] == event))
-        .unwrap_or_else(|| panic!("no `{event}` line in {}: {:?}", path.display(), log_lines(path)))
-}
-
-fn at(p: [f64; 3], q: [f64; 3]) -> bool {
-    p.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-9)
-}
+use common::{Killed, at, log_lines, terminate, wait_line};
 
 /// A UDP port free right now on loopback.
 fn free_port() -> u16 {
@@ -77,7 +45,7 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
             .spawn()
             .expect("start natnet_standin"),
     );
-    let start = wait_event(&log, "start", Duration::from_secs(5));
+    let start = wait_line(&log, "event", "start", Duration::from_secs(5));
     let command_addr = start["command_addr"].as_str().expect("command_addr").to_string();
     assert_eq!(start["bodies"][1]["name"], "cf2", "{start}");
     assert_eq!(start["data_port"], data_port, "{start}");

@@ -1,0 +1,102 @@
+//! `tests/peers/poses_publisher.py --stop-after` (a PyPI `cyclonedds` publisher of
+//! `/poses`, not our code) against the real `brswarm-mocap` process (`mocap.source =
+//! "poses"`): poses arrive, then the publisher stops publishing but stays alive, and no
+//! `mocap/state` arrives any more while the mocap process keeps beating.
+//!
+//! Needs `cargo build --workspace --bins` first and the python venv (`BRSWARM_PYTHON`;
+//! skipped loudly without it on a developer machine, failed under CI).
+
+mod common;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use brswarm_e2e::{bin_dir, workspace};
+use brswarm_msgs::{Bus, Health, ProcessKind, topic};
+use common::{Killed, at, log_lines, python, terminate, wait_line};
+
+#[test]
+fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
+    let Some(python) = python() else { return };
+    let mocap_exe = bin_dir().join("brswarm-mocap");
+    assert!(mocap_exe.exists(), "{} is missing: run `cargo build --workspace --bins` first", mocap_exe.display());
+    let dir = tempfile::tempdir().expect("tmp");
+    let run_id = format!("e2e-poses-stop-{}", std::process::id());
+    let domain = 160 + std::process::id() % 40;
+    let bus = Bus::open(&run_id, "test-poses-stop").expect("bus");
+    let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
+    let health = bus.subscriber(topic::HEALTH).expect("sub");
+    let config = dir.path().join("run.toml");
+    std::fs::write(&config, "[scenario]\nagents = 2\ndiameter_m = 2.0\n").expect("config");
+    let mocap = Killed(
+        Command::new(&mocap_exe)
+            .args(["--run-id", &run_id, "--config"])
+            .arg(&config)
+            .args(["--set", "mocap.source=poses", "--set", &format!("mocap.ros_domain_id={domain}")])
+            .env("ROS_LOCALHOST_ONLY", "1")
+            .stdin(Stdio::null())
+            .stderr(std::fs::File::create(dir.path().join("mocap.log")).expect("log"))
+            .spawn()
+            .expect("start brswarm-mocap"),
+    );
+    let log = dir.path().join("publisher.jsonl");
+    let mut publisher = Killed(
+        Command::new(python)
+            .arg(workspace().join("tests/peers/poses_publisher.py"))
+            .args(["--poses", "cf1=1.25,-0.5,0.75;cf2=-1,2,0.3", "--domain", &domain.to_string()])
+            .args(["--rate", "100", "--stop-after", "4", "--timeout", "60", "--log"])
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds publisher"),
+    );
+    let ready = wait_line(&log, "kind", "ready", Duration::from_secs(10));
+    assert_eq!(ready["stop_after_s"], 4.0, "{ready}");
+
+    let began = Instant::now();
+    let mut arrivals: Vec<(Instant, [bool; 2])> = Vec::new();
+    let mut beats: Vec<Instant> = Vec::new();
+    let mut first_valid = None;
+    let mut silent_since: Option<Instant> = None;
+    while silent_since.is_none_or(|t| t.elapsed() < Duration::from_millis(1500)) {
+        assert!(began.elapsed() < Duration::from_secs(15), "the publisher never went silent: {:?}", log_lines(&log));
+        for s in states.wait(Duration::from_millis(20)).expect("wait") {
+            if first_valid.is_none() && s.valid[0] && s.valid[1] {
+                first_valid = Some(s);
+            }
+            arrivals.push((Instant::now(), [s.valid[0], s.valid[1]]));
+        }
+        health
+            .drain_with(|h: &Health| {
+                if h.kind() == Ok(ProcessKind::Mocap) {
+                    beats.push(Instant::now());
+                }
+            })
+            .expect("health");
+        if silent_since.is_none() && log_lines(&log).iter().any(|l| l["kind"] == "silent") {
+            silent_since = Some(Instant::now());
+        }
+    }
+    let silent_at = silent_since.expect("silent");
+    let mocap_log = std::fs::read_to_string(dir.path().join("mocap.log")).unwrap_or_default();
+    let s = first_valid.unwrap_or_else(|| panic!("no pose arrived before the stop; mocap log: {mocap_log}"));
+    assert!(at(s.position_m[0], [1.25, -0.5, 0.75]), "cf1 at {:?}", s.position_m[0]);
+    assert!(at(s.position_m[1], [-1.0, 2.0, 0.3]), "cf2 at {:?}", s.position_m[1]);
+    let before = arrivals.iter().filter(|(t, v)| *t < silent_at && v[0] && v[1]).count();
+    assert!(before >= 20, "poses streamed before the stop: {before} states");
+    let after: Vec<_> = arrivals.iter().filter(|(t, _)| *t > silent_at + Duration::from_millis(300)).collect();
+    assert!(after.is_empty(), "{} states after the publisher went silent", after.len());
+    assert!(beats.iter().filter(|t| **t > silent_at + Duration::from_millis(300)).count() >= 3, "mocap beats on");
+    assert!(publisher.0.try_wait().expect("try_wait").is_none(), "the silent publisher is still alive");
+
+    assert!(terminate(publisher).success(), "the publisher stops on SIGTERM");
+    assert!(terminate(mocap).success());
+    let lines = log_lines(&log);
+    let stopped = lines.iter().find(|l| l["kind"] == "stopped").unwrap_or_else(|| panic!("{lines:?}"));
+    assert_eq!(stopped["silent"], true, "{stopped}");
+    let silent = lines.iter().find(|l| l["kind"] == "silent").expect("silent line");
+    assert_eq!(silent["written"], stopped["written"], "nothing written after the stop: {lines:?}");
+    assert!(silent["after_s"].as_f64().is_some_and(|s| (4.0..4.5).contains(&s)), "{silent}");
+    drop((states, health, bus));
+    let _ = Bus::remove_run_leftovers(&run_id);
+}
