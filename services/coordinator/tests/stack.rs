@@ -358,6 +358,6 @@ fn a_killed_planner_rejoins_when_a_new_one_starts() {
     assert!(matches!(report.end, RunEnd::GoalsReached | RunEnd::FlightTimeOver), "{:?}", report.end);
     // the coordinator's health says so
     let rejoined = format!("cycle {back_at}: planner [1] rejoined");
-    assert!(messages.iter().any(|m| *m == rejoined), "{messages:?}");
+    assert!(messages.contains(&rejoined), "{messages:?}");
     assert!(messages.iter().any(|m| m.ends_with(" 0 failed, 1 rejoined")), "{messages:?}");
 }
