@@ -97,6 +97,19 @@ struct Ports {
 }
 
 /// The coordinator: owns the cycle clock and plays IBR over the planners.
+///
+/// Planners fail when silent for `coordinator.dead_after` cycles, when their process
+/// dies or when their node leaves the bus ([`FailReason`]); a failed agent holds at its
+/// position and is not asked. It **rejoins** when a new planner process for it shows up,
+/// whoever started it (`brswarm launch` with `launch.restart = "planners"`, or a person):
+/// a `health` heartbeat of kind Planner for that agent from another pid than the one that
+/// failed (or from the same pid with its heartbeat counter started again), with a live
+/// node `planner-<i>` of that pid. The check runs at the start of every cycle, so the
+/// agent is asked again from that cycle on, starting from its held plan; the plan shows
+/// it `ok` (or `late`) again, the heartbeat message says `cycle K: planner [i] rejoined`
+/// once and then counts `N failed, M rejoined`, and [`CoordinatorReport::rejoined`]
+/// lists it. The process that failed is never taken back (a planner that went silent
+/// and keeps beating stays failed).
 pub struct Coordinator {
     ctx: ServiceContext,
     game: Game,
