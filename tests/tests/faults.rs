@@ -7,12 +7,7 @@ use brswarm_e2e::*;
 
 /// The 4-agent swap of the fault runs: 5 m circle, 2000 samples, 16 s at most.
 fn fault_swap(scratch: &Scratch) -> Vec<String> {
-    vec![
-        scratch.run_dir_set(),
-        "scenario.diameter_m=5.0".into(),
-        "game.samples=2000".into(),
-        "game.steps=80".into(),
-    ]
+    vec![scratch.run_dir_set(), "scenario.diameter_m=5.0".into(), "game.samples=2000".into(), "game.steps=80".into()]
 }
 
 #[test]

@@ -537,7 +537,13 @@ impl<B: Backend> Bridge<B> {
         // drone that never had a plan waits for the coordinator's start-up)
         let plan_lost = slot.failed_since_s.is_none() && slot.last_plan_s.is_some_and(|t| now_s - t > p.plan_land_s);
         if plan_lost {
-            return Some(if slot.plan_state_invalid { SafetyReason::StateInvalid } else { SafetyReason::PlanStale });
+            // plans planned from a lost pose are the mocap's fault, not the coordinator's
+            return Some(match self.blocking_cause(agent, now_s) {
+                Some(HoldReason::MocapSilent) => SafetyReason::MocapSilent,
+                Some(HoldReason::MocapStale) => SafetyReason::MocapStale,
+                _ if slot.plan_state_invalid => SafetyReason::StateInvalid,
+                _ => SafetyReason::PlanStale,
+            });
         }
         None
     }

@@ -32,7 +32,7 @@ pub struct SafetyConfig {
     pub mocap_land_s: f64,
     /// `safety.plan_land_s`: a drone without a fresh plan (the coordinator silent, hung
     /// or dead; it holds after 3 cycle periods) lands this long after its last plan (s),
-    /// > 3 / `coordinator.cycle_hz`. A plan whose snapshot has this drone's state invalid
+    /// greater than 3 / `coordinator.cycle_hz`. A plan whose snapshot has this drone's state invalid
     /// (`state_valid = false`) counts as no plan for it. Default 1.5.
     pub plan_land_s: f64,
     /// `safety.planner_land_s`: a drone whose planner failed (crashed, hung, silent for

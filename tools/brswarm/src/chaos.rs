@@ -24,7 +24,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use brswarm_config::RunConfig;
-use brswarm_msgs::{Bus, Plan, SimTruth, monotonic_ns, topic};
+use brswarm_msgs::{Bus, Health, MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
 use serde::Serialize;
 
 /// Height above the floor that counts as on the ground, m.
@@ -59,7 +59,7 @@ pub struct ChaosArgs {
 }
 
 /// A fault to inject.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fault {
     /// A signal to one process of the run (`exe`, and for planners `--agent 1`).
     Signal {
@@ -68,7 +68,27 @@ pub enum Fault {
         /// The signal.
         signal: i32,
     },
+    /// `mocap.source = "natnet"` against the NatNet stand-in (`natnet_standin`, beside
+    /// this executable) streaming every drone at its start, which then misbehaves.
+    Natnet(SourceFault),
+    /// `mocap.source = "poses"` against the cyclonedds `/poses` stand-in
+    /// (`tests/peers/poses_publisher.py`, needs `BRSWARM_PYTHON`), which then misbehaves.
+    Poses(SourceFault),
 }
+
+/// What a mocap stand-in does wrong ([`STANDIN_FAULT_S`] after it started streaming).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SourceFault {
+    /// Stops streaming (stays alive): the source goes silent.
+    Silent,
+    /// Body `cf2` (agent 1) is no longer tracked.
+    Untracked,
+    /// A malformed packet after every 5 frames (the stack must absorb it).
+    Garbage,
+}
+
+/// When a mocap stand-in's fault begins, s after it started streaming (≈ 3 s of flight).
+pub const STANDIN_FAULT_S: f64 = 6.0;
 
 /// One row of the fault matrix.
 #[derive(Debug, Clone, Copy)]
@@ -83,6 +103,9 @@ pub struct Case {
     pub bound_s: f64,
     /// Only this agent's drone must be down within the bound (a planner fault); else all.
     pub agent: Option<usize>,
+    /// The stack absorbs the fault: the run must end normally (exit 0) with every drone
+    /// down at the end; no down time is measured.
+    pub absorbed: bool,
 }
 
 /// The agent whose planner the planner faults hit.
@@ -98,78 +121,27 @@ pub const FAULTED_AGENT: usize = 1;
 /// (`coordinator.dead_after` = 3 cycles or the watchdog): bound 6 s.
 pub fn cases() -> Vec<Case> {
     use libc::{SIGKILL, SIGSTOP};
+    let case = |name, fault, expect, bound_s, agent| Case { name, fault, expect, bound_s, agent, absorbed: false };
     let sig = |exe, signal| Fault::Signal { exe, signal };
+    let one = Some(FAULTED_AGENT);
     vec![
-        Case {
-            name: "planner-sigkill",
-            fault: sig("brswarm-planner", SIGKILL),
-            expect: "planner-1",
-            bound_s: 6.0,
-            agent: Some(FAULTED_AGENT),
-        },
-        Case {
-            name: "planner-sigstop",
-            fault: sig("brswarm-planner", SIGSTOP),
-            expect: "planner-1 hung",
-            bound_s: 6.0,
-            agent: Some(FAULTED_AGENT),
-        },
-        Case {
-            name: "coordinator-sigkill",
-            fault: sig("brswarm-coordinator", SIGKILL),
-            expect: "coordinator died",
-            bound_s: 3.0,
-            agent: None,
-        },
-        Case {
-            name: "coordinator-sigstop",
-            fault: sig("brswarm-coordinator", SIGSTOP),
-            expect: "coordinator hung",
-            bound_s: 4.5,
-            agent: None,
-        },
-        Case {
-            name: "mocap-sigkill",
-            fault: sig("brswarm-mocap", SIGKILL),
-            expect: "mocap died",
-            bound_s: 3.0,
-            agent: None,
-        },
-        Case {
-            name: "mocap-sigstop",
-            fault: sig("brswarm-mocap", SIGSTOP),
-            expect: "mocap hung",
-            bound_s: 4.5,
-            agent: None,
-        },
-        Case {
-            name: "bridge-sigkill",
-            fault: sig("brswarm-bridge", SIGKILL),
-            expect: "bridge died",
-            bound_s: 3.0,
-            agent: None,
-        },
-        Case {
-            name: "bridge-sigstop",
-            fault: sig("brswarm-bridge", SIGSTOP),
-            expect: "bridge hung",
-            bound_s: 4.5,
-            agent: None,
-        },
-        Case {
-            name: "recorder-sigkill",
-            fault: sig("brswarm-recorder", SIGKILL),
-            expect: "recorder died",
-            bound_s: 3.0,
-            agent: None,
-        },
-        Case {
-            name: "recorder-sigstop",
-            fault: sig("brswarm-recorder", SIGSTOP),
-            expect: "recorder hung",
-            bound_s: 4.5,
-            agent: None,
-        },
+        case("planner-sigkill", sig("brswarm-planner", SIGKILL), "planner-1", 6.0, one),
+        case("planner-sigstop", sig("brswarm-planner", SIGSTOP), "planner-1 hung", 6.0, one),
+        case("coordinator-sigkill", sig("brswarm-coordinator", SIGKILL), "coordinator died", 3.0, None),
+        case("coordinator-sigstop", sig("brswarm-coordinator", SIGSTOP), "coordinator hung", 4.5, None),
+        case("mocap-sigkill", sig("brswarm-mocap", SIGKILL), "mocap died", 3.0, None),
+        case("mocap-sigstop", sig("brswarm-mocap", SIGSTOP), "mocap hung", 4.5, None),
+        case("bridge-sigkill", sig("brswarm-bridge", SIGKILL), "bridge died", 3.0, None),
+        case("bridge-sigstop", sig("brswarm-bridge", SIGSTOP), "bridge hung", 4.5, None),
+        case("recorder-sigkill", sig("brswarm-recorder", SIGKILL), "recorder died", 3.0, None),
+        case("recorder-sigstop", sig("brswarm-recorder", SIGSTOP), "recorder hung", 4.5, None),
+        // the mocap source goes silent: every drone holds after 0.3 s, lands after 1.5 s
+        case("natnet-silent", Fault::Natnet(SourceFault::Silent), "mocap-silent", 3.0, None),
+        case("poses-silent", Fault::Poses(SourceFault::Silent), "mocap-silent", 3.0, None),
+        // one body lost: its drone holds, then lands; the others fly on
+        case("natnet-untracked", Fault::Natnet(SourceFault::Untracked), "cf2 landed (mocap-stale)", 3.0, one),
+        // malformed packets are counted and dropped; the run goes on
+        Case { absorbed: true, ..case("natnet-garbage", Fault::Natnet(SourceFault::Garbage), ", bad ", 0.0, None) },
     ]
 }
 
@@ -218,14 +190,96 @@ fn find_pid(run_id: &str, exe: &str, agent: usize) -> Option<i32> {
     None
 }
 
+/// A stand-in process, killed on drop.
+struct Peer(std::process::Child);
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Starts the mocap stand-in a case needs; returns it and the `--set`s pointing the run
+/// at it. `None` for a signal fault.
+fn start_standin(
+    args: &ChaosArgs,
+    case: &Case,
+    config: &RunConfig,
+    out: &Path,
+) -> anyhow::Result<Option<(Peer, Vec<String>)>> {
+    let bodies: Vec<String> = config
+        .scenario()
+        .agents
+        .iter()
+        .map(|a| format!("{}={},{},{}", a.name, a.start.x, a.start.y, a.start.z))
+        .collect();
+    let log = out.join(format!("{}.standin.jsonl", case.name));
+    let _ = std::fs::remove_file(&log);
+    let at = format!("{STANDIN_FAULT_S}");
+    match case.fault {
+        Fault::Signal { .. } => Ok(None),
+        Fault::Natnet(f) => {
+            let exe = std::env::current_exe()?.with_file_name("natnet_standin");
+            anyhow::ensure!(exe.exists(), "{} is missing: cargo build --workspace --bins builds it", exe.display());
+            let mut cmd = Process::new(&exe);
+            cmd.arg("--bodies").arg(bodies.join(";")).arg("--command-port").arg("0").arg("--timeout").arg("120");
+            cmd.arg("--log").arg(&log).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
+            match f {
+                SourceFault::Silent => cmd.arg("--stop-after").arg(&at),
+                SourceFault::Untracked => cmd.arg("--untrack").arg(format!("cf2@{at}")),
+                SourceFault::Garbage => cmd.arg("--garbage-every").arg("5"),
+            };
+            let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", exe.display()))?);
+            let addr = poll_log(&log, |v| v["event"] == "start", Duration::from_secs(10))
+                .and_then(|v| v["command_addr"].as_str().map(str::to_string))
+                .with_context(|| format!("natnet_standin did not start (log {})", log.display()))?;
+            let sets = vec![
+                "mocap.source=\"natnet\"".to_string(),
+                format!("mocap.natnet_server=\"{addr}\""),
+                "mocap.natnet_local=\"127.0.0.1\"".to_string(),
+            ];
+            Ok(Some((peer, sets)))
+        }
+        Fault::Poses(_) => {
+            let py = std::env::var_os("BRSWARM_PYTHON")
+                .context("the /poses stand-in needs BRSWARM_PYTHON (a venv with tests/requirements.txt)")?;
+            let domain = 200 + std::process::id() % 30;
+            let script = args.peers.join("poses_publisher.py");
+            let mut cmd = Process::new(py);
+            cmd.arg(&script).arg("--poses").arg(bodies.join(";")).arg("--domain").arg(domain.to_string());
+            cmd.arg("--stop-after").arg(&at).arg("--timeout").arg("120").arg("--log").arg(&log);
+            cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
+            let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", script.display()))?);
+            poll_log(&log, |v| v["kind"] == "ready", Duration::from_secs(20))
+                .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
+            Ok(Some((peer, vec!["mocap.source=\"poses\"".to_string(), format!("mocap.ros_domain_id={domain}")])))
+        }
+    }
+}
+
+/// The first JSON line of `path` that `f` accepts, waiting up to `timeout`.
+fn poll_log(path: &Path, f: impl Fn(&serde_json::Value) -> bool, timeout: Duration) -> Option<serde_json::Value> {
+    let t = Instant::now();
+    while t.elapsed() < timeout {
+        let text = std::fs::read_to_string(path).unwrap_or_default();
+        if let Some(v) = text.lines().filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok()).find(|v| f(v)) {
+            return Some(v);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    None
+}
+
 /// Runs one case and measures it.
 fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> anyhow::Result<Row> {
     let run_id = format!("chaos-{}-{}", case.name, std::process::id());
     let run_dir = out.join("runs");
     let exe = std::env::current_exe().context("locating brswarm")?;
+    let standin = start_standin(args, case, config, out)?;
     let mut cmd = Process::new(&exe);
     cmd.arg("launch").arg(&args.config).arg("--run-id").arg(&run_id);
-    for s in &args.set {
+    for s in args.set.iter().chain(standin.iter().flat_map(|(_, sets)| sets)) {
         cmd.arg("--set").arg(s);
     }
     // last, so the runs land where this runner looks
@@ -249,6 +303,10 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let bus = Bus::open(&run_id, "chaos")?;
     let plans = bus.subscriber(topic::PLAN)?;
     let truth = bus.subscriber(topic::SIM_TRUTH)?;
+    let mocap = bus.subscriber(topic::MOCAP_STATE)?;
+    let health = bus.subscriber(topic::HEALTH)?;
+    let mut last_mocap_ns: Option<u64> = None;
+    let mut bad_input = String::new();
     let n = config.agent_count();
     let floor = config.scenario().floor_z_m.unwrap_or(0.0);
     let safety = config.game.safety_distance_m;
@@ -293,8 +351,32 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
                 down_ns = Some(t.header.mono_ns.max(f));
             }
         })?;
-        if fault_ns.is_none() && first_plan.is_some_and(|t| t.elapsed().as_secs_f64() >= args.fault_at_s) {
-            let Fault::Signal { exe, signal } = case.fault;
+        let flying = first_plan.is_some();
+        let untracked =
+            matches!(case.fault, Fault::Natnet(SourceFault::Untracked) | Fault::Poses(SourceFault::Untracked));
+        mocap.drain_with(|m: &MocapState| {
+            last_mocap_ns = Some(m.header.mono_ns);
+            if untracked && flying && fault_ns.is_none() && m.agent_count() > FAULTED_AGENT && !m.valid[FAULTED_AGENT] {
+                fault_ns = Some(m.header.mono_ns);
+            }
+        })?;
+        health.drain_with(|h: &Health| {
+            if h.kind() == Ok(ProcessKind::Mocap) && h.message().contains(", bad ") && bad_input.is_empty() {
+                bad_input = format!("mocap health: {}", h.message());
+            }
+        })?;
+        let silent = matches!(case.fault, Fault::Natnet(SourceFault::Silent) | Fault::Poses(SourceFault::Silent));
+        if silent
+            && flying
+            && fault_ns.is_none()
+            && last_mocap_ns.is_some_and(|t| monotonic_ns().saturating_sub(t) > 250_000_000)
+        {
+            fault_ns = last_mocap_ns; // the silence began after the last state
+        }
+        if let Fault::Signal { exe, signal } = case.fault
+            && fault_ns.is_none()
+            && first_plan.is_some_and(|t| t.elapsed().as_secs_f64() >= args.fault_at_s)
+        {
             match find_pid(&run_id, exe, FAULTED_AGENT) {
                 Some(pid) => {
                     // SAFETY: kill(2) on a process of the run we started; no memory is touched.
@@ -308,7 +390,8 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     };
     let stdout = out_thread.join().unwrap_or_default();
     let stderr = err_thread.join().unwrap_or_default();
-    let text = format!("{stdout}\n{stderr}");
+    let text = format!("{stdout}\n{stderr}\n{bad_input}");
+    drop(standin);
     std::fs::write(out.join(format!("{}.log", case.name)), &text)?;
     let mcap_path = run_dir.join(&run_id).join("run.mcap");
     let mcap = check_mcap(&mcap_path, &args.peers);
@@ -318,13 +401,16 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         (Some(f), Some(d)) => Some(d.saturating_sub(f) as f64 * 1e-9),
         _ => None,
     };
-    if fault_ns.is_none() {
+    if case.absorbed {
+        // nothing to measure: the run must go on as if nothing happened
+    } else if fault_ns.is_none() {
         why.push("the fault was never injected (the run did not start?)".to_string());
-    }
-    match down_after_s {
-        Some(s) if s <= case.bound_s => {}
-        Some(s) => why.push(format!("down after {s:.2} s > bound {:.1} s", case.bound_s)),
-        None => why.push("the concerned drones never reached the ground".to_string()),
+    } else {
+        match down_after_s {
+            Some(s) if s <= case.bound_s => {}
+            Some(s) => why.push(format!("down after {s:.2} s > bound {:.1} s", case.bound_s)),
+            None => why.push("the concerned drones never reached the ground".to_string()),
+        }
     }
     if !all_down {
         why.push("not every drone on the ground at the end".to_string());
@@ -333,7 +419,9 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         why.push(format!("separation {min_sep:.3} m < {safety} m"));
     }
     let exit_code = status.and_then(|s| s.code());
-    if exit_code == Some(0) || exit_code.is_none() {
+    if case.absorbed && exit_code != Some(0) {
+        why.push(format!("exit code {exit_code:?}, expected 0 (the stack absorbs this fault)"));
+    } else if !case.absorbed && (exit_code == Some(0) || exit_code.is_none()) {
         why.push(format!("exit code {exit_code:?}, expected non-zero"));
     }
     let named = text.contains(case.expect);
