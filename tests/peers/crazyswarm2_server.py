@@ -9,8 +9,23 @@ emergency}` and `/all/{takeoff,land,go_to,notify_setpoints_stop,start_trajectory
 as one JSON line to --log, so a test can check the sequence and the values.
 
 Usage: crazyswarm2_server.py --robots cf1,cf2 --log FILE [--domain N] [--timeout S]
+                              [--delay SERVICE=S]... [--drop SERVICE]...
+                              [--refuse SERVICE=N]... [--exit-after S]
 Stops on SIGTERM/SIGINT or after --timeout seconds. Talks on loopback only unless
 CYCLONEDDS_URI is set by the caller.
+
+Fault modes (for the bridge's fault tests; none of them by default, and then the log is
+exactly the lines above). SERVICE is a full name (`/cf1/land`) or a short one (`land`: that
+service of every robot and of `/all`). Every request is still logged as a `service` line
+when it arrives; the options only change the answer:
+  --delay SERVICE=S   answer each request S seconds after it arrived (the loop keeps
+                      serving everything else meanwhile); logs `reply` when it answers.
+  --drop SERVICE      never answer (logs `unanswered`).
+  --refuse SERVICE=N  leave the first N requests of each matching service unanswered
+                      (logs `unanswered`), answer from the N+1-th on: a service that
+                      comes back after N lost requests. The service stays offered.
+  --exit-after S      S seconds after `ready` the server disappears: it logs `exit`,
+                      deletes its DDS participant (peers see its endpoints go) and exits 0.
 """
 import argparse
 import json
@@ -216,7 +231,36 @@ def main():
     ap.add_argument("--log", required=True)
     ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
     ap.add_argument("--timeout", type=float, default=120.0)
+    ap.add_argument("--delay", action="append", default=[], metavar="SERVICE=S")
+    ap.add_argument("--drop", action="append", default=[], metavar="SERVICE")
+    ap.add_argument("--refuse", action="append", default=[], metavar="SERVICE=N")
+    ap.add_argument("--exit-after", type=float, default=None, metavar="S")
     args = ap.parse_args()
+
+    def pairs(opt, items, conv):
+        out = {}
+        for item in items:
+            name, sep, value = item.partition("=")
+            if not sep or not name:
+                ap.error(f"--{opt} {item!r}: expected SERVICE=VALUE")
+            try:
+                out[name] = conv(value)
+            except ValueError:
+                ap.error(f"--{opt} {item!r}: {value!r} is not a number")
+            if out[name] < 0:
+                ap.error(f"--{opt} {item!r}: must not be negative")
+        return out
+
+    delays = pairs("delay", args.delay, float)
+    refuse = pairs("refuse", args.refuse, int)
+    for name in args.drop:
+        refuse[name] = float("inf")
+
+    def lookup(table, full):
+        # full name first, then the short name (last component)
+        if full in table:
+            return table[full]
+        return table.get(full.rsplit("/", 1)[-1])
     robots = [r for r in args.robots.split(",") if r]
 
     stop = []
@@ -254,16 +298,43 @@ def main():
     for srv, tname, req_t in ALL:  # emergency last: the readiness check
         serve("all", srv, tname, req_t)
     emit(kind="ready", robots=robots, domain=args.domain)
+    t_ready = time.monotonic()
+    received = {}  # service name -> requests received
+    later = []  # (due time, service name, writer, response, delay)
 
     while not stop and time.monotonic() - t0 < args.timeout:
+        if args.exit_after is not None and time.monotonic() - t_ready >= args.exit_after:
+            emit(kind="exit", after_s=args.exit_after)
+            log.close()
+            # Delete every entity now, so the peers get the disposals at once.
+            services.clear()
+            full_state.clear()
+            dp.__del__()  # dds_delete of the participant: disposes all its endpoints
+            time.sleep(0.1)
+            os._exit(0)
         busy = False
+        now = time.monotonic()
+        for item in [x for x in later if x[0] <= now]:
+            later.remove(item)
+            _, name, writer, resp, delay = item
+            writer.write(resp)
+            emit(kind="reply", service=name, delay_s=delay)
         for name, reader, writer, resp_t in services:
             for req in reader.take(N=10):
                 if not hasattr(req, "guid"):
                     continue  # an InvalidSample: a writer went away
                 busy = True
                 emit(kind="service", service=name, request=to_plain(req))
-                writer.write(resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0))
+                received[name] = received.get(name, 0) + 1
+                resp = resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0)
+                refused = lookup(refuse, name)
+                delay = lookup(delays, name)
+                if refused is not None and received[name] <= refused:
+                    emit(kind="unanswered", service=name, request_no=received[name])
+                elif delay:
+                    later.append((time.monotonic() + delay, name, writer, resp, delay))
+                else:
+                    writer.write(resp)
         for r, reader in full_state:
             for m in reader.take(N=100):
                 if not isinstance(m, FullState):

@@ -43,6 +43,29 @@ pub struct TrueState {
     pub velocity_m_s: Vector3<f64>,
 }
 
+/// The health of a backend's link to its drones ([`Backend::link`]), for the bridge to
+/// report and act on. A backend without a link (simulation) reports the default: nothing
+/// pending, nothing failed, not lost.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct BackendLink {
+    /// High-level commands (service calls) queued or awaiting their answer, all drones
+    /// together, now.
+    pub pending_calls: usize,
+    /// Service calls answered since the backend started.
+    pub answered_calls: u64,
+    /// Service calls that stayed unanswered after all their attempts
+    /// (`bridge.service_attempts` × `bridge.service_timeout_s`), or failed to be sent,
+    /// since the backend started.
+    pub failed_calls: u64,
+    /// The last failure, as text (e.g. `land of cf2: service /cf2/land: no response
+    /// after 5 attempts of 500 ms each`).
+    pub last_error: Option<String>,
+    /// Set, for good, once the backend lost its server, naming why (Crazyswarm2: the
+    /// server's `cmd_full_state` subscriptions are gone, or service calls in a row get
+    /// no answer). The bridge must then land what it can and exit with an error.
+    pub lost: Option<String>,
+}
+
 /// The drones behind the bridge: simulated ([`SimBackend`](crate::SimBackend)) or real
 /// ([`Crazyswarm2Backend`](crate::Crazyswarm2Backend): Crazyswarm2 over ROS 2 DDS).
 ///
@@ -103,6 +126,20 @@ pub trait Backend {
     /// The simulation step counter, if the backend is a simulation (it publishes
     /// `sim/truth` when it advances).
     fn sim_step(&self) -> Option<u64>;
+
+    /// The link's health: pending and failed commands, the last error, and whether the
+    /// server is lost ([`BackendLink::lost`]). Cheap; the bridge may read it every
+    /// period. Default: a backend without a link ([`BackendLink::default`]).
+    fn link(&self) -> BackendLink {
+        BackendLink::default()
+    }
+
+    /// Moves the backend's new reports (one line each: a command that failed, was
+    /// retried or ended, the loss of the server) into `out`, oldest first; each report
+    /// is handed out once. Default: none.
+    fn take_reports(&mut self, out: &mut Vec<String>) {
+        let _ = out;
+    }
 }
 
 impl<B: Backend + ?Sized> Backend for Box<B> {
@@ -138,5 +175,11 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn sim_step(&self) -> Option<u64> {
         (**self).sim_step()
+    }
+    fn link(&self) -> BackendLink {
+        (**self).link()
+    }
+    fn take_reports(&mut self, out: &mut Vec<String>) {
+        (**self).take_reports(out)
     }
 }

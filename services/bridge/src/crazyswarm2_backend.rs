@@ -1,17 +1,18 @@
 //! The `crazyswarm2` backend: real Crazyflies through Crazyswarm2's own ROS 2 interfaces.
 
+use std::collections::VecDeque;
 use std::path::Path;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use brswarm_config::{RunConfig, ServiceMappingKind};
 use brswarm_ros2::{
-    CallPolicy, DdsOptions, EmptyRequest, EmptyResponse, FullState, GoToRequest, Header, LandRequest,
-    NotifySetpointsStopRequest, Point, Pose, Quaternion, Ros2Error, Ros2Node, ServiceCaller, ServiceMapping,
-    TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
+    CallPolicy, CallStatus, DdsOptions, EmptyRequest, EmptyResponse, FullState, GoToRequest, Header, LandRequest,
+    NotifySetpointsStopRequest, PendingCall, Point, Pose, Quaternion, Ros2Error, Ros2Node, ServiceCaller,
+    ServiceMapping, TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
 };
 use nalgebra::Vector3;
 
-use crate::{Backend, BackendError, CrazyfliesYaml, DronePhase, Setpoint, TrueState};
+use crate::{Backend, BackendError, BackendLink, CrazyfliesYaml, DronePhase, Setpoint, TrueState};
 
 const NAME: &str = "crazyswarm2";
 
@@ -32,6 +33,17 @@ pub const REMAIN_VALID_MS: u32 = 100;
 pub const DRY_RUN_GROUP_MASK: u8 = 0x80;
 /// Extra time after a high-level manoeuvre's duration before the next phase, s.
 const SETTLE_S: f64 = 0.2;
+/// How long the server's `cmd_full_state` subscription of any robot may be missing
+/// before the backend counts the server as lost ([`BackendLink::lost`]), s. A server
+/// that exits is seen within this plus DDS's disposal latency (≈ ms on one host); a
+/// server that crashes without disposing its endpoints only when its DDS lease expires
+/// (Cyclone DDS default 10 s), or by [`SERVER_LOST_AFTER_FAILED_CALLS`].
+pub const SERVER_LOST_AFTER_S: f64 = 1.0;
+/// Service calls in a row (across all robots, no call answered in between) that stay
+/// unanswered after all their attempts before the server counts as lost.
+pub const SERVER_LOST_AFTER_FAILED_CALLS: u32 = 2;
+/// Reports kept for [`Backend::take_reports`] when nobody takes them; older ones go.
+const MAX_REPORTS: usize = 256;
 
 /// Everything the backend needs from the run config.
 #[derive(Debug, Clone, PartialEq)]
@@ -97,19 +109,63 @@ impl Crazyswarm2Params {
     }
 }
 
-/// Where a drone is in a high-level manoeuvre.
+/// Where a drone is in a high-level manoeuvre. `None` deadlines: the command that starts
+/// the manoeuvre is queued or not answered yet.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stage {
     /// On the floor.
     Down,
     /// Climbing (take-off) until `until_s`.
-    Climbing { until_s: f64 },
+    Climbing { until_s: Option<f64> },
     /// Flying to its start after the take-off, until `until_s`.
-    ToStart { until_s: f64 },
+    ToStart { until_s: Option<f64> },
     /// Airborne under streamed setpoints or holding.
     Flying,
-    /// Descending until `until_s`.
-    Landing { until_s: f64 },
+    /// Descending until `until_s`; `None` with `land_failed` = `land` went unanswered
+    /// after all its attempts (the drone may still be up: a new `land` retries).
+    Landing { until_s: Option<f64> },
+}
+
+/// Why a `go_to` is sent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum GoToPurpose {
+    /// To the scenario start after the take-off.
+    Start,
+    /// A hold point.
+    Hold,
+}
+
+/// One high-level command of a robot, in its queue.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Cmd {
+    Notify,
+    Takeoff { height_m: f64, duration_s: f64 },
+    GoTo { goal_m: Vector3<f64>, duration_s: f64, purpose: GoToPurpose },
+    Land { height_m: f64, duration_s: f64 },
+}
+
+impl Cmd {
+    fn service(&self) -> &'static str {
+        match self {
+            Self::Notify => "notify_setpoints_stop",
+            Self::Takeoff { .. } => "takeoff",
+            Self::GoTo { .. } => "go_to",
+            Self::Land { .. } => "land",
+        }
+    }
+
+    /// Obsolete once the drone streams again (a hold's notify and go_to not yet sent).
+    fn is_hold(&self) -> bool {
+        matches!(self, Self::Notify | Self::GoTo { purpose: GoToPurpose::Hold, .. })
+    }
+}
+
+/// The call in flight for a command.
+enum InFlight {
+    Notify(PendingCall<NotifySetpointsStopRequest>),
+    Takeoff(PendingCall<TakeoffRequest>),
+    GoTo(PendingCall<GoToRequest>),
+    Land(PendingCall<LandRequest>),
 }
 
 struct Robot {
@@ -120,10 +176,62 @@ struct Robot {
     go_to: ServiceCaller<GoToRequest, EmptyResponse>,
     notify: ServiceCaller<NotifySetpointsStopRequest, EmptyResponse>,
     stage: Stage,
+    /// The last `land` went unanswered after all its attempts.
+    land_failed: bool,
     /// Setpoints were streamed since the last high-level command.
     streaming: bool,
     /// Where the drone was last told to be, m.
     last_m: Vector3<f64>,
+    /// Commands not sent yet, in order.
+    queue: VecDeque<Cmd>,
+    /// The command being called, and its call.
+    in_flight: Option<(Cmd, InFlight)>,
+}
+
+impl Robot {
+    fn pending(&self) -> usize {
+        self.queue.len() + usize::from(self.in_flight.is_some())
+    }
+
+    fn idle(&self) -> bool {
+        self.pending() == 0
+    }
+
+    fn start(&self, cmd: Cmd, group_mask: u8, policy: CallPolicy) -> Result<InFlight, Ros2Error> {
+        Ok(match cmd {
+            Cmd::Notify => InFlight::Notify(self.notify.start_call(
+                NotifySetpointsStopRequest { group_mask, remain_valid_millisecs: REMAIN_VALID_MS },
+                policy,
+            )?),
+            Cmd::Takeoff { height_m, duration_s } => InFlight::Takeoff(self.takeoff.start_call(
+                TakeoffRequest { group_mask, height: height_m as f32, duration: ros_duration(duration_s) },
+                policy,
+            )?),
+            Cmd::GoTo { goal_m, duration_s, .. } => InFlight::GoTo(self.go_to.start_call(
+                GoToRequest {
+                    group_mask,
+                    relative: false,
+                    goal: Point { x: goal_m.x, y: goal_m.y, z: goal_m.z },
+                    yaw: 0.0,
+                    duration: ros_duration(duration_s),
+                },
+                policy,
+            )?),
+            Cmd::Land { height_m, duration_s } => InFlight::Land(self.land.start_call(
+                LandRequest { group_mask, height: height_m as f32, duration: ros_duration(duration_s) },
+                policy,
+            )?),
+        })
+    }
+
+    fn poll(&self, call: &mut InFlight) -> CallStatus<EmptyResponse> {
+        match call {
+            InFlight::Notify(c) => self.notify.poll_call(c),
+            InFlight::Takeoff(c) => self.takeoff.poll_call(c),
+            InFlight::GoTo(c) => self.go_to.poll_call(c),
+            InFlight::Land(c) => self.land.poll_call(c),
+        }
+    }
 }
 
 /// Counters of what went on the wire.
@@ -146,25 +254,56 @@ pub struct WireStats {
 /// to `/<name>/cmd_full_state` (FullState, frame `world`, yaw 0); `hold` and `land`
 /// first call `/<name>/notify_setpoints_stop` when the drone was streaming, then
 /// `go_to` / `land` (descent at [`CS2_LAND_SPEED_MPS`] to [`LAND_HEIGHT_M`]); `emergency`
-/// calls `/all/emergency`. Phases follow the manoeuvres' durations (the bridge does not
-/// read mocap). Every service call retries ([`CallPolicy`]); a call that stays
-/// unanswered is an error naming the service. Dropping the backend lands every drone
-/// still in the air.
+/// calls `/all/emergency`.
 ///
-/// Service calls block the bridge loop while they run (≈ 1 ms each on one host, one
-/// radio round trip on a lab; Crazyswarm2 answers once the command is sent).
+/// **Service calls never block the setpoint stream.** `takeoff`, `hold` and `land` only
+/// queue their calls; each robot has one queue, called in order, one call in flight at
+/// a time (notify before `land` / `go_to`), and [`Backend::poll`] (and each command)
+/// drives the calls without waiting: a response is taken when it is there, a request is
+/// resent after `bridge.service_timeout_s` and given up after `bridge.service_attempts`
+/// attempts (a late answer to an earlier attempt counts). Phases are honest about it: a
+/// drone whose take-off is queued or unanswered is `TakingOff`; its climb time starts
+/// when the server answered. A drone told to land is `Landing` at once and `Landed`
+/// only once `land` was answered and its duration (plus 0.2 s) passed. A
+/// `notify_setpoints_stop` that stays unanswered is reported and `land` (or `go_to`)
+/// is called all the same; a take-off or a go_to to the start that stays unanswered
+/// is reported and the drone is landed; a `land` that stays unanswered is reported and
+/// the drone stays `Landing` (it may be up): the next `land` (or the drop) retries it.
+/// `emergency` drops every queued and pending call and calls `/all/emergency` at once
+/// (it waits for the answer, at most attempts × timeout).
+///
+/// Outcomes are reported through [`Backend::link`] (pending and failed calls, the last
+/// error, `lost` when the server is gone: see [`SERVER_LOST_AFTER_S`],
+/// [`SERVER_LOST_AFTER_FAILED_CALLS`]) and [`Backend::take_reports`] (one line per
+/// failure or event). [`Crazyswarm2Backend::shutdown`] lands every drone still up and
+/// waits for the answers; dropping the backend does the same (and prints the failures,
+/// the only thing a drop can do with them).
 pub struct Crazyswarm2Backend {
     node: Ros2Node,
     robots: Vec<Robot>,
     emergency: ServiceCaller<EmptyRequest, EmptyResponse>,
     params: Crazyswarm2Params,
+    /// The bridge clock at the last poll, s, and when that was.
     now_s: f64,
+    polled_at: Instant,
     stats: WireStats,
+    link: BackendLink,
+    reports: VecDeque<String>,
+    /// Calls in a row that stayed unanswered.
+    failures_in_a_row: u32,
+    /// Since when (and why) the server looks absent.
+    absent_since: Option<(Instant, String)>,
+    /// `shutdown` ran (the drop does not land again).
+    shut_down: bool,
 }
 
 impl std::fmt::Debug for Crazyswarm2Backend {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("Crazyswarm2Backend").field("params", &self.params).field("stats", &self.stats).finish()
+        f.debug_struct("Crazyswarm2Backend")
+            .field("params", &self.params)
+            .field("stats", &self.stats)
+            .field("link", &self.link)
+            .finish()
     }
 }
 
@@ -184,6 +323,13 @@ impl Crazyswarm2Backend {
         if n > brswarm_msgs::MAX_AGENTS {
             return Err(BackendError::TooManyAgents { backend: NAME, agents: n, max: brswarm_msgs::MAX_AGENTS });
         }
+        if params.initial_m.len() != n || params.starts_m.len() != n {
+            return Err(BackendError::SetpointCount {
+                backend: NAME,
+                got: params.initial_m.len().min(params.starts_m.len()),
+                expected: n,
+            });
+        }
         let mut node = Ros2Node::open("/brswarm", "bridge", &params.dds).map_err(ros("joining ROS 2"))?;
         let emergency = node.client("/all/emergency", &type_names::empty()).map_err(ros("/all/emergency"))?;
         let mut robots = Vec::with_capacity(n);
@@ -201,8 +347,11 @@ impl Crazyswarm2Backend {
                     .client(&srv("notify_setpoints_stop"), &type_names::notify_setpoints_stop())
                     .map_err(ros(srv("notify_setpoints_stop")))?,
                 stage: Stage::Down,
+                land_failed: false,
                 streaming: false,
                 last_m: *initial,
+                queue: VecDeque::new(),
+                in_flight: None,
             });
         }
         emergency.wait_for_service(&node, params.server_timeout).map_err(ros("waiting for the Crazyswarm2 server"))?;
@@ -213,7 +362,7 @@ impl Crazyswarm2Backend {
             r.land.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
             r.notify.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
             r.go_to.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
-            let t = std::time::Instant::now();
+            let t = Instant::now();
             while r.full_state.get_subscription_count(node.node()) == 0 {
                 if t.elapsed() > params.server_timeout {
                     return Err(BackendError::Ros2 {
@@ -228,7 +377,20 @@ impl Crazyswarm2Backend {
                 std::thread::sleep(Duration::from_millis(10));
             }
         }
-        Ok(Self { node, robots, emergency, params, now_s: 0.0, stats: WireStats::default() })
+        Ok(Self {
+            node,
+            robots,
+            emergency,
+            params,
+            now_s: 0.0,
+            polled_at: Instant::now(),
+            stats: WireStats::default(),
+            link: BackendLink::default(),
+            reports: VecDeque::new(),
+            failures_in_a_row: 0,
+            absent_since: None,
+            shut_down: false,
+        })
     }
 
     /// The backend for a run config ([`Crazyswarm2Params::from_config`] + [`Self::connect`]).
@@ -246,39 +408,204 @@ impl Crazyswarm2Backend {
         &self.params
     }
 
+    /// Lands every drone that is (or may be) up — including one whose `land` went
+    /// unanswered — and waits until every robot's calls are answered or given up, at
+    /// most long enough for a notify and a land with all their attempts (2 ×
+    /// `service_attempts` × `service_timeout_s` + 0.5 s). Does not wait for the descent
+    /// itself. Errors with [`BackendError::LandUnconfirmed`] naming the drones whose
+    /// landing was not answered. Dropping the backend calls it (when not called before).
+    pub fn shutdown(&mut self) -> Result<(), BackendError> {
+        self.shut_down = true;
+        for agent in 0..self.robots.len() {
+            let up = match self.robots[agent].stage {
+                Stage::Down => false,
+                Stage::Landing { .. } => self.robots[agent].land_failed,
+                _ => true,
+            };
+            if up {
+                self.land(agent)?;
+            }
+        }
+        let policy = self.params.policy;
+        let wait = policy.attempt_timeout.mul_f64(2.0 * f64::from(policy.attempts.max(1))) + Duration::from_millis(500);
+        let deadline = Instant::now() + wait;
+        while Instant::now() < deadline && !self.robots.iter().all(Robot::idle) {
+            self.pump_all();
+            std::thread::sleep(Duration::from_millis(2));
+        }
+        let unconfirmed: Vec<String> = self
+            .robots
+            .iter()
+            .filter(|r| r.land_failed || (!r.idle() && matches!(r.stage, Stage::Landing { until_s: None })))
+            .map(|r| r.name.clone())
+            .collect();
+        if unconfirmed.is_empty() {
+            return Ok(());
+        }
+        let last_error =
+            self.link.last_error.clone().unwrap_or_else(|| format!("no answer within {:.1} s", wait.as_secs_f64()));
+        let e = BackendError::LandUnconfirmed { backend: NAME, drones: unconfirmed, last_error };
+        self.report(e.to_string());
+        Err(e)
+    }
+
     fn robot(&self, agent: usize) -> Result<&Robot, BackendError> {
         self.robots.get(agent).ok_or(BackendError::UnknownAgent { backend: NAME, agent, agents: self.robots.len() })
     }
 
-    fn notify_if_streaming(&mut self, agent: usize) -> Result<(), BackendError> {
-        let policy = self.params.policy;
-        let r = &self.robots[agent];
-        if r.streaming {
-            let req = NotifySetpointsStopRequest {
-                group_mask: self.params.group_mask,
-                remain_valid_millisecs: REMAIN_VALID_MS,
-            };
-            r.notify.call(&req, policy).map_err(ros(format!("notify_setpoints_stop of {}", r.name)))?;
-            self.stats.service_calls += 1;
-            self.robots[agent].streaming = false;
-        }
-        Ok(())
+    /// The bridge clock now, s: the last poll's time plus the time since.
+    fn clock_s(&self) -> f64 {
+        self.now_s + self.polled_at.elapsed().as_secs_f64()
     }
 
-    fn go_to(&mut self, agent: usize, goal_m: Vector3<f64>) -> Result<f64, BackendError> {
-        let r = &self.robots[agent];
-        let duration_s = ((goal_m - r.last_m).norm() / GO_TO_SPEED_MPS).max(1.0);
-        let req = GoToRequest {
-            group_mask: self.params.group_mask,
-            relative: false,
-            goal: Point { x: goal_m.x, y: goal_m.y, z: goal_m.z },
-            yaw: 0.0,
-            duration: ros_duration(duration_s),
-        };
-        r.go_to.call(&req, self.params.policy).map_err(ros(format!("go_to of {}", r.name)))?;
+    fn report(&mut self, text: String) {
+        if self.reports.len() >= MAX_REPORTS {
+            self.reports.pop_front();
+        }
+        self.reports.push_back(text);
+    }
+
+    fn fail(&mut self, text: String, counts_as_silence: bool) {
+        self.link.failed_calls += 1;
+        self.link.last_error = Some(text.clone());
+        self.report(text.clone());
+        if counts_as_silence {
+            self.failures_in_a_row += 1;
+            if self.failures_in_a_row >= SERVER_LOST_AFTER_FAILED_CALLS && self.link.lost.is_none() {
+                self.lose(format!(
+                    "the Crazyswarm2 server does not answer: {} service calls in a row unanswered (last: {text})",
+                    self.failures_in_a_row
+                ));
+            }
+        }
+    }
+
+    fn lose(&mut self, why: String) {
+        self.report(format!("crazyswarm2 backend: link lost: {why}"));
+        self.link.lost = Some(why);
+    }
+
+    /// Queues `cmd` for `agent` and starts it if the robot is idle.
+    fn enqueue(&mut self, agent: usize, cmd: Cmd) {
+        self.robots[agent].queue.push_back(cmd);
+        self.pump(agent);
+    }
+
+    fn pump_all(&mut self) {
+        for agent in 0..self.robots.len() {
+            self.pump(agent);
+        }
+        self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
+    }
+
+    /// Drives `agent`'s calls without blocking: takes answers, resends, gives up, and
+    /// starts the next queued command.
+    fn pump(&mut self, agent: usize) {
+        let (mask, policy) = (self.params.group_mask, self.params.policy);
+        loop {
+            let r = &mut self.robots[agent];
+            if let Some((cmd, mut call)) = r.in_flight.take() {
+                match r.poll(&mut call) {
+                    CallStatus::Pending => {
+                        r.in_flight = Some((cmd, call));
+                        break;
+                    }
+                    CallStatus::Answered(_) => self.answered(agent, cmd),
+                    CallStatus::Failed(e) => {
+                        let silence = matches!(e, Ros2Error::ServiceTimeout { .. });
+                        self.failed(agent, cmd, e, silence);
+                    }
+                }
+                continue;
+            }
+            let Some(cmd) = r.queue.pop_front() else { break };
+            match r.start(cmd, mask, policy) {
+                Ok(call) => r.in_flight = Some((cmd, call)),
+                Err(e) => self.failed(agent, cmd, e, false),
+            }
+        }
+        self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
+    }
+
+    fn answered(&mut self, agent: usize, cmd: Cmd) {
         self.stats.service_calls += 1;
-        self.robots[agent].last_m = goal_m;
-        Ok(duration_s)
+        self.link.answered_calls += 1;
+        self.failures_in_a_row = 0;
+        let now = self.clock_s();
+        let r = &mut self.robots[agent];
+        match (cmd, r.stage) {
+            (Cmd::Takeoff { duration_s, .. }, Stage::Climbing { until_s: None }) => {
+                r.stage = Stage::Climbing { until_s: Some(now + duration_s + SETTLE_S) };
+            }
+            (Cmd::GoTo { duration_s, purpose: GoToPurpose::Start, .. }, Stage::ToStart { until_s: None }) => {
+                r.stage = Stage::ToStart { until_s: Some(now + duration_s + SETTLE_S) };
+            }
+            (Cmd::Land { duration_s, .. }, _) => {
+                r.stage = Stage::Landing { until_s: Some(now + duration_s + SETTLE_S) };
+                r.land_failed = false;
+            }
+            _ => {}
+        }
+    }
+
+    fn failed(&mut self, agent: usize, cmd: Cmd, e: Ros2Error, silence: bool) {
+        let name = self.robots[agent].name.clone();
+        let what = format!("{} of {name}", cmd.service());
+        let consequence = match (cmd, self.robots[agent].stage) {
+            (Cmd::Notify, _) => "; continuing with the next command",
+            (Cmd::Takeoff { .. }, Stage::Climbing { .. }) | (Cmd::GoTo { .. }, Stage::ToStart { .. }) => {
+                let r = &mut self.robots[agent];
+                r.queue.clear();
+                r.stage = Stage::Landing { until_s: None };
+                let height_m = self.params.floor_z_m + LAND_HEIGHT_M;
+                let duration_s = self.land_duration(agent);
+                self.robots[agent].queue.push_back(Cmd::Land { height_m, duration_s });
+                "; landing the drone"
+            }
+            (Cmd::Land { .. }, _) => {
+                self.robots[agent].land_failed = true;
+                "; the drone may still be airborne (land again to retry)"
+            }
+            _ => "",
+        };
+        let text = BackendError::Ros2 { what, source: e }.to_string() + consequence;
+        self.fail(text, silence);
+    }
+
+    fn land_duration(&self, agent: usize) -> f64 {
+        let r = &self.robots[agent];
+        let drop_m = (r.last_m.z - self.params.floor_z_m - LAND_HEIGHT_M).max(0.0);
+        (drop_m / CS2_LAND_SPEED_MPS).max(1.0)
+    }
+
+    fn go_to_cmd(&mut self, agent: usize, goal_m: Vector3<f64>, purpose: GoToPurpose) -> Cmd {
+        let r = &mut self.robots[agent];
+        let duration_s = ((goal_m - r.last_m).norm() / GO_TO_SPEED_MPS).max(1.0);
+        r.last_m = goal_m;
+        Cmd::GoTo { goal_m, duration_s, purpose }
+    }
+
+    /// Counts the server as lost when a robot's `cmd_full_state` has had no subscriber
+    /// for [`SERVER_LOST_AFTER_S`].
+    fn watch_server(&mut self) {
+        if self.link.lost.is_some() {
+            return;
+        }
+        let absent = self
+            .robots
+            .iter()
+            .find(|r| r.full_state.get_subscription_count(self.node.node()) == 0)
+            .map(|r| format!("/{}/cmd_full_state has no subscriber", r.name));
+        match absent {
+            None => self.absent_since = None,
+            Some(why) => {
+                let (since, why) = self.absent_since.get_or_insert((Instant::now(), why)).clone();
+                let for_s = since.elapsed().as_secs_f64();
+                if for_s >= SERVER_LOST_AFTER_S {
+                    self.lose(format!("the Crazyswarm2 server is gone: {why} for {for_s:.1} s"));
+                }
+            }
+        }
     }
 }
 
@@ -293,22 +620,30 @@ impl Backend for Crazyswarm2Backend {
 
     fn poll(&mut self, now_s: f64) -> Result<(), BackendError> {
         self.now_s = now_s;
+        self.polled_at = Instant::now();
+        self.pump_all();
         for agent in 0..self.robots.len() {
             match self.robots[agent].stage {
-                Stage::Climbing { until_s } if now_s >= until_s => {
+                Stage::Climbing { until_s: Some(until_s) } if now_s >= until_s => {
                     let start = self.params.starts_m[agent];
                     if (start - self.robots[agent].last_m).norm() > 0.02 {
-                        let d = self.go_to(agent, start)?;
-                        self.robots[agent].stage = Stage::ToStart { until_s: now_s + d + SETTLE_S };
+                        let cmd = self.go_to_cmd(agent, start, GoToPurpose::Start);
+                        self.robots[agent].stage = Stage::ToStart { until_s: None };
+                        self.enqueue(agent, cmd);
                     } else {
                         self.robots[agent].stage = Stage::Flying;
                     }
                 }
-                Stage::ToStart { until_s } if now_s >= until_s => self.robots[agent].stage = Stage::Flying,
-                Stage::Landing { until_s } if now_s >= until_s => self.robots[agent].stage = Stage::Down,
+                Stage::ToStart { until_s: Some(until_s) } if now_s >= until_s => {
+                    self.robots[agent].stage = Stage::Flying;
+                }
+                Stage::Landing { until_s: Some(until_s) } if now_s >= until_s => {
+                    self.robots[agent].stage = Stage::Down;
+                }
                 _ => {}
             }
         }
+        self.watch_server();
         Ok(())
     }
 
@@ -320,15 +655,17 @@ impl Backend for Crazyswarm2Backend {
                 expected: self.robots.len(),
             });
         }
+        if let Some(agent) = setpoints.iter().position(|sp| sp.is_some_and(|sp| !sp.is_finite())) {
+            return Err(BackendError::NonFinite { backend: NAME, agent, what: "setpoint" });
+        }
         for (agent, sp) in setpoints.iter().enumerate() {
             let Some(sp) = sp else { continue };
-            if !sp.is_finite() {
-                return Err(BackendError::NonFinite { backend: NAME, agent, what: "setpoint" });
-            }
             let r = &mut self.robots[agent];
             if r.stage != Stage::Flying {
                 continue; // a setpoint never lifts a drone that is not flying
             }
+            // Streaming again: a hold's notify and go_to not sent yet are obsolete.
+            r.queue.retain(|c| !c.is_hold());
             let (p, v, a) = (sp.position_m, sp.velocity_m_s, sp.acceleration_m_s2);
             let msg = FullState {
                 header: Header::now("world"),
@@ -344,6 +681,7 @@ impl Backend for Crazyswarm2Backend {
             r.last_m = p;
             self.stats.full_states += 1;
         }
+        self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
         Ok(())
     }
 
@@ -355,31 +693,38 @@ impl Backend for Crazyswarm2Backend {
         if self.robots[agent].stage != Stage::Flying {
             return Ok(());
         }
-        self.notify_if_streaming(agent)?;
-        self.go_to(agent, position_m)?;
+        let r = &mut self.robots[agent];
+        // A newer hold point supersedes a queued one.
+        r.queue.retain(|c| !matches!(c, Cmd::GoTo { purpose: GoToPurpose::Hold, .. }));
+        if r.streaming {
+            r.streaming = false;
+            r.queue.push_back(Cmd::Notify);
+        }
+        let cmd = self.go_to_cmd(agent, position_m, GoToPurpose::Hold);
+        self.enqueue(agent, cmd);
         Ok(())
     }
 
     fn land(&mut self, agent: usize) -> Result<(), BackendError> {
         self.robot(agent)?;
-        if matches!(self.robots[agent].stage, Stage::Down | Stage::Landing { .. }) {
-            return Ok(());
-        }
-        self.notify_if_streaming(agent)?;
-        let r = &self.robots[agent];
-        let drop_m = (r.last_m.z - self.params.floor_z_m - LAND_HEIGHT_M).max(0.0);
-        let duration_s = (drop_m / CS2_LAND_SPEED_MPS).max(1.0);
-        let req = LandRequest {
-            group_mask: self.params.group_mask,
-            height: (self.params.floor_z_m + LAND_HEIGHT_M) as f32,
-            duration: ros_duration(duration_s),
-        };
-        r.land.call(&req, self.params.policy).map_err(ros(format!("land of {}", r.name)))?;
-        self.stats.service_calls += 1;
-        let now = self.now_s;
         let r = &mut self.robots[agent];
-        r.stage = Stage::Landing { until_s: now + duration_s + SETTLE_S };
-        r.last_m.z = self.params.floor_z_m;
+        match r.stage {
+            Stage::Down => return Ok(()),
+            Stage::Landing { .. } if !(r.land_failed && r.idle()) => return Ok(()),
+            _ => {}
+        }
+        // Whatever was queued (not sent) is obsolete; what is in flight finishes first.
+        r.queue.clear();
+        if r.streaming {
+            r.streaming = false;
+            r.queue.push_back(Cmd::Notify);
+        }
+        r.land_failed = false;
+        r.stage = Stage::Landing { until_s: None };
+        let height_m = self.params.floor_z_m + LAND_HEIGHT_M;
+        let duration_s = self.land_duration(agent);
+        self.robots[agent].last_m.z = self.params.floor_z_m;
+        self.enqueue(agent, Cmd::Land { height_m, duration_s });
         Ok(())
     }
 
@@ -391,31 +736,48 @@ impl Backend for Crazyswarm2Backend {
         if self.robots[agent].stage != Stage::Down {
             return Ok(());
         }
-        let r = &self.robots[agent];
-        let duration_s = ((height_m - r.last_m.z).max(0.0) / TAKEOFF_SPEED_MPS).max(1.0);
-        let req = TakeoffRequest {
-            group_mask: self.params.group_mask,
-            height: height_m as f32,
-            duration: ros_duration(duration_s),
-        };
-        r.takeoff.call(&req, self.params.policy).map_err(ros(format!("takeoff of {}", r.name)))?;
-        self.stats.service_calls += 1;
-        let now = self.now_s;
         let r = &mut self.robots[agent];
-        r.stage = Stage::Climbing { until_s: now + duration_s + SETTLE_S };
+        let duration_s = ((height_m - r.last_m.z).max(0.0) / TAKEOFF_SPEED_MPS).max(1.0);
+        r.stage = Stage::Climbing { until_s: None };
         r.last_m.z = height_m;
         r.streaming = false;
+        self.enqueue(agent, Cmd::Takeoff { height_m, duration_s });
         Ok(())
     }
 
     fn emergency(&mut self) -> Result<(), BackendError> {
         for r in &mut self.robots {
+            r.queue.clear();
+            r.in_flight = None; // abandoned: a late answer is discarded
             r.stage = Stage::Down;
+            r.land_failed = false;
             r.streaming = false;
         }
-        self.emergency.call(&EmptyRequest::default(), self.params.policy).map_err(ros("/all/emergency"))?;
-        self.stats.service_calls += 1;
-        Ok(())
+        self.link.pending_calls = 0;
+        let result = self.emergency.start_call(EmptyRequest::default(), self.params.policy).and_then(|mut call| {
+            loop {
+                match self.emergency.poll_call(&mut call) {
+                    CallStatus::Pending => std::thread::sleep(Duration::from_millis(1)),
+                    CallStatus::Answered(_) => return Ok(call.attempts_sent()),
+                    CallStatus::Failed(e) => return Err(e),
+                }
+            }
+        });
+        match result {
+            Ok(attempts) => {
+                self.stats.service_calls += 1;
+                self.link.answered_calls += 1;
+                self.failures_in_a_row = 0;
+                self.report(format!("crazyswarm2 backend: /all/emergency answered (attempt {attempts})"));
+                Ok(())
+            }
+            Err(e) => {
+                let silence = matches!(e, Ros2Error::ServiceTimeout { .. });
+                let err = BackendError::Ros2 { what: "/all/emergency".into(), source: e };
+                self.fail(err.to_string(), silence);
+                Err(err)
+            }
+        }
     }
 
     fn phase(&self, agent: usize) -> DronePhase {
@@ -434,17 +796,24 @@ impl Backend for Crazyswarm2Backend {
     fn sim_step(&self) -> Option<u64> {
         None
     }
+
+    fn link(&self) -> BackendLink {
+        self.link.clone()
+    }
+
+    fn take_reports(&mut self, out: &mut Vec<String>) {
+        out.extend(self.reports.drain(..));
+    }
 }
 
 impl Drop for Crazyswarm2Backend {
-    /// The last exit path: lands every drone still up (errors are only printed).
+    /// The last exit path: [`Crazyswarm2Backend::shutdown`] (lands every drone still
+    /// up and waits, bounded, for the answers) unless it ran; prints what failed.
     fn drop(&mut self) {
-        for agent in 0..self.robots.len() {
-            if matches!(self.robots[agent].stage, Stage::Climbing { .. } | Stage::ToStart { .. } | Stage::Flying)
-                && let Err(e) = self.land(agent)
-            {
-                eprintln!("crazyswarm2 backend: landing {} on exit failed: {e}", self.robots[agent].name);
-            }
+        if !self.shut_down
+            && let Err(e) = self.shutdown()
+        {
+            eprintln!("crazyswarm2 backend: on exit: {e}");
         }
         let _ = &self.node;
     }

@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::{Backend, BackendError, Crazyswarm2Backend, DronePhase, Setpoint, SimBackend, TrueState};
+use crate::{Backend, BackendError, BackendLink, Crazyswarm2Backend, DronePhase, Setpoint, SimBackend, TrueState};
 
 /// The dry-run backend: every command goes to local [`SimBackend`] drones *and* to a
 /// [`Crazyswarm2Backend`] whose high-level commands carry
@@ -13,11 +13,12 @@ use crate::{Backend, BackendError, Crazyswarm2Backend, DronePhase, Setpoint, Sim
 /// coordinator never depend on a real drone. The wire sees the whole flight sequence:
 /// wait for the server, take-off (sent at construction), go_to the start, the streamed
 /// `cmd_full_state` of the simulated flight, `notify_setpoints_stop`, land, and
-/// `/all/emergency` on a second ctrl-c. A wire failure is a backend error (a dry run is
-/// there to find it). Phases are the simulation's, except that a drone counts as
-/// taking off until its wire take-off (and go_to its start) finished, so the bridge
-/// starts tracking only then, as with real drones, and as airborne until its wire
-/// landing finished too.
+/// `/all/emergency` on a second ctrl-c. Wire failures (unanswered calls, a lost
+/// server) are reported through [`Backend::link`] and [`Backend::take_reports`], which
+/// forward the wire's (a dry run is there to find them). Phases are the simulation's,
+/// except that a drone counts as taking off until its wire take-off (and go_to its
+/// start) finished, so the bridge starts tracking only then, as with real drones, and
+/// as airborne until its wire landing finished too.
 pub struct DryRunBackend {
     sim: SimBackend,
     wire: Crazyswarm2Backend,
@@ -49,6 +50,11 @@ impl DryRunBackend {
     /// The wire side.
     pub fn wire(&self) -> &Crazyswarm2Backend {
         &self.wire
+    }
+
+    /// The wire side, mutably (e.g. for [`Crazyswarm2Backend::shutdown`]).
+    pub fn wire_mut(&mut self) -> &mut Crazyswarm2Backend {
+        &mut self.wire
     }
 }
 
@@ -96,5 +102,12 @@ impl Backend for DryRunBackend {
     }
     fn sim_step(&self) -> Option<u64> {
         self.sim.sim_step()
+    }
+    /// The wire's link: a dry run is there to find its faults.
+    fn link(&self) -> BackendLink {
+        self.wire.link()
+    }
+    fn take_reports(&mut self, out: &mut Vec<String>) {
+        self.wire.take_reports(out)
     }
 }

@@ -66,6 +66,17 @@ pub enum BackendError {
         /// The ROS 2 error.
         source: brswarm_ros2::Ros2Error,
     },
+    /// Landing on shutdown was not confirmed for some drones: their `land` got no answer
+    /// after every attempt, or the wait ran out.
+    #[error("{backend} backend: landing not confirmed for {} (last error: {last_error})", drones.join(", "))]
+    LandUnconfirmed {
+        /// The backend's name.
+        backend: &'static str,
+        /// The drones whose landing was not answered.
+        drones: Vec<String>,
+        /// The last failure, or why the wait ended.
+        last_error: String,
+    },
     /// A parameter is out of range (the config's validation should have caught it).
     #[error("{backend} backend: {key} = {value} is invalid: {why}")]
     BadParameter {

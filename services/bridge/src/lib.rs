@@ -54,7 +54,7 @@ mod trajectory_csv;
 mod truth;
 
 pub use agent_mode::{AgentMode, BridgeState, HoldReason};
-pub use backend::{Backend, DronePhase, TrueState};
+pub use backend::{Backend, BackendLink, DronePhase, TrueState};
 pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
 pub use crazyswarm2_backend::{

@@ -52,4 +52,4 @@ pub use node::{Ros2Node, block_on_timeout, ros_name};
 pub use options::{DdsOptions, MAX_DOMAIN_ID, parse_domain_id, parse_interface};
 pub use ros2_client;
 pub use ros2_client::ServiceMapping;
-pub use service_caller::{CallPolicy, ServiceCaller};
+pub use service_caller::{CallPolicy, CallStatus, PendingCall, ServiceCaller};

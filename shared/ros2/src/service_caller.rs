@@ -28,7 +28,47 @@ impl Default for CallPolicy {
     }
 }
 
-/// A service client that calls with a [`CallPolicy`] (blocking).
+/// A service call in progress ([`ServiceCaller::start_call`]): its request, the
+/// attempts sent so far and the current attempt's deadline.
+#[derive(Debug, Clone)]
+pub struct PendingCall<Req> {
+    request: Req,
+    policy: CallPolicy,
+    sent: Vec<ros2_client::RmwRequestId>,
+    started: Instant,
+    deadline: Instant,
+}
+
+impl<Req> PendingCall<Req> {
+    /// Requests sent so far (1 after `start_call`, at most `policy.attempts`).
+    pub fn attempts_sent(&self) -> u32 {
+        self.sent.len() as u32
+    }
+
+    /// Time since the first attempt was sent.
+    pub fn elapsed(&self) -> Duration {
+        self.started.elapsed()
+    }
+
+    /// The request.
+    pub fn request(&self) -> &Req {
+        &self.request
+    }
+}
+
+/// Where a [`PendingCall`] stands after [`ServiceCaller::poll_call`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum CallStatus<Resp> {
+    /// No answer yet; attempts remain.
+    Pending,
+    /// The server answered.
+    Answered(Resp),
+    /// No answer after every attempt, or the middleware failed.
+    Failed(Ros2Error),
+}
+
+/// A service client that calls with a [`CallPolicy`]: blocking ([`ServiceCaller::call`])
+/// or polled ([`ServiceCaller::start_call`] + [`ServiceCaller::poll_call`]).
 pub struct ServiceCaller<Req: ros2_client::Message, Resp: ros2_client::Message> {
     name: String,
     client: Client<Req, Resp>,
@@ -63,9 +103,69 @@ where
         })
     }
 
-    /// True once a server matched (non-blocking check).
+    /// True while a server is matched on both the request and the reply topic
+    /// (non-blocking: reads the node's match table, no thread, no wait). Turns false
+    /// again when the server goes away (its DDS endpoints are lost).
     pub fn is_service_available(&self, node: &Ros2Node) -> bool {
-        self.wait_for_service(node, Duration::from_millis(1)).is_ok()
+        use futures::FutureExt;
+        self.client.wait_for_service(node.node()).now_or_never().is_some()
+    }
+
+    /// Starts a call without waiting for it: sends `request` (attempt 1) and returns the
+    /// call's state; drive it with [`ServiceCaller::poll_call`]. Sending does not block.
+    pub fn start_call(&self, request: Req, policy: CallPolicy) -> Result<PendingCall<Req>, Ros2Error> {
+        let now = Instant::now();
+        let mut call = PendingCall {
+            request,
+            policy: CallPolicy { attempts: policy.attempts.max(1), ..policy },
+            sent: Vec::new(),
+            started: now,
+            deadline: now,
+        };
+        self.send_attempt(&mut call, now)?;
+        Ok(call)
+    }
+
+    fn send_attempt(&self, call: &mut PendingCall<Req>, now: Instant) -> Result<(), Ros2Error> {
+        let id = self
+            .client
+            .send_request(call.request.clone())
+            .map_err(|e| Ros2Error::Write { topic: self.name.clone(), why: e.to_string() })?;
+        call.sent.push(id);
+        call.deadline = now + call.policy.attempt_timeout;
+        Ok(())
+    }
+
+    /// Advances a call started with [`ServiceCaller::start_call`] without blocking: takes
+    /// the responses that arrived; when the current attempt's `attempt_timeout` passed,
+    /// resends (the request's next attempt), or fails after `policy.attempts` attempts
+    /// with [`Ros2Error::ServiceTimeout`]. A late answer to any earlier attempt of the same
+    /// call counts. Responses to other calls of this client are discarded, so drive one
+    /// call per client at a time.
+    pub fn poll_call(&self, call: &mut PendingCall<Req>) -> CallStatus<Resp> {
+        loop {
+            match self.client.receive_response() {
+                Ok(Some((rid, resp))) if call.sent.contains(&rid) => return CallStatus::Answered(resp),
+                Ok(Some(_)) => continue, // an abandoned call's late answer
+                Ok(None) => break,
+                Err(e) => return CallStatus::Failed(Ros2Error::Read { topic: self.name.clone(), why: e.to_string() }),
+            }
+        }
+        let now = Instant::now();
+        if now < call.deadline {
+            return CallStatus::Pending;
+        }
+        if call.attempts_sent() >= call.policy.attempts {
+            return CallStatus::Failed(Ros2Error::ServiceTimeout {
+                service: self.name.clone(),
+                attempts: call.attempts_sent(),
+                timeout_ms: call.policy.attempt_timeout.as_millis() as u64,
+            });
+        }
+        match self.send_attempt(call, now) {
+            Ok(()) => CallStatus::Pending,
+            Err(e) => CallStatus::Failed(e),
+        }
     }
 
     /// Sends `request` and waits for its response; resends up to `policy.attempts`

@@ -1,0 +1,403 @@
+//! The crazyswarm2 backend against a faulty Crazyswarm2 stand-in (PyPI `cyclonedds`,
+//! `tests/peers/crazyswarm2_server.py` with `--delay` / `--drop` / `--refuse` /
+//! `--exit-after`), real DDS over loopback, one ROS domain per test:
+//!
+//! - (a) slow `notify_setpoints_stop` and `land` (2 s each) do not slow the other
+//!   drone's `cmd_full_state` stream (counted per 100 ms window at the server), and the
+//!   landing drone counts `Landed` only after `land` was answered and its duration passed;
+//! - (b) a `notify_setpoints_stop` that is never answered: `land` is called all the same;
+//! - (c) a `land` answered only from its 3rd request is retried until answered; one
+//!   never answered is reported after the bounded attempts; `emergency` is not stuck
+//!   behind it;
+//! - (d) the server disappearing mid-stream sets `lost` within 2 s.
+//!
+//! Needs the python venv (`BRSWARM_PYTHON`); without it a developer's run skips loudly
+//! (`SKIPPED:`), under CI (`CI` set) it fails.
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use brswarm_bridge::{Backend, BackendError, Crazyswarm2Backend, Crazyswarm2Params, DronePhase, Setpoint};
+use brswarm_ros2::{CallPolicy, DdsOptions};
+use nalgebra::Vector3;
+use serde_json::Value;
+
+/// The setpoint rate of the tests, Hz (`bridge.setpoint_hz` default).
+const HZ: f64 = 50.0;
+/// Take-off height, m; the drones sit at 0.45 m so a take-off lasts its 1 s minimum.
+const HEIGHT_M: f64 = 0.5;
+
+/// The tests measure rates and latencies: one at a time.
+static SERIAL: Mutex<()> = Mutex::new(());
+
+fn python() -> Option<PathBuf> {
+    match std::env::var_os("BRSWARM_PYTHON") {
+        Some(p) => {
+            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
+            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
+            Some(PathBuf::from(p))
+        }
+        None => {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
+            );
+            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
+            None
+        }
+    }
+}
+
+/// A domain of its own per test (`k` < 4), away from the other peer tests' 100..=220.
+fn domain(k: u16) -> u16 {
+    20 + (std::process::id() % 20) as u16 * 4 + k
+}
+
+struct Peer {
+    child: Child,
+    log: PathBuf,
+    _dir: tempfile::TempDir,
+}
+
+impl Peer {
+    fn start(python: &Path, robots: &[&str], domain: u16, faults: &[&str]) -> Self {
+        let dir = tempfile::tempdir().unwrap();
+        let log = dir.path().join("peer.jsonl");
+        let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/crazyswarm2_server.py");
+        let child = Command::new(python)
+            .arg(script)
+            .args(["--robots", &robots.join(","), "--timeout", "40", "--domain", &domain.to_string()])
+            .args(faults)
+            .arg("--log")
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds Crazyswarm2 peer");
+        Self { child, log, _dir: dir }
+    }
+
+    fn exited(&mut self) -> bool {
+        matches!(self.child.try_wait(), Ok(Some(_)))
+    }
+
+    /// SIGTERM (the peer flushes its log), then the log's events.
+    fn stop(&mut self) -> Vec<Value> {
+        // SAFETY: kill(2) on our own child.
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        let t = Instant::now();
+        while !self.exited() && t.elapsed() < Duration::from_secs(5) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        self.events()
+    }
+
+    fn events(&self) -> Vec<Value> {
+        std::fs::read_to_string(&self.log)
+            .unwrap_or_default()
+            .lines()
+            .filter_map(|l| serde_json::from_str(l).ok())
+            .collect()
+    }
+}
+
+impl Drop for Peer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn params(robots: &[&str], domain: u16, attempts: u32, timeout_ms: u64) -> Crazyswarm2Params {
+    let xy = |i: usize| Vector3::new(i as f64, 0.0, 0.0);
+    Crazyswarm2Params {
+        names: robots.iter().map(|s| s.to_string()).collect(),
+        initial_m: (0..robots.len()).map(|i| xy(i) + Vector3::new(0.0, 0.0, 0.45)).collect(),
+        starts_m: (0..robots.len()).map(|i| xy(i) + Vector3::new(0.0, 0.0, HEIGHT_M)).collect(),
+        floor_z_m: 0.0,
+        group_mask: 0,
+        policy: CallPolicy { attempts, attempt_timeout: Duration::from_millis(timeout_ms) },
+        server_timeout: Duration::from_secs(20),
+        dds: DdsOptions {
+            domain_id: domain,
+            only_networks: vec!["127.0.0.1".parse().unwrap()],
+            ..DdsOptions::default()
+        },
+    }
+}
+
+/// The backend at 50 Hz on a clock starting at its creation.
+struct Driver {
+    backend: Crazyswarm2Backend,
+    t0: Instant,
+    ticks: u64,
+}
+
+impl Driver {
+    fn connect(params: Crazyswarm2Params, peer: &Peer) -> Self {
+        let backend = Crazyswarm2Backend::connect(params)
+            .unwrap_or_else(|e| panic!("connect: {e}; peer log: {:?}", peer.events()));
+        Self { backend, t0: Instant::now(), ticks: 0 }
+    }
+
+    fn now_s(&self) -> f64 {
+        self.t0.elapsed().as_secs_f64()
+    }
+
+    /// One setpoint period: poll, then a hover setpoint for every drone in `stream`.
+    fn tick(&mut self, stream: &[bool]) {
+        self.ticks += 1;
+        let next = self.t0 + Duration::from_secs_f64(self.ticks as f64 / HZ);
+        if let Some(wait) = next.checked_duration_since(Instant::now()) {
+            std::thread::sleep(wait);
+        }
+        let t = self.now_s();
+        self.backend.poll(t).expect("poll");
+        let sps: Vec<Option<Setpoint>> = stream
+            .iter()
+            .enumerate()
+            .map(|(i, on)| {
+                on.then(|| Setpoint {
+                    position_m: Vector3::new(i as f64, 0.0, HEIGHT_M),
+                    velocity_m_s: Vector3::zeros(),
+                    acceleration_m_s2: Vector3::zeros(),
+                })
+            })
+            .collect();
+        self.backend.send_setpoints(&sps).expect("send_setpoints");
+    }
+
+    /// Ticks until `done` holds, at most `timeout_s`; false on timeout.
+    fn tick_until(
+        &mut self,
+        stream: &[bool],
+        timeout_s: f64,
+        mut done: impl FnMut(&Crazyswarm2Backend) -> bool,
+    ) -> bool {
+        let t = Instant::now();
+        while t.elapsed().as_secs_f64() < timeout_s {
+            self.tick(stream);
+            if done(&self.backend) {
+                return true;
+            }
+        }
+        false
+    }
+
+    /// Takes every drone off and ticks until all are flying.
+    fn fly_all(&mut self) {
+        let n = self.backend.agent_count();
+        for a in 0..n {
+            self.backend.takeoff(a, HEIGHT_M).unwrap();
+            assert_eq!(self.backend.phase(a), DronePhase::TakingOff, "a queued take-off is TakingOff");
+        }
+        let all = vec![true; n];
+        let ok = self.tick_until(&all, 8.0, |b| (0..n).all(|a| b.phase(a) == DronePhase::Flying));
+        assert!(ok, "drones not flying after take-off: {:?}", self.backend.link());
+    }
+}
+
+fn services<'a>(ev: &'a [Value], name: &str) -> Vec<&'a Value> {
+    ev.iter().filter(|e| e["kind"] == "service" && e["service"] == name).collect()
+}
+
+fn t(e: &Value) -> f64 {
+    e["t"].as_f64().unwrap()
+}
+
+#[test]
+fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1", "cf2"];
+    let d = domain(0);
+    let mut peer =
+        Peer::start(&python, &robots, d, &["--delay", "/cf1/notify_setpoints_stop=2", "--delay", "/cf1/land=2"]);
+    let mut drv = Driver::connect(params(&robots, d, 5, 500), &peer);
+    drv.fly_all();
+    let both = [true, true];
+    for _ in 0..15 {
+        drv.tick(&both);
+    }
+    // cf1 lands (notify 2 s + land 2 s at the server) while cf2 keeps streaming.
+    let answered_before = drv.backend.link().answered_calls;
+    let t_land = Instant::now();
+    drv.backend.land(0).unwrap();
+    assert_eq!(drv.backend.phase(0), DronePhase::Landing);
+    let cf2_only = [false, true];
+    let mut land_answered_at: Option<Instant> = None;
+    let mut landed_at: Option<Instant> = None;
+    let mut max_tick_gap = Duration::ZERO;
+    let mut last_tick = Instant::now();
+    while t_land.elapsed() < Duration::from_secs(9) && landed_at.is_none() {
+        drv.tick(&cf2_only);
+        max_tick_gap = max_tick_gap.max(last_tick.elapsed());
+        last_tick = Instant::now();
+        let link = drv.backend.link();
+        if land_answered_at.is_none() && link.answered_calls >= answered_before + 2 {
+            land_answered_at = Some(Instant::now());
+        }
+        match drv.backend.phase(0) {
+            DronePhase::Landing => {}
+            DronePhase::Landed => landed_at = Some(Instant::now()),
+            p => panic!("cf1 is {p:?} while landing"),
+        }
+        assert_eq!(drv.backend.phase(1), DronePhase::Flying);
+    }
+    let link = drv.backend.link();
+    assert_eq!(link.failed_calls, 0, "delayed answers are not failures: {link:?}");
+    let (answered, landed) = (land_answered_at.expect("land answered"), landed_at.expect("cf1 landed"));
+    assert!(answered.duration_since(t_land) >= Duration::from_millis(3800), "notify + land take 4 s at the server");
+    // The land duration from 0.5 m: (0.5 - 0.04) / 0.25 m/s = 1.84 s, + 0.2 s.
+    assert!(landed.duration_since(answered) >= Duration::from_millis(1950), "Landed only after land's duration");
+    drop(drv);
+    let ev = peer.stop();
+
+    let notify = services(&ev, "/cf1/notify_setpoints_stop");
+    let land = services(&ev, "/cf1/land");
+    assert!(!notify.is_empty() && !land.is_empty(), "{ev:?}");
+    // Ordering: land only after notify was answered.
+    let notify_reply = ev
+        .iter()
+        .find(|e| e["kind"] == "reply" && e["service"] == "/cf1/notify_setpoints_stop")
+        .expect("notify answered");
+    assert!(t(land[0]) >= t(notify_reply), "land is sent after notify's answer");
+    let (from, to) =
+        (t(notify[0]), t(ev.iter().find(|e| e["kind"] == "reply" && e["service"] == "/cf1/land").unwrap()));
+    assert!(to - from >= 3.8, "pending for {:.2} s", to - from);
+    let cf2: Vec<f64> = ev.iter().filter(|e| e["kind"] == "full_state" && e["robot"] == "cf2").map(t).collect();
+    let windows = ((to - from) / 0.1).floor() as usize;
+    let counts: Vec<usize> = (0..windows)
+        .map(|w| {
+            let (a, b) = (from + w as f64 * 0.1, from + (w + 1) as f64 * 0.1);
+            cf2.iter().filter(|x| **x >= a && **x < b).count()
+        })
+        .collect();
+    let total: usize = counts.iter().sum();
+    let rate_hz = total as f64 / (windows as f64 * 0.1);
+    let min = counts.iter().copied().min().unwrap_or(0);
+    eprintln!(
+        "pending calls {:.2} s: cf2 setpoints at the server {rate_hz:.1} Hz ({:.0} % of {HZ} Hz), \
+         per 100 ms window min {min} / mean {:.2}; max tick gap {:.1} ms",
+        to - from,
+        100.0 * rate_hz / HZ,
+        total as f64 / windows as f64,
+        max_tick_gap.as_secs_f64() * 1e3
+    );
+    assert!(rate_hz >= 0.8 * HZ, "setpoint rate {rate_hz:.1} Hz during the pending calls; windows {counts:?}");
+    assert!(min >= 2, "a 100 ms window with {min} setpoints (the stream stalled): {counts:?}");
+    assert!(max_tick_gap < Duration::from_millis(60), "a bridge period took {max_tick_gap:?}");
+}
+
+#[test]
+fn unanswered_notify_still_lands() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1"];
+    let d = domain(1);
+    let mut peer = Peer::start(&python, &robots, d, &["--drop", "notify_setpoints_stop"]);
+    let mut drv = Driver::connect(params(&robots, d, 3, 300), &peer);
+    drv.fly_all();
+    for _ in 0..10 {
+        drv.tick(&[true]);
+    }
+    drv.backend.land(0).unwrap();
+    let landed = drv.tick_until(&[false], 6.0, |b| b.phase(0) == DronePhase::Landed);
+    let link = drv.backend.link();
+    let mut reports = Vec::new();
+    drv.backend.take_reports(&mut reports);
+    assert!(landed, "cf1 did not land: {link:?} {reports:?}");
+    assert_eq!(link.failed_calls, 1, "{link:?}");
+    assert!(link.last_error.as_deref().is_some_and(|e| e.contains("notify_setpoints_stop of cf1")), "{link:?}");
+    assert!(reports.iter().any(|r| r.contains("notify_setpoints_stop of cf1")), "{reports:?}");
+    assert!(link.lost.is_none(), "one unanswered call is not a lost server: {link:?}");
+    drop(drv);
+    let ev = peer.stop();
+    let notify = services(&ev, "/cf1/notify_setpoints_stop");
+    let land = services(&ev, "/cf1/land");
+    assert_eq!(notify.len(), 3, "3 attempts of notify: {notify:?}");
+    assert_eq!(land.len(), 1, "land called once, after the notify attempts: {land:?}");
+    assert!(t(land[0]) > t(notify[2]));
+}
+
+#[test]
+fn land_is_retried_and_its_failure_reported() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1", "cf2"];
+    let d = domain(2);
+    // cf1's land answers from its 3rd request on; cf2's never.
+    let mut peer = Peer::start(&python, &robots, d, &["--refuse", "/cf1/land=2", "--drop", "/cf2/land"]);
+    let mut drv = Driver::connect(params(&robots, d, 4, 300), &peer);
+    drv.fly_all();
+    drv.backend.land(0).unwrap();
+    drv.backend.land(1).unwrap();
+    let ok = drv.tick_until(&[false, false], 6.0, |b| b.phase(0) == DronePhase::Landed && b.link().failed_calls >= 1);
+    let link = drv.backend.link();
+    assert!(ok, "{link:?}");
+    assert_eq!(drv.backend.phase(1), DronePhase::Landing, "an unanswered land is not Landed");
+    assert_eq!(link.failed_calls, 1, "{link:?}");
+    let err = link.last_error.clone().unwrap();
+    assert!(err.contains("land of cf2") && err.contains("4 attempts"), "{err}");
+    assert!(link.lost.is_none(), "{link:?}");
+    let mut reports = Vec::new();
+    drv.backend.take_reports(&mut reports);
+    assert!(reports.iter().any(|r| r.contains("land of cf2")), "{reports:?}");
+
+    // Land cf2 again (its land pending at the server) and stop everything: the
+    // emergency is not queued behind it.
+    drv.backend.land(1).unwrap();
+    assert!(drv.backend.link().pending_calls >= 1);
+    let t = Instant::now();
+    drv.backend.emergency().expect("emergency answered");
+    let emergency_s = t.elapsed().as_secs_f64();
+    eprintln!("emergency answered in {:.1} ms with a land pending", emergency_s * 1e3);
+    assert!(emergency_s < 0.3, "emergency took {emergency_s:.3} s");
+    assert_eq!(drv.backend.link().pending_calls, 0);
+    drop(drv);
+    let ev = peer.stop();
+    assert_eq!(services(&ev, "/cf1/land").len(), 3, "cf1: two unanswered lands, then the answered one");
+    assert_eq!(services(&ev, "/cf2/land").len(), 4 + 1, "cf2: the bounded 4 attempts, then the second land");
+    assert_eq!(services(&ev, "/all/emergency").len(), 1);
+}
+
+#[test]
+fn server_disappearing_mid_stream_sets_lost() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1"];
+    let d = domain(3);
+    let mut peer = Peer::start(&python, &robots, d, &["--exit-after", "4"]);
+    let mut drv = Driver::connect(params(&robots, d, 2, 300), &peer);
+    drv.fly_all();
+    assert!(drv.backend.link().lost.is_none());
+    // Stream until the server is gone and the backend says so.
+    let (mut gone_at, mut lost_at) = (None, None);
+    let t = Instant::now();
+    while t.elapsed() < Duration::from_secs(10) && lost_at.is_none() {
+        drv.tick(&[true]);
+        if gone_at.is_none() && peer.exited() {
+            gone_at = Some(Instant::now());
+        }
+        if drv.backend.link().lost.is_some() {
+            lost_at = Some(Instant::now());
+        }
+    }
+    let link = drv.backend.link();
+    let gone = gone_at.expect("the peer exits after 4 s");
+    let lost = lost_at.unwrap_or_else(|| panic!("lost not set: {link:?}"));
+    // The peer deletes its participant 0.1 s before it exits.
+    let detect_s = lost.saturating_duration_since(gone).as_secs_f64() + 0.1;
+    eprintln!("server loss detected {detect_s:.2} s after it left: {:?}", link.lost);
+    assert!(detect_s <= 2.0, "loss detected after {detect_s:.2} s");
+    assert!(link.lost.as_deref().unwrap().contains("cmd_full_state"), "{link:?}");
+    let mut reports = Vec::new();
+    drv.backend.take_reports(&mut reports);
+    assert!(reports.iter().any(|r| r.contains("link lost")), "{reports:?}");
+    // Landing without a server: bounded, and reported.
+    let t = Instant::now();
+    let e = drv.backend.shutdown().expect_err("no server to land with");
+    assert!(t.elapsed() < Duration::from_secs(3), "shutdown took {:?}", t.elapsed());
+    assert!(matches!(&e, BackendError::LandUnconfirmed { drones, .. } if drones == &["cf1".to_string()]), "{e}");
+}
