@@ -59,7 +59,7 @@ pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
 pub use crazyswarm2_backend::{
     CS2_LAND_SPEED_MPS, Crazyswarm2Backend, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M,
-    REMAIN_VALID_MS, TAKEOFF_SPEED_MPS, WireStats,
+    REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, TAKEOFF_SPEED_MPS, WireStats,
 };
 pub use dry_run_backend::DryRunBackend;
 pub use error::{BackendError, BridgeError, PlanError};
