@@ -11,9 +11,9 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use brswarm_ros2::{
-    CallPolicy, DdsOptions, EmptyRequest, EmptyResponse, FullState, Header, LandRequest, NotifySetpointsStopRequest,
-    Point, Pose, Quaternion, Ros2Node, StartTrajectoryRequest, TakeoffRequest, TrajectoryPolynomialPiece, Twist,
-    UploadTrajectoryRequest, Vector3, qos, type_names,
+    CallPolicy, CallStatus, DdsOptions, EmptyRequest, EmptyResponse, FullState, GoToRequest, Header, LandRequest,
+    NotifySetpointsStopRequest, Point, Pose, Quaternion, Ros2Node, StartTrajectoryRequest, TakeoffRequest,
+    TrajectoryPolynomialPiece, Twist, UploadTrajectoryRequest, Vector3, qos, type_names,
 };
 
 /// The venv python, or None (skip) for a developer without it.
@@ -209,4 +209,102 @@ fn cyclonedds_server_sees_our_full_state_and_service_calls() {
         assert!((q[2].as_f64().unwrap() - 0.25f64.sin()).abs() < 1e-12 && q[0] == 0.0);
         assert!(f["stamp"].as_f64().unwrap() > 1.6e9, "header stamp is wall-clock time");
     }
+}
+
+/// The polled call ([`ServiceCaller::start_call`] / `poll_call`) against the stand-in's
+/// fault modes: a late answer to the first attempt counts while later attempts are out;
+/// a service that leaves its first 2 requests unanswered is answered on the 3rd; one
+/// that never answers fails after exactly `attempts` requests; polling never blocks;
+/// `is_service_available` turns false once the server has gone.
+#[test]
+fn polled_calls_survive_late_and_lost_answers() {
+    let Some(python) = python() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("peer.jsonl");
+    let domain = 160 + (std::process::id() % 60) as u16;
+    let mut peer = Peer(
+        Command::new(python)
+            .arg(peer_script())
+            .args(["--robots", "cf1", "--timeout", "60", "--domain", &domain.to_string()])
+            .args(["--delay", "takeoff=0.7", "--refuse", "land=2", "--drop", "go_to", "--exit-after", "6"])
+            .arg("--log")
+            .arg(&log)
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start the cyclonedds peer"),
+    );
+    let options =
+        DdsOptions { domain_id: domain, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() };
+    let mut node = Ros2Node::open("/brswarm", "polled_test", &options).unwrap();
+    let emergency = node.client::<EmptyRequest, EmptyResponse>("/all/emergency", &type_names::empty()).unwrap();
+    let takeoff = node.client::<TakeoffRequest, EmptyResponse>("/cf1/takeoff", &type_names::takeoff()).unwrap();
+    let land = node.client::<LandRequest, EmptyResponse>("/cf1/land", &type_names::land()).unwrap();
+    let go_to = node.client::<GoToRequest, EmptyResponse>("/cf1/go_to", &type_names::go_to()).unwrap();
+    emergency.wait_for_service(&node, Duration::from_secs(30)).expect("the peer's /all/emergency appears");
+    for ok in [
+        takeoff.wait_for_service(&node, Duration::from_secs(10)),
+        land.wait_for_service(&node, Duration::from_secs(10)),
+        go_to.wait_for_service(&node, Duration::from_secs(10)),
+    ] {
+        ok.unwrap();
+    }
+    assert!(emergency.is_service_available(&node));
+    let policy = CallPolicy { attempts: 4, attempt_timeout: Duration::from_millis(250) };
+    // Drives a call to its end; returns (status, attempts, longest poll).
+    fn drive<Req: brswarm_ros2::ros2_client::Message + Clone + 'static>(
+        caller: &brswarm_ros2::ServiceCaller<Req, EmptyResponse>,
+        mut call: brswarm_ros2::PendingCall<Req>,
+    ) -> (CallStatus<EmptyResponse>, u32, Duration) {
+        let mut longest = Duration::ZERO;
+        loop {
+            let t = Instant::now();
+            let status = caller.poll_call(&mut call);
+            longest = longest.max(t.elapsed());
+            if status != CallStatus::Pending {
+                return (status, call.attempts_sent(), longest);
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+    let dur = brswarm_ros2::Duration::from_secs_f64(1.0);
+    let (status, attempts, longest) = drive(
+        &takeoff,
+        takeoff.start_call(TakeoffRequest { group_mask: 0, height: 0.5, duration: dur }, policy).unwrap(),
+    );
+    assert_eq!(status, CallStatus::Answered(EmptyResponse::default()), "takeoff answered 0.7 s late");
+    assert!(attempts >= 3, "the answer to attempt 1 came during attempt {attempts}");
+    assert!(longest < Duration::from_millis(20), "a poll took {longest:?}");
+    let (status, attempts, _) =
+        drive(&land, land.start_call(LandRequest { group_mask: 0, height: 0.04, duration: dur }, policy).unwrap());
+    assert_eq!(
+        (status, attempts),
+        (CallStatus::Answered(EmptyResponse::default()), 3),
+        "land answered on its 3rd request"
+    );
+    let req = GoToRequest { group_mask: 0, relative: false, goal: Point::default(), yaw: 0.0, duration: dur };
+    let t = Instant::now();
+    let (status, attempts, _) = drive(&go_to, go_to.start_call(req, policy).unwrap());
+    assert!(
+        matches!(status, CallStatus::Failed(brswarm_ros2::Ros2Error::ServiceTimeout { attempts: 4, .. })),
+        "{status:?}"
+    );
+    assert_eq!(attempts, 4);
+    assert!(
+        t.elapsed() >= Duration::from_millis(1000) && t.elapsed() < Duration::from_millis(1500),
+        "{:?}",
+        t.elapsed()
+    );
+
+    // The server leaves (--exit-after 6): its services are no longer available.
+    let t = Instant::now();
+    while emergency.is_service_available(&node) && t.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!emergency.is_service_available(&node), "/all/emergency still matched after the server left");
+    let _ = &mut peer;
+    let ev = events(&log);
+    let count = |s: &str| ev.iter().filter(|e| e["kind"] == "service" && e["service"] == s).count();
+    assert_eq!(count("/cf1/land"), 3);
+    assert_eq!(count("/cf1/go_to"), 4);
+    assert!(ev.iter().any(|e| e["kind"] == "exit"), "the peer logged its exit");
 }
