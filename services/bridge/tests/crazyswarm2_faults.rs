@@ -9,7 +9,8 @@
 //! - (c) a `land` answered only from its 3rd request is retried until answered; one
 //!   never answered is reported after the bounded attempts; `emergency` is not stuck
 //!   behind it;
-//! - (d) the server disappearing mid-stream sets `lost` within 2 s.
+//! - (d) the server disappearing mid-stream sets `lost` within 2 s;
+//! - (e) a take-off that is never answered lands the drone (it may have lifted).
 //!
 //! Needs the python venv (`BRSWARM_PYTHON`); without it a developer's run skips loudly
 //! (`SKIPPED:`), under CI (`CI` set) it fails.
@@ -50,9 +51,10 @@ fn python() -> Option<PathBuf> {
     }
 }
 
-/// A domain of its own per test (`k` < 4), away from the other peer tests' 100..=220.
+/// A domain of its own per test (`k` < 8), 20..=99: away from the other peer tests'
+/// 100..=220.
 fn domain(k: u16) -> u16 {
-    20 + (std::process::id() % 20) as u16 * 4 + k
+    20 + (std::process::id() % 10) as u16 * 8 + k
 }
 
 struct Peer {
@@ -251,8 +253,13 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
     assert!(answered.duration_since(t_land) >= Duration::from_millis(3800), "notify + land take 4 s at the server");
     // The land duration from 0.5 m: (0.5 - 0.04) / 0.25 m/s = 1.84 s, + 0.2 s.
     assert!(landed.duration_since(answered) >= Duration::from_millis(1950), "Landed only after land's duration");
+    // Dropping the backend lands cf2, still flying, and waits for the answers.
     drop(drv);
     let ev = peer.stop();
+    let cf2_notify = services(&ev, "/cf2/notify_setpoints_stop");
+    let cf2_land = services(&ev, "/cf2/land");
+    assert!(cf2_notify.len() == 1 && cf2_land.len() == 1, "the drop lands cf2: {cf2_notify:?} {cf2_land:?}");
+    assert!(t(cf2_land[0]) > t(cf2_notify[0]));
 
     let notify = services(&ev, "/cf1/notify_setpoints_stop");
     let land = services(&ev, "/cf1/land");
@@ -400,4 +407,36 @@ fn server_disappearing_mid_stream_sets_lost() {
     let e = drv.backend.shutdown().expect_err("no server to land with");
     assert!(t.elapsed() < Duration::from_secs(3), "shutdown took {:?}", t.elapsed());
     assert!(matches!(&e, BackendError::LandUnconfirmed { drones, .. } if drones == &["cf1".to_string()]), "{e}");
+}
+
+#[test]
+fn unanswered_takeoff_lands_the_drone() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1"];
+    let d = domain(4);
+    let mut peer = Peer::start(&python, &robots, d, &["--drop", "takeoff"]);
+    let mut drv = Driver::connect(params(&robots, d, 2, 300), &peer);
+    drv.backend.takeoff(0, HEIGHT_M).unwrap();
+    let mut phases = vec![drv.backend.phase(0)];
+    let landed = drv.tick_until(&[true], 6.0, |b| {
+        let p = b.phase(0);
+        if phases.last() != Some(&p) {
+            phases.push(p);
+        }
+        p == DronePhase::Landed
+    });
+    let link = drv.backend.link();
+    assert!(landed, "{phases:?} {link:?}");
+    assert_eq!(phases, [DronePhase::TakingOff, DronePhase::Landing, DronePhase::Landed], "{link:?}");
+    assert_eq!(link.failed_calls, 1);
+    let err = link.last_error.unwrap();
+    assert!(err.contains("takeoff of cf1") && err.contains("landing the drone"), "{err}");
+    assert_eq!(drv.backend.stats().full_states, 0, "no setpoint to a drone that never flew");
+    drop(drv);
+    let ev = peer.stop();
+    assert_eq!(services(&ev, "/cf1/takeoff").len(), 2);
+    let land = services(&ev, "/cf1/land");
+    assert_eq!(land.len(), 1);
+    assert!(services(&ev, "/cf1/notify_setpoints_stop").is_empty(), "nothing was streamed: no notify");
 }
