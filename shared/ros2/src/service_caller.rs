@@ -105,7 +105,9 @@ where
 
     /// True while a server is matched on both the request and the reply topic
     /// (non-blocking: reads the node's match table, no thread, no wait). Turns false
-    /// again when the server goes away (its DDS endpoints are lost).
+    /// again when the server goes away (its DDS endpoints are lost). Each check
+    /// registers a status listener with the node that `ros2-client` frees only at the
+    /// next graph event: fine now and then, not for every control period.
     pub fn is_service_available(&self, node: &Ros2Node) -> bool {
         use futures::FutureExt;
         self.client.wait_for_service(node.node()).now_or_never().is_some()
@@ -169,29 +171,17 @@ where
     }
 
     /// Sends `request` and waits for its response; resends up to `policy.attempts`
-    /// times when none comes within `policy.attempt_timeout`.
+    /// times when none comes within `policy.attempt_timeout` (blocking: at most
+    /// attempts × timeout). A late answer to an earlier attempt counts. The polled form
+    /// is [`ServiceCaller::start_call`] + [`ServiceCaller::poll_call`].
     pub fn call(&self, request: &Req, policy: CallPolicy) -> Result<Resp, Ros2Error> {
-        let attempts = policy.attempts.max(1);
-        for _ in 0..attempts {
-            let id = self
-                .client
-                .send_request(request.clone())
-                .map_err(|e| Ros2Error::Write { topic: self.name.clone(), why: e.to_string() })?;
-            let deadline = Instant::now() + policy.attempt_timeout;
-            while Instant::now() < deadline {
-                match self.client.receive_response() {
-                    Ok(Some((rid, resp))) if rid == id => return Ok(resp),
-                    // Someone else's (or an earlier attempt's) response.
-                    Ok(Some(_)) => continue,
-                    Ok(None) => std::thread::sleep(Duration::from_millis(1)),
-                    Err(e) => return Err(Ros2Error::Read { topic: self.name.clone(), why: e.to_string() }),
-                }
+        let mut call = self.start_call(request.clone(), policy)?;
+        loop {
+            match self.poll_call(&mut call) {
+                CallStatus::Pending => std::thread::sleep(Duration::from_millis(1)),
+                CallStatus::Answered(resp) => return Ok(resp),
+                CallStatus::Failed(e) => return Err(e),
             }
         }
-        Err(Ros2Error::ServiceTimeout {
-            service: self.name.clone(),
-            attempts,
-            timeout_ms: policy.attempt_timeout.as_millis() as u64,
-        })
     }
 }
