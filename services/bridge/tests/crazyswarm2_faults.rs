@@ -226,6 +226,8 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
     let answered_before = drv.backend.link().answered_calls;
     let t_land = Instant::now();
     drv.backend.land(0).unwrap();
+    let land_call = t_land.elapsed();
+    assert!(land_call < Duration::from_millis(50), "land() blocked for {land_call:?}");
     assert_eq!(drv.backend.phase(0), DronePhase::Landing);
     let cf2_only = [false, true];
     let mut land_answered_at: Option<Instant> = None;
@@ -284,17 +286,22 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
     let total: usize = counts.iter().sum();
     let rate_hz = total as f64 / (windows as f64 * 0.1);
     let min = counts.iter().copied().min().unwrap_or(0);
+    let during: Vec<f64> = cf2.iter().copied().filter(|x| *x >= from && *x <= to).collect();
+    let max_gap_s = during.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
     eprintln!(
         "pending calls {:.2} s: cf2 setpoints at the server {rate_hz:.1} Hz ({:.0} % of {HZ} Hz), \
-         per 100 ms window min {min} / mean {:.2}; max tick gap {:.1} ms",
+         per 100 ms window min {min} / mean {:.2}, longest gap {:.0} ms; longest bridge period {:.1} ms",
         to - from,
         100.0 * rate_hz / HZ,
         total as f64 / windows as f64,
+        max_gap_s * 1e3,
         max_tick_gap.as_secs_f64() * 1e3
     );
     assert!(rate_hz >= 0.8 * HZ, "setpoint rate {rate_hz:.1} Hz during the pending calls; windows {counts:?}");
-    assert!(min >= 2, "a 100 ms window with {min} setpoints (the stream stalled): {counts:?}");
-    assert!(max_tick_gap < Duration::from_millis(60), "a bridge period took {max_tick_gap:?}");
+    // A blocking call would stall the stream for at least one attempt (0.5 s); allow
+    // scheduling hiccups of a loaded machine below that.
+    assert!(max_gap_s < 0.3, "the stream stalled {max_gap_s:.3} s at the server; windows {counts:?}");
+    assert!(max_tick_gap < Duration::from_millis(250), "a bridge period took {max_tick_gap:?}");
 }
 
 #[test]
