@@ -10,7 +10,9 @@
 //!   never answered is reported after the bounded attempts; `emergency` is not stuck
 //!   behind it;
 //! - (d) the server disappearing mid-stream sets `lost` within 2 s;
-//! - (e) a take-off that is never answered lands the drone (it may have lifted).
+//! - (e) a take-off that is never answered lands the drone (it may have lifted);
+//! - (f) a server that still subscribes but answers nothing is `lost` after two
+//!   unanswered calls in a row.
 //!
 //! Needs the python venv (`BRSWARM_PYTHON`); without it a developer's run skips loudly
 //! (`SKIPPED:`), under CI (`CI` set) it fails.
@@ -446,4 +448,31 @@ fn unanswered_takeoff_lands_the_drone() {
     let land = services(&ev, "/cf1/land");
     assert_eq!(land.len(), 1);
     assert!(services(&ev, "/cf1/notify_setpoints_stop").is_empty(), "nothing was streamed: no notify");
+}
+
+#[test]
+fn a_server_that_answers_nothing_is_lost() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1"];
+    let d = domain(5);
+    let mut peer = Peer::start(&python, &robots, d, &["--drop", "notify_setpoints_stop", "--drop", "land"]);
+    let mut drv = Driver::connect(params(&robots, d, 2, 200), &peer);
+    drv.fly_all();
+    drv.tick(&[true]);
+    let t = Instant::now();
+    drv.backend.land(0).unwrap();
+    let lost = drv.tick_until(&[false], 3.0, |b| b.link().lost.is_some());
+    let link = drv.backend.link();
+    assert!(lost, "{link:?}");
+    eprintln!("silent server lost after {:.2} s: {:?}", t.elapsed().as_secs_f64(), link.lost);
+    // notify (2 × 0.2 s), then land (2 × 0.2 s): lost at the second failure.
+    assert!(t.elapsed() >= Duration::from_millis(750), "{:?}", t.elapsed());
+    assert_eq!(link.failed_calls, 2);
+    let why = link.lost.unwrap();
+    assert!(why.contains("2 service calls in a row") && why.contains("land of cf1"), "{why}");
+    assert_eq!(drv.backend.phase(0), DronePhase::Landing, "never Landed without an answer");
+    drop(drv);
+    let ev = peer.stop();
+    assert!(services(&ev, "/cf1/land").len() >= 2);
 }
