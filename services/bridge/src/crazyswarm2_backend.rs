@@ -293,7 +293,7 @@ pub struct Crazyswarm2Backend {
     failures_in_a_row: u32,
     /// Since when (and why) the server looks absent.
     absent_since: Option<(Instant, String)>,
-    /// `shutdown` ran (the drop does not land again).
+    /// `shutdown` ran and nothing took off since (the drop does not land again).
     shut_down: bool,
 }
 
@@ -736,6 +736,7 @@ impl Backend for Crazyswarm2Backend {
         if self.robots[agent].stage != Stage::Down {
             return Ok(());
         }
+        self.shut_down = false; // flying again: the drop must land it
         let r = &mut self.robots[agent];
         let duration_s = ((height_m - r.last_m.z).max(0.0) / TAKEOFF_SPEED_MPS).max(1.0);
         r.stage = Stage::Climbing { until_s: None };
