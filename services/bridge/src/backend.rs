@@ -140,6 +140,15 @@ pub trait Backend {
     fn take_reports(&mut self, out: &mut Vec<String>) {
         let _ = out;
     }
+
+    /// Takes drone `agent` as airborne at `position_m` (m) although this backend did not
+    /// fly it up: the lander (`brswarm-bridge --land-from`) takes over drones a dead
+    /// bridge left in the air, so that `land` reaches them. Default: nothing to do (the
+    /// sim's drones are created where they are).
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        let _ = (agent, position_m);
+        Ok(())
+    }
 }
 
 impl<B: Backend + ?Sized> Backend for Box<B> {
@@ -181,5 +190,8 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_reports(&mut self, out: &mut Vec<String>) {
         (**self).take_reports(out)
+    }
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        (**self).assume_airborne(agent, position_m)
     }
 }

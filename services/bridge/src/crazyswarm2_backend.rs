@@ -802,6 +802,26 @@ impl Backend for Crazyswarm2Backend {
         self.link.clone()
     }
 
+    /// The lander's take-over: the drone counts as `Flying` at `position_m` (m) and as
+    /// streaming (the dead bridge may have been), so `land` calls
+    /// `notify_setpoints_stop`, then `land` from that height. Commands queued and not
+    /// sent yet are dropped.
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        self.robot(agent)?;
+        if !position_m.iter().all(|x| x.is_finite()) {
+            return Err(BackendError::NonFinite { backend: NAME, agent, what: "airborne position" });
+        }
+        self.shut_down = false;
+        let r = &mut self.robots[agent];
+        r.queue.clear();
+        r.stage = Stage::Flying;
+        r.land_failed = false;
+        r.streaming = true;
+        r.last_m = position_m;
+        self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
+        Ok(())
+    }
+
     fn take_reports(&mut self, out: &mut Vec<String>) {
         out.extend(self.reports.drain(..));
     }

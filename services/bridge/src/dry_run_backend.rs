@@ -110,4 +110,8 @@ impl Backend for DryRunBackend {
     fn take_reports(&mut self, out: &mut Vec<String>) {
         self.wire.take_reports(out)
     }
+    fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        self.sim.assume_airborne(agent, position_m)?;
+        self.wire.assume_airborne(agent, position_m)
+    }
 }

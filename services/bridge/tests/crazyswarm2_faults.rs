@@ -12,7 +12,9 @@
 //! - (d) the server disappearing mid-stream sets `lost` within 2 s;
 //! - (e) a take-off that is never answered lands the drone (it may have lifted);
 //! - (f) a server that still subscribes but answers nothing is `lost` after two
-//!   unanswered calls in a row.
+//!   unanswered calls in a row;
+//! - (g) the lander's take-over (`assume_airborne`) makes `land` reach a drone this
+//!   backend did not fly up.
 //!
 //! Needs the python venv (`BRSWARM_PYTHON`); without it a developer's run skips loudly
 //! (`SKIPPED:`), under CI (`CI` set) it fails.
@@ -475,4 +477,31 @@ fn a_server_that_answers_nothing_is_lost() {
     drop(drv);
     let ev = peer.stop();
     assert!(services(&ev, "/cf1/land").len() >= 2);
+}
+
+#[test]
+fn a_drone_taken_over_as_airborne_is_landed() {
+    let Some(python) = python() else { return };
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let robots = ["cf1"];
+    let d = domain(6);
+    let mut peer = Peer::start(&python, &robots, d, &[]);
+    let mut drv = Driver::connect(params(&robots, d, 3, 300), &peer);
+    assert_eq!(drv.backend.phase(0), DronePhase::Landed);
+    assert!(drv.backend.assume_airborne(0, Vector3::new(0.5, 0.0, f64::NAN)).is_err(), "NaN is an error");
+    assert!(drv.backend.assume_airborne(3, Vector3::zeros()).is_err(), "unknown agent is an error");
+    drv.backend.assume_airborne(0, Vector3::new(0.5, 0.0, 1.0)).unwrap();
+    assert_eq!(drv.backend.phase(0), DronePhase::Flying);
+    drv.backend.land(0).unwrap();
+    let landed = drv.tick_until(&[false], 6.0, |b| b.phase(0) == DronePhase::Landed);
+    assert!(landed, "{:?}", drv.backend.link());
+    drop(drv);
+    let ev = peer.stop();
+    let notify = services(&ev, "/cf1/notify_setpoints_stop");
+    let land = services(&ev, "/cf1/land");
+    assert!(notify.len() == 1 && land.len() == 1, "{notify:?} {land:?}");
+    assert!(t(land[0]) > t(notify[0]));
+    // From 1.0 m at 0.25 m/s: (1.0 - 0.04) / 0.25 = 3.84 s.
+    let dur = &land[0]["request"]["duration"];
+    assert_eq!((dur["sec"].as_i64(), dur["nanosec"].as_i64().map(|n| n / 10_000_000)), (Some(3), Some(84)), "{dur}");
 }
