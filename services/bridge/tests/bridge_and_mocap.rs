@@ -21,6 +21,7 @@ fn plan_from(bus: &Bus, cycle: u64, state: &MocapState, starts: &[Vector3<f64>; 
     for (agent, start) in starts.iter().enumerate() {
         let v = if agent == 0 { Vector3::new(0.0, SPEED_MPS, 0.0) } else { Vector3::zeros() };
         let p = Vector3::new(start.x, state.position_m[agent][1], start.z);
+        plan.state_valid[agent] = state.valid[agent]; // the bridge ignores plans from invalid states
         for k in 0..10 {
             plan.actions[agent].actions[k] = v.into();
             plan.trajectories[agent].points[k] = (p + v * (0.2 * (k + 1) as f64)).into();
