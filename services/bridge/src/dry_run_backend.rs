@@ -90,6 +90,10 @@ impl Backend for DryRunBackend {
         self.wire.emergency()
     }
     fn phase(&self, agent: usize) -> DronePhase {
+        if self.wire.link().lost.is_some() {
+            // the wire cannot tell any more: the simulated drones are the truth
+            return self.sim.phase(agent);
+        }
         match (self.sim.phase(agent), self.wire.phase(agent)) {
             (DronePhase::Landed, w) => w,
             // The loop waits for the wire's take-off, as it would for real drones.

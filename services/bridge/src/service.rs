@@ -132,6 +132,8 @@ fn run_landing<B: Backend>(
     let _control_guard = controls.attach(&waitset)?;
     let _mocap_guard = mocap.attach(&waitset)?;
     let mut last_safety: Option<Instant> = None;
+    let mut reports: Vec<String> = Vec::new();
+    let mut link_lost: Option<String> = None;
 
     let truth_every = truth_every_steps(sim_rate_hz);
     let step_ns = 1e9 / sim_rate_hz;
@@ -170,6 +172,22 @@ fn run_landing<B: Backend>(
             landing_since_ns = Some(now);
         }
         bridge.poll(now)?;
+        // The drones' link: reports go to the log; a lost server lands every drone (the
+        // sim side of a dry run really lands; real drones land if the link comes back,
+        // else their firmware's setpoint watchdog takes over) and ends the run.
+        reports.clear();
+        bridge.backend_mut().take_reports(&mut reports);
+        for r in &reports {
+            eprintln!("bridge: {r}");
+        }
+        if link_lost.is_none()
+            && let Some(why) = bridge.backend().link().lost
+        {
+            eprintln!("bridge: link lost: {why}; landing every drone");
+            ctx.report_error(&format!("link lost: {why}"))?;
+            bridge.land_all(SafetyReason::LinkLost, bridge.time_s(now));
+            link_lost = Some(why);
+        }
         if bridge.safety().changed != 0 || last_safety.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
             let mut report = bridge.take_safety();
             report.header = ctx.bus.header(bridge.cycle());

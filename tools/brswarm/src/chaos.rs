@@ -74,7 +74,15 @@ pub enum Fault {
     /// `mocap.source = "poses"` against the cyclonedds `/poses` stand-in
     /// (`tests/peers/poses_publisher.py`, needs `BRSWARM_PYTHON`), which then misbehaves.
     Poses(SourceFault),
+    /// A dry run (`bridge.backend = "crazyswarm2"`, simulated drones close the loop)
+    /// against the cyclonedds Crazyswarm2 stand-in (`tests/peers/crazyswarm2_server.py`,
+    /// needs `BRSWARM_PYTHON`), which disappears mid-flight ([`SERVER_EXIT_S`]).
+    Crazyswarm2Gone,
 }
+
+/// When the Crazyswarm2 stand-in disappears, s after it is ready (take-off and the
+/// `go_to` to the starts take ≈ 4 s of that).
+pub const SERVER_EXIT_S: f64 = 7.0;
 
 /// What a mocap stand-in does wrong ([`STANDIN_FAULT_S`] after it started streaming).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -140,6 +148,8 @@ pub fn cases() -> Vec<Case> {
         case("poses-silent", Fault::Poses(SourceFault::Silent), "mocap-silent", 3.0, None),
         // one body lost: its drone holds, then lands; the others fly on
         case("natnet-untracked", Fault::Natnet(SourceFault::Untracked), "cf2 landed (mocap-stale)", 3.0, one),
+        // the drones' link: the Crazyswarm2 server disappears (detected within 1 s)
+        case("crazyswarm2-server-exits", Fault::Crazyswarm2Gone, "link-lost", 3.0, None),
         // malformed packets are counted and dropped; the run goes on
         Case { absorbed: true, ..case("natnet-garbage", Fault::Natnet(SourceFault::Garbage), ", bad ", 0.0, None) },
     ]
@@ -244,7 +254,7 @@ fn start_standin(
         Fault::Poses(_) => {
             let py = std::env::var_os("BRSWARM_PYTHON")
                 .context("the /poses stand-in needs BRSWARM_PYTHON (a venv with tests/requirements.txt)")?;
-            let domain = 200 + std::process::id() % 30;
+            let domain = 120 + std::process::id() % 40;
             let script = args.peers.join("poses_publisher.py");
             let mut cmd = Process::new(py);
             cmd.arg(&script).arg("--poses").arg(bodies.join(";")).arg("--domain").arg(domain.to_string());
@@ -254,6 +264,28 @@ fn start_standin(
             poll_log(&log, |v| v["kind"] == "ready", Duration::from_secs(20))
                 .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
             Ok(Some((peer, vec!["mocap.source=\"poses\"".to_string(), format!("mocap.ros_domain_id={domain}")])))
+        }
+        Fault::Crazyswarm2Gone => {
+            let py = std::env::var_os("BRSWARM_PYTHON")
+                .context("the Crazyswarm2 stand-in needs BRSWARM_PYTHON (a venv with tests/requirements.txt)")?;
+            let domain = 100 + std::process::id() % 20; // DDS domain ids end at 232
+            let script = args.peers.join("crazyswarm2_server.py");
+            let names: Vec<String> = config.scenario().agents.iter().map(|a| a.name.clone()).collect();
+            let mut cmd = Process::new(py);
+            cmd.arg(&script).arg("--robots").arg(names.join(",")).arg("--domain").arg(domain.to_string());
+            cmd.arg("--exit-after").arg(format!("{SERVER_EXIT_S}")).arg("--timeout").arg("120").arg("--log").arg(&log);
+            cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
+            let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", script.display()))?);
+            poll_log(&log, |v| v["kind"] == "ready", Duration::from_secs(20))
+                .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
+            let sets = vec![
+                "bridge.backend=\"crazyswarm2\"".to_string(),
+                "bridge.dry_run=true".to_string(),
+                "mocap.source=\"sim\"".to_string(),
+                "bridge.dds_interface=\"127.0.0.1\"".to_string(),
+                format!("ROS_DOMAIN_ID={domain}"),
+            ];
+            Ok(Some((peer, sets)))
         }
     }
 }
@@ -280,8 +312,12 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let mut cmd = Process::new(&exe);
     cmd.arg("launch").arg(&args.config).arg("--run-id").arg(&run_id);
     for s in args.set.iter().chain(standin.iter().flat_map(|(_, sets)| sets)) {
-        cmd.arg("--set").arg(s);
+        match s.strip_prefix("ROS_DOMAIN_ID=") {
+            Some(domain) => cmd.env("ROS_DOMAIN_ID", domain),
+            None => cmd.arg("--set").arg(s),
+        };
     }
+    let mut standin = standin;
     // last, so the runs land where this runner looks
     cmd.arg("--set").arg(format!("launch.run_dir={}", run_dir.display()));
     cmd.stdin(Stdio::null()).stdout(Stdio::piped()).stderr(Stdio::piped()).env("RUST_BACKTRACE", "0");
@@ -372,6 +408,13 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
             && last_mocap_ns.is_some_and(|t| monotonic_ns().saturating_sub(t) > 250_000_000)
         {
             fault_ns = last_mocap_ns; // the silence began after the last state
+        }
+        if case.fault == Fault::Crazyswarm2Gone
+            && fault_ns.is_none()
+            && let Some((peer, _)) = standin.as_mut()
+            && peer.0.try_wait()?.is_some()
+        {
+            fault_ns = Some(monotonic_ns()); // the server is gone
         }
         if let Fault::Signal { exe, signal } = case.fault
             && fault_ns.is_none()

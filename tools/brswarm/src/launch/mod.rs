@@ -74,6 +74,8 @@ pub struct LaunchArgs {
 
 /// How long processes get to exit after `stop` before SIGTERM, then SIGKILL.
 const STOP_TIMEOUT: Duration = Duration::from_secs(10);
+/// A planner that ran this long before it failed is restarted after the base back-off.
+const RESTART_RESET: Duration = Duration::from_secs(30);
 /// Lines of a failed process's log printed with its fault.
 const LOG_TAIL_LINES: usize = 6;
 
@@ -402,7 +404,9 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         for name in lost {
             if name.starts_with("planner-") {
                 if config.launch.restart == RestartPolicy::Planners && sup.restarts < config.launch.restart_limit {
-                    let k = sup.children.get(&name).map_or(0, |c| c.restarts);
+                    // the back-off doubles per quick restart; a planner that ran for
+                    // RESTART_RESET starts again from launch.restart_backoff_s
+                    let k = sup.children.get(&name).map_or(0, |c| if c.started.elapsed() > RESTART_RESET { 0 } else { c.restarts });
                     let backoff = config.launch.restart_backoff_s * f64::from(1u32 << k.min(10));
                     sup.pending_restarts.push((name.clone(), Instant::now() + Duration::from_secs_f64(backoff)));
                     sup.restarts += 1;
