@@ -31,10 +31,20 @@ fn every_process_fault_ends_with_every_drone_on_the_ground() {
     assert!(out.status.success(), "fault matrix failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     let rows = read_json(&json);
     let rows = rows.as_array().expect("rows");
-    assert_eq!(rows.len(), 10, "every process kind, SIGKILL and SIGSTOP");
+    // every process kind (SIGKILL, SIGSTOP), the mocap sources silent, a body untracked,
+    // garbage packets, the Crazyswarm2 server gone
+    assert_eq!(rows.len(), 15, "{rows:#?}");
     for r in rows {
         let case = r["case"].as_str().expect("case");
+        if r["skipped"] == true {
+            assert!(std::env::var_os("BRSWARM_PYTHON").is_none(), "{case} skipped with python: {r:#}");
+            continue;
+        }
         assert_eq!(r["pass"], true, "{case}: {r:#}");
+        if case == "natnet-garbage" {
+            assert_eq!(r["exit_code"], 0, "garbage is absorbed: {r:#}");
+            continue;
+        }
         let down = r["down_after_s"].as_f64().expect("down time");
         assert!(down > 0.0 && down <= r["bound_s"].as_f64().expect("bound"), "{case}: {r:#}");
         assert!(r["min_separation_m"].as_f64().expect("sep") >= r["safety_distance_m"].as_f64().expect("d"));

@@ -178,12 +178,15 @@ pub struct Row {
     pub mcap: String,
     /// Everything held.
     pub pass: bool,
+    /// Not run: its stand-in is not available here (`why` says which).
+    pub skipped: bool,
     /// Why not, when it did not.
     pub why: Vec<String>,
 }
 
-/// Live processes of `run_id` whose executable is `exe` (planners: the one of `agent`).
-fn find_pid(run_id: &str, exe: &str, agent: usize) -> Option<i32> {
+/// The pid of a live process of `run_id` whose executable is `exe` (planners: the one of
+/// `agent`).
+pub fn find_pid(run_id: &str, exe: &str, agent: usize) -> Option<i32> {
     for e in std::fs::read_dir("/proc").ok()?.flatten() {
         let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
         let Ok(raw) = std::fs::read(e.path().join("cmdline")) else { continue };
@@ -485,6 +488,7 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         named,
         mcap: mcap.unwrap_or_else(|e| format!("unreadable: {e}")),
         pass: why.is_empty(),
+        skipped: false,
         why,
     })
 }
@@ -530,6 +534,25 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
     let mut rows = Vec::new();
     for case in all.iter().filter(|c| args.only.is_empty() || args.only.iter().any(|o| o == c.name)) {
         eprintln!("chaos: {} ...", case.name);
+        let needs_python = matches!(case.fault, Fault::Poses(_) | Fault::Crazyswarm2Gone);
+        if needs_python && std::env::var_os("BRSWARM_PYTHON").is_none() {
+            eprintln!("SKIPPED: chaos {}: needs BRSWARM_PYTHON (a venv with tests/requirements.txt)", case.name);
+            rows.push(Row {
+                case: case.name.to_string(),
+                down_after_s: None,
+                bound_s: case.bound_s,
+                all_down_at_end: false,
+                min_separation_m: f64::NAN,
+                safety_distance_m: config.game.safety_distance_m,
+                exit_code: None,
+                named: false,
+                mcap: String::new(),
+                pass: false,
+                skipped: true,
+                why: vec!["needs BRSWARM_PYTHON".to_string()],
+            });
+            continue;
+        }
         let row = run_case(args, case, &config, &out)?;
         eprintln!("chaos: {} {}", case.name, if row.pass { "ok" } else { "FAILED" });
         rows.push(row);
@@ -539,7 +562,7 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
         std::fs::write(p, serde_json::to_string_pretty(&rows)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    let failed: Vec<&str> = rows.iter().filter(|r| !r.pass).map(|r| r.case.as_str()).collect();
+    let failed: Vec<&str> = rows.iter().filter(|r| !r.pass && !r.skipped).map(|r| r.case.as_str()).collect();
     if !failed.is_empty() {
         bail!("fault cases failed: {}", failed.join(", "));
     }
@@ -558,7 +581,13 @@ pub fn table(rows: &[Row]) -> String {
     for r in rows {
         let down = r.down_after_s.map_or_else(|| "never".to_string(), |d| format!("{d:.2}"));
         let exit = r.exit_code.map_or_else(|| "killed".to_string(), |c| c.to_string());
-        let verdict = if r.pass { "ok".to_string() } else { format!("FAILED: {}", r.why.join("; ")) };
+        let verdict = if r.skipped {
+            format!("SKIPPED: {}", r.why.join("; "))
+        } else if r.pass {
+            "ok".to_string()
+        } else {
+            format!("FAILED: {}", r.why.join("; "))
+        };
         let _ = writeln!(
             s,
             "{:<22} {:>14} {:>8.1} {:>10.3} {:>9} {:>5}  {}",

@@ -15,4 +15,5 @@ pub mod launch;
 pub mod plot;
 pub mod sim;
 pub mod sim_recording;
+pub mod soak;
 pub mod summary;

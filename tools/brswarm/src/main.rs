@@ -25,6 +25,8 @@ enum Command {
     Bench(brswarm::bench::BenchArgs),
     /// The fault matrix: launch once per fault, inject it, check every drone lands.
     Chaos(brswarm::chaos::ChaosArgs),
+    /// A long launch with a planner fault every minute: memory, cycle time, losses.
+    Soak(brswarm::soak::SoakArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -36,5 +38,6 @@ fn main() -> anyhow::Result<()> {
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
         Command::Chaos(a) => brswarm::chaos::run(&a).map(|_| ()),
+        Command::Soak(a) => brswarm::soak::run(&a).map(|_| ()),
     }
 }

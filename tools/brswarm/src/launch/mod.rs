@@ -406,7 +406,10 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
                 if config.launch.restart == RestartPolicy::Planners && sup.restarts < config.launch.restart_limit {
                     // the back-off doubles per quick restart; a planner that ran for
                     // RESTART_RESET starts again from launch.restart_backoff_s
-                    let k = sup.children.get(&name).map_or(0, |c| if c.started.elapsed() > RESTART_RESET { 0 } else { c.restarts });
+                    let k = sup
+                        .children
+                        .get(&name)
+                        .map_or(0, |c| if c.started.elapsed() > RESTART_RESET { 0 } else { c.restarts });
                     let backoff = config.launch.restart_backoff_s * f64::from(1u32 << k.min(10));
                     sup.pending_restarts.push((name.clone(), Instant::now() + Duration::from_secs_f64(backoff)));
                     sup.restarts += 1;
