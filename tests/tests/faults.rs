@@ -96,3 +96,59 @@ fn a_second_ctrl_c_sends_the_emergency_stop() {
     let last_truth = last_truth_heights(&dir.join("run.mcap"));
     assert!(last_truth.iter().all(|z| *z <= 0.05), "drones not on the floor: {last_truth:?}");
 }
+
+/// The two cases on the lab config: the NatNet server stops streaming, and the
+/// coordinator is stopped (SIGSTOP): every drone lands within the documented times, the
+/// exit is non-zero naming the cause, the MCAP is readable.
+#[test]
+fn lab_swap_natnet_stops_and_coordinator_sigstop_land_every_drone() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let json = scratch.path("chaos.json");
+    let mut cmd = std::process::Command::new(brswarm());
+    cmd.current_dir(workspace()).args(["chaos", "configs/lab-6cf-swap.toml", "--set", "game.samples=2000"]);
+    cmd.arg("--set").arg(scratch.run_dir_set());
+    cmd.args(["--only", "natnet-silent", "--only", "coordinator-sigstop"]);
+    cmd.arg("--out").arg(scratch.path("chaos")).arg("--json").arg(&json).env("RUST_BACKTRACE", "0");
+    if peer_python("mcap").is_none() {
+        cmd.env_remove("BRSWARM_PYTHON");
+    }
+    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("chaos");
+    let out = wait_output(child, Duration::from_secs(300));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    assert!(out.status.success(), "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
+    let rows = read_json(&json);
+    let rows = rows.as_array().expect("rows");
+    assert_eq!(rows.len(), 2);
+    for r in rows {
+        assert_eq!(r["pass"], true, "{r:#}");
+        assert!(r["all_down_at_end"] == true && r["named"] == true, "{r:#}");
+    }
+}
+
+/// A dry run without a Crazyswarm2 server never starts: no per-agent table of states that
+/// never existed, and the bridge's own error (the `/all/emergency` wait) in the message.
+#[test]
+fn a_run_that_never_started_says_so_with_the_failing_process_error() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let sets = vec![
+        scratch.run_dir_set(),
+        "bridge.backend=crazyswarm2".to_string(),
+        "bridge.server_timeout_s=2".to_string(),
+        "bridge.dds_interface=127.0.0.1".to_string(),
+    ];
+    let mut child = spawn_launch("configs/lab-6cf-swap.toml", &sets, &["--dry-run"], "e2e-never-started");
+    let _ = &mut child;
+    let out = wait_output(child, Duration::from_secs(60));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(stdout.contains("the run never started"), "{stdout}");
+    assert!(!stdout.contains("min separation"), "no metrics of a run that never flew: {stdout}");
+    assert!(stderr.contains("bridge died") && stderr.contains("/all/emergency"), "{stderr}");
+    let s = read_json(&scratch.path("runs").join("e2e-never-started").join("summary.json"));
+    assert_eq!(s["started"], false, "{s:#}");
+    assert_eq!(s["agents"].as_array().map(Vec::len), Some(0));
+}

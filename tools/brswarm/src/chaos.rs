@@ -575,8 +575,8 @@ pub fn table(rows: &[Row]) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "{:<22} {:>14} {:>8} {:>10} {:>9} {:>5}  {}",
-        "fault", "down after s", "bound s", "min sep m", "exit", "named", "verdict"
+        "{:<22} {:>14} {:>8} {:>10} {:>9} {:>5}  verdict",
+        "fault", "down after s", "bound s", "min sep m", "exit", "named"
     );
     for r in rows {
         let down = r.down_after_s.map_or_else(|| "never".to_string(), |d| format!("{d:.2}"));

@@ -211,7 +211,7 @@ impl Summary {
             "id", "name", "beta", "samples", "travel m", "reached", "t_goal s", "goal err m", "min sep m"
         );
         if safety {
-            let _ = write!(s, "  {:<9} {:>8} {}", "safety", "down at", "reason");
+            let _ = write!(s, "  {:<9} {:>8} reason", "safety", "down at");
         }
         s.push('\n');
         for a in &self.agents {

@@ -267,6 +267,13 @@ impl Supervisor {
         if self.lander {
             return Ok(());
         }
+        if self.log.safety.is_none() {
+            // it never reported a drone state: it never got to flying (e.g. the server
+            // was not found), so there is nothing to land
+            eprintln!("bridge lost before it flew anything: no lander needed");
+            self.lander = true;
+            return Ok(());
+        }
         self.lander = true;
         let positions: Vec<String> = self.positions.iter().map(|p| format!("{},{},{}", p[0], p[1], p[2])).collect();
         // `=`: a negative first coordinate is not an option
@@ -496,7 +503,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     sup.send(&ports, Command::Stop, reason)?;
     sup.children.wait_all(STOP_TIMEOUT);
     sup.drain(&ports)?;
-    if !all_down {
+    if !all_down && sup.log.safety.is_some() {
         let what = format!("did not report every drone down within {:.0} s of `land`", land_wait().as_secs_f64());
         sup.fault("bridge", what);
     }
