@@ -169,7 +169,8 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
             // a planner fault 30 s into every minute
             if fault.is_none() && t0.elapsed() >= Duration::from_secs(k * 60 + 30) {
                 let agent = (k as usize) % n.max(1);
-                let (sig, what) = if k.is_multiple_of(2) { (libc::SIGKILL, "SIGKILL") } else { (libc::SIGSTOP, "SIGSTOP") };
+                let (sig, what) =
+                    if k.is_multiple_of(2) { (libc::SIGKILL, "SIGKILL") } else { (libc::SIGSTOP, "SIGSTOP") };
                 if let Some(pid) = crate::chaos::find_pid(&run_id, "brswarm-planner", agent) {
                     // SAFETY: kill(2) on a process of the run we started.
                     unsafe { libc::kill(pid, sig) };
