@@ -152,3 +152,33 @@ fn a_run_that_never_started_says_so_with_the_failing_process_error() {
     assert_eq!(s["started"], false, "{s:#}");
     assert_eq!(s["agents"].as_array().map(Vec::len), Some(0));
 }
+
+/// The soak, 2 minutes: a planner fault every 30 s (SIGKILL, SIGSTOP in turn, restarts
+/// on): memory flat after the first minute, cycle p99 steady, no uncounted loss.
+#[test]
+fn a_two_minute_soak_with_a_fault_every_30_s_stays_flat() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let json = scratch.path("soak.json");
+    let mut cmd = std::process::Command::new(brswarm());
+    cmd.current_dir(workspace()).args(["soak", "configs/swap4.toml", "--minutes", "2", "--fault-every-s", "30"]);
+    cmd.args(["--set", "scenario.diameter_m=5.0", "--set", "game.samples=2000"]);
+    cmd.arg("--out").arg(scratch.path("runs")).arg("--json").arg(&json).env("RUST_BACKTRACE", "0");
+    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("soak");
+    let out = wait_output(child, Duration::from_secs(300));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}\n{}", String::from_utf8_lossy(&out.stdout));
+    let r = read_json(&json);
+    let minutes = r["minutes"].as_array().expect("minutes");
+    assert_eq!(minutes.len(), 2, "{r:#}");
+    let faults: usize = minutes.iter().map(|m| m["faults"].as_array().map_or(0, Vec::len)).sum();
+    assert_eq!(faults, 4, "a fault every 30 s: {r:#}");
+    for m in minutes {
+        assert!(m["cycles"].as_u64().expect("cycles") >= 550, "10 Hz kept through the faults: {m:#}");
+    }
+    for (topic, v) in r["losses"].as_object().expect("losses") {
+        assert!(v[0].as_u64() <= v[1].as_u64(), "{topic}: uncounted loss {v}");
+    }
+    assert!(r["failures"].as_array().is_some_and(Vec::is_empty), "{r:#}");
+    assert!(r["rss_growth_pct"].as_object().is_some_and(|g| g.len() >= 8), "every process measured: {r:#}");
+}

@@ -1,11 +1,12 @@
 //! `brswarm soak CONFIG --minutes N`: one long simulated launch with a planner fault
-//! every minute (SIGKILL and SIGSTOP in turn, rotating over the agents, with
-//! `launch.restart = "planners"`), watched from outside (`docs/safety.md`, "Soak").
+//! every minute (`--fault-every-s`; SIGKILL and SIGSTOP in turn, rotating over the
+//! agents, with `launch.restart = "planners"`), watched from outside (`docs/safety.md`,
+//! "Soak").
 //!
 //! Prints per minute the resident memory (RSS) of every process kind and the cycle-time
-//! p99, and at the end checks: RSS of every process flat after the first minute (< 10 %
-//! growth from minute 1 to the end; restarted planners compare with their own first
-//! minute), cycle p99 of the last minute within 25 % (+2 ms) of the second minute's, and
+//! p99, and at the end checks: RSS of every process flat after the warm-up minute (< 10 %
+//! growth from its first sample in minute 1 to its last; a restarted planner from its own
+//! first sample), cycle p99 of the last minute within 25 % (+2 ms) of the second minute's, and
 //! no message lost in the MCAP without being counted (per single-publisher counter topic,
 //! the gaps in the file ≤ the recorder's `dropped` count). Exits non-zero when a check
 //! fails.
@@ -31,6 +32,9 @@ pub struct SoakArgs {
     /// Length of the run, minutes (≥ 2). Default 20.
     #[arg(long, default_value_t = 20)]
     pub minutes: u64,
+    /// Seconds between two faults (the first comes at half of it). Default 60.
+    #[arg(long, default_value_t = 60)]
+    pub fault_every_s: u64,
     /// Where the run goes (default `launch.run_dir`).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
@@ -50,8 +54,8 @@ pub struct Minute {
     pub cycle_p99_ms: f64,
     /// Cycles planned in the minute.
     pub cycles: usize,
-    /// The fault injected in the minute, if any.
-    pub fault: Option<String>,
+    /// The faults injected in the minute.
+    pub faults: Vec<String>,
 }
 
 /// The soak's figures and verdict.
@@ -140,7 +144,9 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
     let mut rss: BTreeMap<String, u64> = BTreeMap::new();
     let mut first_rss: BTreeMap<(String, u32), u64> = BTreeMap::new();
     let mut last_rss: BTreeMap<(String, u32), u64> = BTreeMap::new();
-    let mut fault: Option<String> = None;
+    let mut faults: Vec<String> = Vec::new();
+    let mut injected = 0u64;
+    let every = args.fault_every_s.max(2);
     let mut started: Option<Instant> = None;
     let mut next_sample = Instant::now();
     let mut k = 0u64;
@@ -166,16 +172,17 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
                     }
                 }
             }
-            // a planner fault 30 s into every minute
-            if fault.is_none() && t0.elapsed() >= Duration::from_secs(k * 60 + 30) {
-                let agent = (k as usize) % n.max(1);
+            // a planner fault every `every` s, the first at half of it
+            if t0.elapsed() >= Duration::from_secs(injected * every + every / 2) {
+                let agent = (injected as usize) % n.max(1);
                 let (sig, what) =
-                    if k.is_multiple_of(2) { (libc::SIGKILL, "SIGKILL") } else { (libc::SIGSTOP, "SIGSTOP") };
+                    if injected.is_multiple_of(2) { (libc::SIGKILL, "SIGKILL") } else { (libc::SIGSTOP, "SIGSTOP") };
                 if let Some(pid) = crate::chaos::find_pid(&run_id, "brswarm-planner", agent) {
                     // SAFETY: kill(2) on a process of the run we started.
                     unsafe { libc::kill(pid, sig) };
-                    fault = Some(format!("{what} planner-{agent}"));
+                    faults.push(format!("{what} planner-{agent} at {:.0} s", t0.elapsed().as_secs_f64()));
                 }
+                injected += 1;
             }
             if t0.elapsed() >= Duration::from_secs((k + 1) * 60) {
                 let m = Minute {
@@ -183,11 +190,11 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
                     rss_kb: std::mem::take(&mut rss),
                     cycle_p99_ms: p99(&mut cycle_ms),
                     cycles: cycle_ms.len(),
-                    fault: fault.take(),
+                    faults: std::mem::take(&mut faults),
                 };
                 eprintln!(
                     "soak: minute {k}: cycles {}, p99 {:.1} ms, {:?}, rss {:?}",
-                    m.cycles, m.cycle_p99_ms, m.fault, m.rss_kb
+                    m.cycles, m.cycle_p99_ms, m.faults, m.rss_kb
                 );
                 minutes.push(m);
                 cycle_ms.clear();
