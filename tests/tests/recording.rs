@@ -223,13 +223,17 @@ fn a_recorder_killed_by_sigkill_leaves_a_file_analyze_recovers() {
     let out = wait_output(child, RUN_TIMEOUT);
     assert!(!out.status.success(), "a dead recorder fails the launch");
     assert!(String::from_utf8_lossy(&out.stderr).contains("recorder"), "{}", String::from_utf8_lossy(&out.stderr));
-    let mcap = scratch.path("runs").join(run_id).join("run.mcap");
+    // The launcher moved the cut file aside and recovered it into run.mcap itself.
+    let dir = scratch.path("runs").join(run_id);
+    let by_launcher = Recording::open(dir.join("run.mcap")).expect("the launcher recovered run.mcap");
+    assert!(by_launcher.message_count("plan") >= 10, "{}", by_launcher.message_count("plan"));
+    let mcap = dir.join("run.cut.mcap");
     assert!(Recording::open(&mcap).is_err(), "the cut file has no summary");
     let s = |p: &Path| p.display().to_string();
     let an = brswarm_cmd(&["analyze", &s(&mcap), "--recover"]);
     let stdout = String::from_utf8_lossy(&an.stdout);
     assert!(stdout.contains("recovered"), "{stdout}");
-    let recovered = mcap.with_file_name("run.recovered.mcap");
+    let recovered = mcap.with_file_name("run.cut.recovered.mcap");
     let r = Recording::open(&recovered).expect("the recovered file opens");
     assert!(r.message_count("plan") >= 10, "plans of ≥ 1 s survive: {}", r.message_count("plan"));
     assert!(r.message_count("mocap/state") >= 100);
