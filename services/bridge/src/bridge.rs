@@ -4,7 +4,7 @@ use brswarm_msgs::{AgentStatus, BridgeSetpoints, Command, Control, MAX_AGENTS, P
 use nalgebra::Vector3;
 
 use crate::{
-    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, HoldReason, PlanError, PlanTrack,
+    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, HoldReason, PlanError, PlanTrack,
     Reference, Setpoint,
 };
 
@@ -19,6 +19,8 @@ struct AgentSlot {
     hold_m: Vector3<f64>,
     /// Setpoints with any clamp applied.
     clamps: u64,
+    /// What was streamed last (seeded when tracking starts, reset on hold and land).
+    envelope: Envelope,
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
@@ -110,6 +112,7 @@ impl<B: Backend> Bridge<B> {
                 last_plan_s: None,
                 hold_m: *s,
                 clamps: 0,
+                envelope: Envelope::default(),
             })
             .collect();
         Ok(Self {
@@ -222,7 +225,9 @@ impl<B: Backend> Bridge<B> {
                             // reference itself slows down and stops at the fence.
                             track.points.iter_mut().for_each(|p| *p = limits.geofence.clamp(p));
                             let slot = &mut self.agents[agent];
-                            let (start, _) = limits.clamp(&slot.reference.sample(now_s));
+                            let tracking = slot.mode == AgentMode::Tracking;
+                            let start =
+                                slot.envelope.replan_start(&limits, tracking, &slot.reference.sample(now_s), now_s);
                             slot.reference.replan_from(now_s, start, &track, self.params.blend_s);
                             slot.last_plan_s = Some(now_s);
                             slot.mode = AgentMode::Tracking;
@@ -272,6 +277,7 @@ impl<B: Backend> Bridge<B> {
             return Ok(());
         }
         slot.mode = AgentMode::Landing;
+        slot.envelope.reset();
         self.backend.land(agent)?;
         Ok(())
     }
@@ -306,7 +312,9 @@ impl<B: Backend> Bridge<B> {
         for (i, slot) in self.agents.iter_mut().enumerate() {
             let shown = match slot.mode {
                 AgentMode::Tracking if self.backend.phase(i) == DronePhase::Flying => {
-                    let (sent, flags) = self.params.limits.clamp(&slot.reference.sample(now_s));
+                    let p = &self.params;
+                    let (sent, flags) =
+                        slot.envelope.step(&p.limits, &p.obstacles, &slot.reference.sample(now_s), now_s);
                     setpoints[i] = Some(sent);
                     out.sent[i] = true;
                     out.clamps[i] = flags;
@@ -372,7 +380,7 @@ impl<B: Backend> Bridge<B> {
     fn hold(&mut self, agent: usize, now_s: f64, reason: HoldReason) {
         let limits = self.params.limits;
         let slot = &mut self.agents[agent];
-        let (here, _) = limits.clamp(&slot.reference.sample(now_s));
+        let here = slot.envelope.hold_point(&limits, &slot.reference.sample(now_s));
         slot.hold_m = here.position_m;
         slot.reference.hover_at(here.position_m);
         slot.mode = AgentMode::Holding { since_s: now_s, reason };

@@ -2,9 +2,10 @@
 //!
 //! The Crazyswarm bridge (DESIGN §3): turns each agent's committed [`Plan`](brswarm_msgs::Plan)
 //! into a smooth position/velocity/acceleration [`Reference`], streams it as full-state
-//! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`], clamped to the [`Geofence`] and
-//! the speed and acceleration limits ([`SetpointLimits`]), and decides when drones hold
-//! and land ([`Bridge`]).
+//! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`] through each agent's
+//! [`Envelope`] (the position itself rate-limited to the speed and acceleration limits
+//! of [`SetpointLimits`], kept in the [`Geofence`] and out of the obstacles), and
+//! decides when drones hold and land ([`Bridge`]).
 //!
 //! Backends: `sim` ([`SimBackend`]: simulated Crazyflies with a PD + feed-forward
 //! controller, lagged and limited acceleration, speed limit, seeded noise; they start
@@ -38,6 +39,7 @@ pub mod conformance;
 mod crazyflies_yaml;
 mod crazyswarm2_backend;
 mod dry_run_backend;
+mod envelope;
 mod error;
 mod geofence;
 mod limits;
@@ -62,6 +64,7 @@ pub use crazyswarm2_backend::{
     REMAIN_VALID_MS, TAKEOFF_SPEED_MPS, WireStats,
 };
 pub use dry_run_backend::DryRunBackend;
+pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S};
 pub use error::{BackendError, BridgeError, PlanError};
 pub use geofence::Geofence;
 pub use limits::SetpointLimits;

@@ -1,6 +1,7 @@
 //! The bridge's parameters, from the run config.
 
 use brswarm_config::RunConfig;
+use brswarm_game::Aabb;
 use nalgebra::Vector3;
 
 use crate::{Geofence, REPLAN_BLEND_S, SetpointLimits};
@@ -28,6 +29,7 @@ pub const LAND_TIMEOUT_S: f64 = 30.0;
 /// assert_eq!((p.limits.max_speed_mps, p.limits.max_accel_mps2), (1.5, 3.0));
 /// assert_eq!(p.limits.geofence.min_m.z, 0.0625); // floor + half the 0.125 m agent
 /// assert_eq!(p.starts.len(), 6);
+/// assert!(p.obstacles.is_empty());
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct BridgeParams {
@@ -49,6 +51,9 @@ pub struct BridgeParams {
     pub limits: SetpointLimits,
     /// Start position of every agent, m (the scenario's; the initial hover points).
     pub starts: Vec<Vector3<f64>>,
+    /// The `[[obstacles]]` boxes inflated by half `scenario.agent_size_m`, m: where no
+    /// drone's centre is streamed to ([`Envelope`](crate::Envelope)).
+    pub obstacles: Vec<Aabb>,
 }
 
 impl BridgeParams {
@@ -69,6 +74,7 @@ impl BridgeParams {
                 max_accel_mps2: b.max_accel_mps2,
             },
             starts: scenario.agents.iter().map(|a| a.start).collect(),
+            obstacles: scenario.obstacles.iter().map(|o| o.inflated(scenario.agent_size_m / 2.0)).collect(),
         }
     }
 

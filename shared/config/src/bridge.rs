@@ -97,12 +97,16 @@ pub struct BridgeConfig {
     /// `bridge.sim_rate_hz`: integration rate of the simulated drones (Hz), ≥ 200.
     /// Default 250.0.
     pub sim_rate_hz: f64,
-    /// `bridge.max_speed_mps`: speed limit of every streamed setpoint (m/s), > 0; faster
-    /// velocity setpoints are scaled down (and flagged in `bridge/setpoints`). Default 1.5
-    /// (room above `game.speed_max_mps` for the bridge's blend into a new plan).
+    /// `bridge.max_speed_mps`: speed limit of every streamed setpoint (m/s), > 0, ≥
+    /// `game.speed_max_mps`: the position setpoint itself moves no faster (and the
+    /// velocity sent is that motion's; limited setpoints are flagged in
+    /// `bridge/setpoints`). Default 1.5 (room above `game.speed_max_mps` for the
+    /// bridge's blend into a new plan).
     pub max_speed_mps: f64,
-    /// `bridge.max_accel_mps2`: acceleration limit of every streamed setpoint (m/s²), > 0.
-    /// Default 3.0 (below `sim_max_accel_mps2`, so the drones can follow).
+    /// `bridge.max_accel_mps2`: acceleration limit of every streamed setpoint (m/s²), > 0:
+    /// the streamed velocity changes no faster, and the setpoints brake ahead of fence
+    /// faces and obstacles. Default 3.0 (below `sim_max_accel_mps2`, so the drones can
+    /// follow).
     pub max_accel_mps2: f64,
     /// `bridge.crazyflies_yaml`: Crazyswarm2's `crazyflies.yaml` (path; relative paths from
     /// the working directory). Its *enabled* robots are matched to the agents by name

@@ -69,8 +69,8 @@ pub struct GameConfig {
     /// `game.speed_min_mps`: minimum speed a_min (m/s), ≥ 0, ≤ `speed_max_mps`; also the
     /// prior's lower speed. Default 0.0.
     pub speed_min_mps: f64,
-    /// `game.speed_max_mps`: maximum speed a_max (m/s), > 0; also the prior's upper
-    /// speed. Default 1.0.
+    /// `game.speed_max_mps`: maximum speed a_max (m/s), > 0, ≤ `bridge.max_speed_mps`
+    /// (the bridge streams nothing faster); also the prior's upper speed. Default 1.0.
     pub speed_max_mps: f64,
     /// `game.seed`: run seed of every random stream, 0..=2^63−1. Default 1.
     pub seed: u64,

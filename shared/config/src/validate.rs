@@ -83,8 +83,8 @@ impl RunConfig {
     /// give `start_m` and `goal_m`; `[agent.<i>]` indices are below the agent count;
     /// names are unique; no start or goal inside an obstacle inflated by half the agent
     /// size, outside the workspace shrunk by it, or below the floor; starts (and goals)
-    /// at least `game.safety_distance_m` apart; budgets fit the cycle; planner cores
-    /// are not listed twice.
+    /// at least `game.safety_distance_m` apart; `game.speed_max_mps` at most
+    /// `bridge.max_speed_mps`; budgets fit the cycle; planner cores are not listed twice.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.validate_scalars()?;
         self.validate_agents()?;
@@ -367,6 +367,16 @@ impl RunConfig {
             "is too slow: the simulated drones integrate at >= 200 Hz",
         )?;
         positive("bridge.max_speed_mps", b.max_speed_mps)?;
+        if self.game.speed_max_mps > b.max_speed_mps {
+            return Err(ConfigError::invalid(
+                "game.speed_max_mps",
+                num(self.game.speed_max_mps),
+                format!(
+                    "must be <= bridge.max_speed_mps = {:?}: the bridge streams no setpoint faster, so the drones could not fly the plans (raise bridge.max_speed_mps too, if the drones can)",
+                    b.max_speed_mps
+                ),
+            ));
+        }
         positive("bridge.max_accel_mps2", b.max_accel_mps2)?;
         if b.backend == crate::BridgeBackend::Crazyswarm2 {
             check(
@@ -673,6 +683,11 @@ mod tests {
         for key in ["bridge.sim_lag_s", "bridge.sim_noise_m", "mocap.noise_m", "mocap.latency_ms"] {
             rejects(&[&format!("{key}=-0.1")], key);
         }
+        let e = rejects(&["game.speed_max_mps=3"], "game.speed_max_mps");
+        assert!(e.to_string().contains("3.0") && e.to_string().contains("bridge.max_speed_mps = 1.5"), "{e}");
+        let e = rejects(&["bridge.max_speed_mps=0.8"], "game.speed_max_mps");
+        assert!(e.to_string().contains("1.0") && e.to_string().contains("bridge.max_speed_mps = 0.8"), "{e}");
+        assert!(RunConfig::from_toml_str("[game]\nspeed_max_mps = 3.0\n[bridge]\nmax_speed_mps = 3.0\n", "ok").is_ok());
         rejects(&["coordinator.cycle_hz=20"], "coordinator.cycle_budget_ms");
         assert!(RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\ncycle_budget_ms = 45\n", "ok").is_ok());
         rejects(&["coordinator.iteration_deadline_ms=95"], "coordinator.iteration_deadline_ms");

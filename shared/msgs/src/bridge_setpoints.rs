@@ -29,7 +29,9 @@ pub struct BridgeSetpoints {
     pub acceleration_m_s2: [[f64; 3]; MAX_AGENTS],
     /// A setpoint was sent to this drone in this period (false: holding, landed, unused).
     pub sent: [bool; MAX_AGENTS],
-    /// Per agent: which clamps were applied, a set of `CLAMP_*` bits.
+    /// Per agent: which clamps were applied, a set of `CLAMP_*` bits (the position was
+    /// rate-limited or kept in the fence, the velocity or its change limited, an
+    /// obstacle avoided).
     pub clamps: [u8; MAX_AGENTS],
 }
 
@@ -40,6 +42,9 @@ impl BridgeSetpoints {
     pub const CLAMP_VELOCITY: u8 = 1 << 1;
     /// Clamp bit: the acceleration was limited.
     pub const CLAMP_ACCELERATION: u8 = 1 << 2;
+    /// Clamp bit: the position was kept out of an obstacle (inflated by half the agent
+    /// size): braked ahead of it, or the step cut at its face.
+    pub const CLAMP_OBSTACLE: u8 = 1 << 3;
 
     /// All fields zero, nothing sent.
     pub const ZERO: Self = Self {

@@ -48,15 +48,16 @@ fn fly(
     let mut t = from_ns;
     while t < to_ns {
         t += 4 * MS;
-        if t.is_multiple_of(100 * MS)
-            && let Some(plan) = make_plan(b, t / (100 * MS), t)
-        {
-            b.on_plan(&plan, t + 5 * MS); // arrives 5 ms after the snapshot
-        }
         b.poll(t).expect("poll");
         if t.is_multiple_of(20 * MS) {
             b.tick(t, &mut out).expect("tick");
             each_tick(b, &out);
+        }
+        // After this instant's setpoints: the plan arrives 5 ms after its snapshot.
+        if t.is_multiple_of(100 * MS)
+            && let Some(plan) = make_plan(b, t / (100 * MS), t)
+        {
+            b.on_plan(&plan, t + 5 * MS);
         }
     }
 }
@@ -75,8 +76,8 @@ fn follows_plans_and_streams_every_period() {
         |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
         |_, out| {
             ticks += 1;
-            if out.seq >= 4 {
-                // from the first plan (at 0.1 s) on
+            if out.seq >= 5 {
+                // from the first plan (at 0.105 s) on
                 assert!(out.sent[..3].iter().all(|s| *s), "seq {}: {:?}", out.seq, out.sent);
             }
             assert_eq!(out.clamps[..3], [0, 0, 0]);
@@ -132,7 +133,8 @@ fn a_stale_plan_holds_and_a_fresh_one_resumes() {
     assert!(p.velocity_m_s.norm() < 0.03, "the drone stopped: {:?}", p.velocity_m_s);
     let x_hold = p.position_m.x;
     let moved = x_hold - b.params().starts[0].x;
-    assert!(moved > 0.6 * 1.0 && moved < 0.6 * 1.4, "held after {moved} m");
+    // (the hold point is the last streamed setpoint, up to a period behind the reference)
+    assert!(moved > 0.6 * 0.95 && moved < 0.6 * 1.4, "held after {moved} m");
     // A plan again: tracking resumes from the hold point without a jump.
     let mut first = true;
     fly(
@@ -267,7 +269,13 @@ fn setpoints_stay_inside_the_geofence_and_clamps_are_counted() {
             }
             if out.clamps[0] & BridgeSetpoints::CLAMP_POSITION != 0 {
                 position_clamps += 1;
-                assert!(out.velocity_m_s[0][0] <= 0.0, "no feed-forward through the wall");
+            }
+            if p.x >= fence.max_m.x - 1e-9 {
+                assert!(
+                    out.velocity_m_s[0][0] <= 1e-3,
+                    "no feed-forward through the wall: {:?} at {p:?}",
+                    out.velocity_m_s[0]
+                );
             }
             let x = b.backend().true_state(0).expect("drone").position_m.x;
             // The reference stops at the fence; braking from 0.8 m/s with a 0.1 s acceleration
