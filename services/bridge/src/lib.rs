@@ -45,6 +45,8 @@ mod geofence;
 mod limits;
 mod min_snap;
 mod params;
+mod plan_check;
+mod plan_fit;
 mod plan_track;
 mod quintic;
 mod reference;
@@ -72,6 +74,10 @@ pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
 pub use params::{BridgeParams, FAILED_HOLD_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use plan_check::{
+    FlightPhase, GoToMove, GoToPlan, MIN_GO_TO_S, PLAN_CHECK_HZ, PLAN_CHECK_TOLERANCE_M, PlanCheck, PlanSafetyError,
+};
+pub use plan_fit::{FittedPlan, PEAK_SAMPLES_PER_PIECE, PlanFitError, STRETCH_MARGIN, fit_plan, stretch_needed};
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};

@@ -2,20 +2,27 @@
 //! experiment). Uploads each agent's minimum-snap trajectory (`brswarm sim
 //! --trajectory-csv DIR`) to its Crazyflie through Crazyswarm2 and flies them all at once.
 //!
+//! Before anything is sent the plan is checked as it will be flown (the same checks as
+//! `brswarm sim --trajectory-csv`): the trajectories against each other
+//! (`game.safety_distance_m`), the geofence and the obstacles, and the straight `go_to`
+//! moves from the take-off points to the trajectories' first points — sequenced in
+//! groups when they would conflict at once. An unsafe plan is refused naming the pair,
+//! the time and the distance.
+//!
 //! Sequence: wait for the server (`/all/emergency`), per robot `takeoff` to
-//! `bridge.takeoff_height_m`, `go_to` the trajectory's first point, `upload_trajectory`
-//! (id 1, all pieces), `start_trajectory` (absolute, `--timescale`), wait for the
-//! longest trajectory, `land`. ctrl-c lands at once; a second ctrl-c calls
-//! `/all/emergency`. `--dry-run` addresses every command to the unused group 8 (README,
-//! "Dry run").
+//! `bridge.takeoff_height_m`, `go_to` the trajectory's first point (group by group),
+//! `upload_trajectory` (id 1, all pieces), `start_trajectory` (absolute, `--timescale`),
+//! wait for the longest trajectory, `land`. ctrl-c lands at once (no further command of
+//! the flight is sent); a second ctrl-c, whenever it comes, calls `/all/emergency`.
+//! `--dry-run` addresses every command to the unused group 8 (README, "Dry run").
 
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use brswarm_bridge::{
-    Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M, MAX_PIECES, PiecewisePoly,
-    TAKEOFF_SPEED_MPS, read_trajectory_csv,
+    CrazyfliesYaml, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, GoToPlan, LAND_HEIGHT_M, MAX_PIECES,
+    PiecewisePoly, PlanCheck, TAKEOFF_SPEED_MPS, read_trajectory_csv,
 };
 use brswarm_config::RunConfig;
 use brswarm_ros2::{
@@ -46,6 +53,26 @@ pub struct FlyArgs {
 
 /// Trajectory slot used on every drone.
 const TRAJECTORY_ID: u8 = 1;
+
+/// How long after the landing command a second ctrl-c still sends `/all/emergency`
+/// beyond the landing's own duration, s.
+const EMERGENCY_WINDOW_S: f64 = 2.0;
+
+/// Duration of the final landing, s.
+const LAND_S: f64 = 3.0;
+
+/// Where each agent is after its take-off, m: its `crazyflies.yaml` `initial_position`
+/// (`bridge.crazyflies_yaml`; without one, under its start on the floor) at
+/// `bridge.takeoff_height_m`.
+pub fn takeoff_points(config: &RunConfig, names: &[String]) -> anyhow::Result<Vec<nalgebra::Vector3<f64>>> {
+    let b = &config.bridge;
+    let initial = if b.crazyflies_yaml.is_empty() {
+        config.scenario().agents.iter().map(|a| a.start).collect()
+    } else {
+        CrazyfliesYaml::load(std::path::Path::new(&b.crazyflies_yaml))?.for_agents(names, &b.crazyflies_yaml)?
+    };
+    Ok(initial.into_iter().map(|p: nalgebra::Vector3<f64>| nalgebra::Vector3::new(p.x, p.y, b.takeoff_height_m)).collect())
+}
 
 struct Robot {
     name: String,
@@ -99,9 +126,8 @@ pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
     let group_mask = if args.dry_run { DRY_RUN_GROUP_MASK } else { 0 };
     let (vmax, amax) = (config.bridge.max_speed_mps, config.bridge.max_accel_mps2);
 
-    let mut node = Ros2Node::open("/brswarm", "fly", &params.dds).context("joining ROS 2")?;
-    let emergency: ServiceCaller<EmptyRequest, EmptyResponse> = node.client("/all/emergency", &type_names::empty())?;
-    let mut robots = Vec::new();
+    // Read and check everything before joining ROS 2: nothing is sent for an unsafe plan.
+    let mut trajectories = Vec::new();
     for name in &params.names {
         let path = args.trajectories.join(format!("{name}.csv"));
         let traj = read_trajectory_csv(&path)?;
@@ -119,6 +145,25 @@ pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
                 peaks.accel_mps2.0 / (s * s)
             );
         }
+        trajectories.push(traj);
+    }
+    let check = PlanCheck::from_config(&config);
+    check
+        .check_trajectories(&params.names, &trajectories)
+        .with_context(|| format!("{}: refusing to fly, nothing sent", args.trajectories.display()))?;
+    let takeoff = takeoff_points(&config, &params.names)?;
+    let firsts: Vec<nalgebra::Vector3<f64>> = trajectories.iter().map(|t| t.position(0.0)).collect();
+    let go_to = check
+        .plan_go_to(&params.names, &takeoff, &firsts, GO_TO_SPEED_MPS)
+        .context("the go_to from the take-off points to the trajectories' starts: refusing to fly, nothing sent")?;
+    if go_to.groups.len() > 1 {
+        println!("fly: go_to to the starts in {} groups, one after the other", go_to.groups.len());
+    }
+
+    let mut node = Ros2Node::open("/brswarm", "fly", &params.dds).context("joining ROS 2")?;
+    let emergency: ServiceCaller<EmptyRequest, EmptyResponse> = node.client("/all/emergency", &type_names::empty())?;
+    let mut robots = Vec::new();
+    for (name, traj) in params.names.iter().zip(trajectories) {
         let srv = |s: &str| format!("/{name}/{s}");
         robots.push(Robot {
             name: name.clone(),
@@ -141,12 +186,13 @@ pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
     let policy: CallPolicy = params.policy;
     println!("fly: {} drones, trajectories from {}", robots.len(), args.trajectories.display());
 
-    let result = fly(&robots, &params, group_mask, args.timescale, policy, &config, &shutdown);
+    let result = fly(&robots, &params, group_mask, args.timescale, policy, &config, &go_to, &shutdown);
     // Every exit path lands (a second ctrl-c: emergency).
     let land_result = land_all(&robots, &params, group_mask, policy, &shutdown, &emergency);
     result.and(land_result)
 }
 
+#[allow(clippy::too_many_arguments)]
 fn fly(
     robots: &[Robot],
     params: &Crazyswarm2Params,
@@ -154,11 +200,15 @@ fn fly(
     timescale: f64,
     policy: CallPolicy,
     config: &RunConfig,
+    go_to: &GoToPlan,
     shutdown: &Shutdown,
 ) -> anyhow::Result<()> {
     let height = config.bridge.takeoff_height_m;
     let mut wait_s: f64 = 1.0;
     for (r, initial) in robots.iter().zip(&params.initial_m) {
+        if shutdown.is_requested() {
+            return Ok(());
+        }
         let d = ((height - initial.z).max(0.0) / TAKEOFF_SPEED_MPS).max(1.0);
         let req =
             TakeoffRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(d) };
@@ -168,27 +218,33 @@ fn fly(
     if sleep_or_interrupt(shutdown, wait_s + 0.2) {
         return Ok(());
     }
-    let mut wait_s: f64 = 1.0;
-    for (r, initial) in robots.iter().zip(&params.initial_m) {
-        let p0 = r.traj.position(0.0);
-        let here = nalgebra::Vector3::new(initial.x, initial.y, height);
-        let d = ((p0 - here).norm() / GO_TO_SPEED_MPS).max(1.0);
-        let req = GoToRequest {
-            group_mask,
-            relative: false,
-            goal: Point { x: p0.x, y: p0.y, z: p0.z },
-            yaw: 0.0,
-            duration: brswarm_ros2::Duration::from_secs_f64(d),
-        };
-        r.go_to.call(&req, policy).with_context(|| format!("go_to of {}", r.name))?;
-        wait_s = wait_s.max(d);
+    // The go_to to the starts, group by group (checked: no conflict within a group, the
+    // others hover at their take-off points or starts).
+    for (g, group) in go_to.groups.iter().enumerate() {
+        for m in group {
+            if shutdown.is_requested() {
+                return Ok(());
+            }
+            let r = &robots[m.agent];
+            let req = GoToRequest {
+                group_mask,
+                relative: false,
+                goal: Point { x: m.to_m.x, y: m.to_m.y, z: m.to_m.z },
+                yaw: 0.0,
+                duration: brswarm_ros2::Duration::from_secs_f64(m.duration_s),
+            };
+            r.go_to.call(&req, policy).with_context(|| format!("go_to of {}", r.name))?;
+        }
+        if sleep_or_interrupt(shutdown, go_to.group_duration_s(g) + 0.2) {
+            return Ok(());
+        }
     }
     for r in robots {
+        if shutdown.is_requested() {
+            return Ok(());
+        }
         let req = UploadTrajectoryRequest { trajectory_id: TRAJECTORY_ID, piece_offset: 0, pieces: pieces(&r.traj) };
         r.upload.call(&req, policy).with_context(|| format!("upload_trajectory of {}", r.name))?;
-    }
-    if sleep_or_interrupt(shutdown, wait_s + 0.2) {
-        return Ok(());
     }
     let req = StartTrajectoryRequest {
         group_mask,
@@ -198,6 +254,9 @@ fn fly(
         relative: false,
     };
     for r in robots {
+        if shutdown.is_requested() {
+            return Ok(());
+        }
         r.start.call(&req, policy).with_context(|| format!("start_trajectory of {}", r.name))?;
     }
     let longest = robots.iter().map(|r| r.traj.duration_s()).fold(0.0, f64::max) * timescale;
@@ -206,6 +265,8 @@ fn fly(
     Ok(())
 }
 
+/// Lands every drone; a second ctrl-c — before, during or up to
+/// [`EMERGENCY_WINDOW_S`] after the landing — calls `/all/emergency` at once.
 fn land_all(
     robots: &[Robot],
     params: &Crazyswarm2Params,
@@ -214,22 +275,29 @@ fn land_all(
     shutdown: &Shutdown,
     emergency: &ServiceCaller<EmptyRequest, EmptyResponse>,
 ) -> anyhow::Result<()> {
+    let emergency_stop = || -> anyhow::Result<()> {
+        println!("fly: interrupted twice: /all/emergency");
+        emergency.call(&EmptyRequest::default(), policy).context("/all/emergency")?;
+        bail!("interrupted twice: emergency stop sent");
+    };
     let height = params.floor_z_m + LAND_HEIGHT_M;
-    let req = LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(3.0) };
+    let req = LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(LAND_S) };
     let mut failed = Vec::new();
     for r in robots {
+        if shutdown.signals() >= 2 {
+            return emergency_stop();
+        }
         if let Err(e) = r.land.call(&req, policy) {
             failed.push(format!("land of {}: {e}", r.name));
         }
     }
     println!("fly: landing");
-    let until = Instant::now() + Duration::from_secs(3);
+    let until = Instant::now() + Duration::from_secs_f64(LAND_S + EMERGENCY_WINDOW_S);
     while Instant::now() < until {
         if shutdown.signals() >= 2 {
-            emergency.call(&EmptyRequest::default(), policy).context("/all/emergency")?;
-            bail!("interrupted twice: emergency stop sent");
+            return emergency_stop();
         }
-        std::thread::sleep(Duration::from_millis(20));
+        std::thread::sleep(Duration::from_millis(10));
     }
     if !failed.is_empty() {
         bail!("{}", failed.join("; "));

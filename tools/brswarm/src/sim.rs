@@ -31,9 +31,11 @@ pub struct SimArgs {
     pub mcap: Option<PathBuf>,
     /// Plan-then-fly: fit every agent's executed path with a minimum-snap piecewise
     /// polynomial (degree 7, pieces of `--piece-s`), check it against
-    /// `bridge.max_speed_mps` / `bridge.max_accel_mps2` (a trajectory that is too fast is
-    /// slowed down: time stretched by the factor the check reports, and said so), and
-    /// write Crazyswarm trajectory CSVs `DIR/<agent name>.csv` for `brswarm fly`.
+    /// `bridge.max_speed_mps` / `bridge.max_accel_mps2` (when one is too fast, *every*
+    /// trajectory is slowed down by the largest factor needed, and said so), check the
+    /// plan's safety as `brswarm fly` flies it (separation, geofence, obstacles, the
+    /// go_to to the starts; an unsafe plan is refused, nothing written) and write
+    /// Crazyswarm trajectory CSVs `DIR/<agent name>.csv` for `brswarm fly`.
     #[arg(long, value_name = "DIR")]
     pub trajectory_csv: Option<PathBuf>,
     /// Piece length of the exported trajectories, s (whole steps of `game.dt_s`; a
@@ -105,10 +107,14 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
     Ok(summary)
 }
 
-/// Samples per piece when looking for a trajectory's speed and acceleration peaks.
-const PEAK_SAMPLES_PER_PIECE: usize = 100;
-
 /// Fits, checks and writes one trajectory CSV per agent (`brswarm sim --trajectory-csv`).
+///
+/// Every agent is fitted on one common time scale (the largest factor any agent needs
+/// for `bridge.max_speed_mps` / `max_accel_mps2`), then the plan is checked as `brswarm
+/// fly` will fly it: the trajectories against each other (`game.safety_distance_m`), the
+/// geofence and the obstacles, and the `go_to` from the take-off points
+/// (`bridge.crazyflies_yaml`, else under the starts) to the trajectories' first points.
+/// An unsafe plan is refused before any file is written.
 pub fn export_trajectories(
     config: &RunConfig,
     game: &brswarm_game::Game,
@@ -119,39 +125,37 @@ pub fn export_trajectories(
     if !(piece_s.is_finite() && piece_s > 0.0) {
         anyhow::bail!("--piece-s {piece_s}: must be a number of seconds > 0");
     }
-    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let dt = game.params.dt_s;
     let (vmax, amax) = (config.bridge.max_speed_mps, config.bridge.max_accel_mps2);
-    for (i, agent) in game.scenario.agents.iter().enumerate() {
-        let path: Vec<nalgebra::Vector3<f64>> = states.iter().map(|s| s[i]).collect();
-        let (waypoints, durations) = brswarm_bridge::thin_waypoints(&path, dt, piece_s);
-        if durations.len() > brswarm_bridge::MAX_PIECES {
-            anyhow::bail!(
-                "agent {i} ({}): {} pieces exceed the Crazyflie's {} (use a longer --piece-s)",
-                agent.name,
-                durations.len(),
-                brswarm_bridge::MAX_PIECES
-            );
-        }
-        let mut traj = brswarm_bridge::min_snap(&waypoints, &durations)
-            .with_context(|| format!("fitting agent {i} ({})", agent.name))?;
-        if traj.check_limits(vmax, amax).is_err() {
-            // Too fast for the drone: stretch time by the factor the limits need (1 % margin).
-            let p = traj.peaks(PEAK_SAMPLES_PER_PIECE);
-            let stretch = (p.speed_mps.0 / vmax).max((p.accel_mps2.0 / amax).sqrt()).max(1.0) * 1.01;
-            let slower: Vec<f64> = durations.iter().map(|d| d * stretch).collect();
-            traj = brswarm_bridge::min_snap(&waypoints, &slower)
-                .with_context(|| format!("refitting agent {i} ({})", agent.name))?;
-            println!("{}: slowed down {stretch:.2}x to respect bridge.max_speed_mps / max_accel_mps2", agent.name);
-        }
-        let peaks = traj.check_limits(vmax, amax).with_context(|| {
-            format!("agent {i} ({}): trajectory against bridge.max_speed_mps / max_accel_mps2", agent.name)
-        })?;
-        let file = dir.join(format!("{}.csv", agent.name));
-        brswarm_bridge::write_trajectory_csv(&traj, &file)?;
+    let names: Vec<String> = game.scenario.agents.iter().map(|a| a.name.clone()).collect();
+    let paths: Vec<Vec<nalgebra::Vector3<f64>>> =
+        (0..names.len()).map(|i| states.iter().map(|s| s[i]).collect()).collect();
+    let plan = brswarm_bridge::fit_plan(&names, &paths, dt, piece_s, vmax, amax)
+        .context("fitting the trajectories (use a longer --piece-s for too many pieces)")?;
+    if plan.stretch > 1.0 {
+        let (worst, _) = plan.needed.iter().enumerate().fold((0, 0.0), |b, (i, n)| if *n > b.1 { (i, *n) } else { b });
         println!(
-            "{}: {} pieces, {:.1} s, peak {:.2} m/s, {:.2} m/s² -> {}",
-            agent.name,
+            "all trajectories slowed down {:.2}x (what {} needs) to respect bridge.max_speed_mps / max_accel_mps2, on one time scale",
+            plan.stretch, names[worst]
+        );
+    }
+    let check = brswarm_bridge::PlanCheck::from_config(config);
+    check.check_trajectories(&names, &plan.trajectories).context("no trajectory CSV written")?;
+    let takeoff = crate::fly::takeoff_points(config, &names)?;
+    let firsts: Vec<nalgebra::Vector3<f64>> = plan.trajectories.iter().map(|t| t.position(0.0)).collect();
+    let go_to = check
+        .plan_go_to(&names, &takeoff, &firsts, brswarm_bridge::GO_TO_SPEED_MPS)
+        .context("checking the go_to from the take-off points to the trajectories; no trajectory CSV written")?;
+    if go_to.groups.len() > 1 {
+        println!("go_to to the starts: in {} groups, one after the other (brswarm fly does the same)", go_to.groups.len());
+    }
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for (name, traj) in names.iter().zip(&plan.trajectories) {
+        let peaks = traj.peaks(brswarm_bridge::PEAK_SAMPLES_PER_PIECE);
+        let file = dir.join(format!("{name}.csv"));
+        brswarm_bridge::write_trajectory_csv(traj, &file)?;
+        println!(
+            "{name}: {} pieces, {:.1} s, peak {:.2} m/s, {:.2} m/s² -> {}",
             traj.pieces.len(),
             traj.duration_s(),
             peaks.speed_mps.0,
