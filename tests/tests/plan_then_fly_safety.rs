@@ -2,7 +2,8 @@
 //! stand-in (`tests/peers/crazyswarm2_server.py`, PyPI `cyclonedds`),
 //! (a) `brswarm fly` refuses an unsafe plan before it sends anything, naming the pair,
 //! the time and the distance; (b) `brswarm fly --dry-run` interrupted twice mid-flight
-//! lands, then calls `/all/emergency`.
+//! lands, then calls `/all/emergency` — also when the second ctrl-c comes late in the
+//! landing (the old code stopped listening when the landing's nominal 3 s were over).
 
 use std::io::{BufRead, BufReader};
 use std::path::Path;
@@ -170,11 +171,12 @@ fn a_second_ctrl_c_mid_flight_reaches_all_emergency() {
         }
         assert!(t.elapsed() < Duration::from_secs(30), "no 'trajectories started': {lines:?}");
     }
-    // Mid-flight: ctrl-c (land), then ctrl-c again (emergency).
+    // Mid-flight: ctrl-c (land), then — late in the 3 s landing, when a drone that does
+    // not come down is noticed — ctrl-c again (emergency).
     std::thread::sleep(Duration::from_millis(500));
     // SAFETY: kill(2) on our own child.
     unsafe { libc::kill(pid, libc::SIGINT) };
-    std::thread::sleep(Duration::from_millis(400));
+    std::thread::sleep(Duration::from_millis(3400));
     // SAFETY: as above.
     unsafe { libc::kill(pid, libc::SIGINT) };
     let out = wait_output(child, Duration::from_secs(20));

@@ -91,7 +91,7 @@ pub enum PlanSafetyError {
     },
     /// A drone's centre inside an obstacle inflated by half the agent size.
     #[error(
-        "unsafe plan: {agent} enters obstacle {obstacle} (inflated by half scenario.agent_size_m) at t = {t_s:.2} s of {phase}, at ({:.3}, {:.3}, {:.3}) m",
+        "unsafe plan: {agent} enters obstacle {obstacle} (inflated by half scenario.agent_size_m) {depth_m:.3} m deep at t = {t_s:.2} s of {phase}, at ({:.3}, {:.3}, {:.3}) m",
         position_m[0], position_m[1], position_m[2]
     )]
     InObstacle {
@@ -99,6 +99,9 @@ pub enum PlanSafetyError {
         agent: String,
         /// The obstacle's index in `[[obstacles]]`.
         obstacle: usize,
+        /// How deep inside the inflated box (distance to its nearest face), m; the
+        /// deepest point of the first entry.
+        depth_m: f64,
         /// When, s from the start of `phase`.
         t_s: f64,
         /// Where, m.
@@ -259,12 +262,10 @@ impl PlanCheck {
             if group.is_empty() {
                 // Nobody can move alone: report why the first pending agent cannot.
                 let groups_so_far = groups.len() + 1;
-                return Err(
-                    match self.check_group(names, &moves, &pending[..1], &done, groups.len(), groups_so_far) {
-                        Err(e) => e,
-                        Ok(()) => PlanSafetyError::BadInput(format!("no go_to order found for {}", names[pending[0]])),
-                    },
-                );
+                return Err(match self.check_group(names, &moves, &pending[..1], &done, groups.len(), groups_so_far) {
+                    Err(e) => e,
+                    Ok(()) => PlanSafetyError::BadInput(format!("no go_to order found for {}", names[pending[0]])),
+                });
             }
             done.extend(&group);
             groups.push(group);
@@ -333,11 +334,27 @@ impl PlanCheck {
                     });
                 }
                 if let Some(o) = self.obstacles.iter().position(|b| b.inflated(-tol).contains_strictly(pi)) {
+                    // Follow this entry to its deepest point.
+                    let b = self.obstacles[o];
+                    let (mut t_deep, mut deep, mut at) = (t, depth(pi, &b), *pi);
+                    let mut k2 = k + 1;
+                    while k2 <= steps {
+                        let t2 = (k2 as f64 / PLAN_CHECK_HZ).min(duration_s);
+                        let q = position(i, t2);
+                        if !b.contains_strictly(&q) {
+                            break;
+                        }
+                        if depth(&q, &b) > deep {
+                            (t_deep, deep, at) = (t2, depth(&q, &b), q);
+                        }
+                        k2 += 1;
+                    }
                     return Err(PlanSafetyError::InObstacle {
                         agent: names[i].clone(),
                         obstacle: o,
-                        t_s: t,
-                        position_m: (*pi).into(),
+                        depth_m: deep,
+                        t_s: t_deep,
+                        position_m: at.into(),
                         phase,
                     });
                 }
@@ -363,6 +380,11 @@ impl PlanCheck {
             None => Ok(()),
         }
     }
+}
+
+/// Distance from `p` (inside `b`) to the nearest face of `b`, m.
+fn depth(p: &Vector3<f64>, b: &Aabb) -> f64 {
+    (0..3).map(|a| (p[a] - b.min[a]).min(b.max[a] - p[a])).fold(f64::INFINITY, f64::min)
 }
 
 #[cfg(test)]

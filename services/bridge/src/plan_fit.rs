@@ -74,7 +74,8 @@ pub fn fit_plan(
     max_speed_mps: f64,
     max_accel_mps2: f64,
 ) -> Result<FittedPlan, PlanFitError> {
-    let err = |i: usize, source| PlanFitError { agent: names.get(i).cloned().unwrap_or_else(|| format!("{i}")), source };
+    let err =
+        |i: usize, source| PlanFitError { agent: names.get(i).cloned().unwrap_or_else(|| format!("{i}")), source };
     let mut fits = Vec::with_capacity(paths.len());
     for (i, path) in paths.iter().enumerate() {
         let (waypoints, durations) = thin_waypoints(path, dt_s, piece_s);

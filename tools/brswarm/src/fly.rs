@@ -71,7 +71,10 @@ pub fn takeoff_points(config: &RunConfig, names: &[String]) -> anyhow::Result<Ve
     } else {
         CrazyfliesYaml::load(std::path::Path::new(&b.crazyflies_yaml))?.for_agents(names, &b.crazyflies_yaml)?
     };
-    Ok(initial.into_iter().map(|p: nalgebra::Vector3<f64>| nalgebra::Vector3::new(p.x, p.y, b.takeoff_height_m)).collect())
+    Ok(initial
+        .into_iter()
+        .map(|p: nalgebra::Vector3<f64>| nalgebra::Vector3::new(p.x, p.y, b.takeoff_height_m))
+        .collect())
 }
 
 struct Robot {
@@ -281,7 +284,8 @@ fn land_all(
         bail!("interrupted twice: emergency stop sent");
     };
     let height = params.floor_z_m + LAND_HEIGHT_M;
-    let req = LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(LAND_S) };
+    let req =
+        LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(LAND_S) };
     let mut failed = Vec::new();
     for r in robots {
         if shutdown.signals() >= 2 {

@@ -147,7 +147,10 @@ pub fn export_trajectories(
         .plan_go_to(&names, &takeoff, &firsts, brswarm_bridge::GO_TO_SPEED_MPS)
         .context("checking the go_to from the take-off points to the trajectories; no trajectory CSV written")?;
     if go_to.groups.len() > 1 {
-        println!("go_to to the starts: in {} groups, one after the other (brswarm fly does the same)", go_to.groups.len());
+        println!(
+            "go_to to the starts: in {} groups, one after the other (brswarm fly does the same)",
+            go_to.groups.len()
+        );
     }
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     for (name, traj) in names.iter().zip(&plan.trajectories) {
