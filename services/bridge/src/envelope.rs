@@ -184,7 +184,7 @@ impl Envelope {
             return (s, flags);
         };
         let dt = now_s - prev.t_s;
-        if !(dt > 0.0) {
+        if dt.is_nan() || dt <= 0.0 {
             // Same instant (or a clock going back, or NaN): nothing moves.
             let same = Setpoint { position_m: prev.p, velocity_m_s: prev.v, acceleration_m_s2: Vector3::zeros() };
             return (same, 0);

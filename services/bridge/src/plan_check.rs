@@ -73,7 +73,7 @@ pub enum PlanSafetyError {
     /// A drone's centre outside the geofence (`[workspace]` shrunk by half the agent size).
     #[error(
         "unsafe plan: {agent} leaves the geofence at t = {t_s:.2} s of {phase}: ({:.3}, {:.3}, {:.3}) m is outside {}",
-        position_m[0], position_m[1], position_m[2], fence_text(fence_min_m, fence_max_m)
+        position_m[0], position_m[1], position_m[2], fence_text(&fence_m[0], &fence_m[1])
     )]
     OutsideFence {
         /// The agent's name.
@@ -82,10 +82,8 @@ pub enum PlanSafetyError {
         t_s: f64,
         /// Where, m.
         position_m: [f64; 3],
-        /// The fence's minimum corner, m.
-        fence_min_m: [f64; 3],
-        /// The fence's maximum corner, m.
-        fence_max_m: [f64; 3],
+        /// The fence's minimum and maximum corners, m.
+        fence_m: Box<[[f64; 3]; 2]>,
         /// Which part of the flight.
         phase: FlightPhase,
     },
@@ -328,8 +326,7 @@ impl PlanCheck {
                         agent: names[i].clone(),
                         t_s: t,
                         position_m: (*pi).into(),
-                        fence_min_m: fence.min_m.into(),
-                        fence_max_m: fence.max_m.into(),
+                        fence_m: Box::new([fence.min_m.into(), fence.max_m.into()]),
                         phase,
                     });
                 }

@@ -168,3 +168,47 @@ pub fn export_trajectories(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    const TWO: &str = "[scenario]\nkind = \"explicit\"\nagent_size_m = 0.5\n[game]\nsafety_distance_m = 0.5\n\
+        [workspace]\nmin_m = [-2.1, -2.7, 0.0]\nmax_m = [2.1, 2.7, 2.0]\n\
+        [agent.0]\nname = \"cf1\"\nstart_m = [-1.0, 0.0, 0.5]\ngoal_m = [1.0, 0.0, 0.5]\n\
+        [agent.1]\nname = \"cf2\"\nstart_m = [1.0, 0.0, 0.5]\ngoal_m = [-1.0, 0.0, 0.5]\n\
+        [bridge]\ntakeoff_height_m = 0.5\n";
+
+    /// States every 0.2 s: both fly straight to their goals in `steps` steps.
+    fn head_on(config: &RunConfig, steps: usize) -> Vec<Vec<Vector3<f64>>> {
+        let s = config.scenario();
+        (0..=steps)
+            .map(|k| {
+                let f = k as f64 / steps as f64;
+                s.agents.iter().map(|a| a.start + (a.goal - a.start) * f).collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn an_unsafe_plan_writes_no_csv_and_a_safe_one_does() {
+        let config = RunConfig::from_toml_str(TWO, "two.toml").unwrap();
+        let game = config.game().unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("traj");
+        let e = export_trajectories(&config, &game, &head_on(&config, 20), &out, 0.6).unwrap_err();
+        let text = format!("{e:#}");
+        // They meet halfway: at 2 s of the plan, stretched by the common time scale.
+        assert!(text.contains("cf1 and cf2") && text.contains("of the trajectories"), "{text}");
+        assert!(!out.exists(), "no CSV written for an unsafe plan");
+        // The same swap with cf2 0.6 m to the side all the way (its go_to from under its
+        // configured start to there is checked too): written.
+        let mut safe = head_on(&config, 20);
+        for s in &mut safe {
+            s[1].y += 0.6;
+        }
+        export_trajectories(&config, &game, &safe, &out, 0.6).unwrap();
+        assert!(out.join("cf1.csv").exists() && out.join("cf2.csv").exists());
+    }
+}

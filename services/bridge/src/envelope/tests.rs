@@ -282,3 +282,79 @@ fn the_bridge_streams_no_setpoint_into_an_obstacle() {
     }
     assert!(obstacle_flags > 10, "{obstacle_flags}");
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    /// Through the bridge, for any sequence of wild plans (teleports, NaN, points inside
+    /// the obstacle or outside the fence, late and missing plans): what is streamed moves
+    /// within the speed limit, stays in the fence and out of the inflated obstacle.
+    #[test]
+    fn the_bridge_streams_safe_setpoints_for_any_plans(
+        first in prop::collection::vec(finite_v3(), 10),
+        more in prop::collection::vec((prop::collection::vec(plan_point(), 10), any::<bool>(), 1u64..12), 0..12),
+    ) {
+        let mut plans = vec![(first, false, 5)];
+        plans.extend(more);
+        let mut sent = 0;
+        use crate::{Backend, Bridge, SimBackend};
+        use brswarm_msgs::Plan;
+        let mut c = brswarm_config::RunConfig::default();
+        c.scenario.agents = 2;
+        c.scenario.diameter_m = 2.0;
+        c.scenario.agent_size_m = 0.5;
+        c.game.safety_distance_m = 0.5;
+        c.bridge.sim_noise_m = 0.0;
+        c.workspace.min_m = Some([-2.0, -2.0, 0.0]);
+        c.workspace.max_m = Some([2.0, 2.0, 1.5]);
+        c.obstacles.push(brswarm_config::ObstacleConfig { name: None, min_m: [-0.2, -0.3, 0.0], max_m: [0.2, 0.3, 1.0] });
+        let params = crate::BridgeParams::from_config(&c);
+        let (fence, inflated, vmax) = (params.limits.geofence, params.obstacles.clone(), params.limits.max_speed_mps);
+        let mut b = Bridge::new(SimBackend::from_config(&c).expect("sim"), params, 0).expect("bridge");
+        let mut out = BridgeSetpoints::ZERO;
+        let mut last: [Option<(Vector3<f64>, u64)>; 2] = [None, None];
+        let mut t = 0u64;
+        for (cycle, (points, teleport, gap_cycles)) in plans.into_iter().enumerate() {
+            let mut plan = Plan { n_agents: 2, horizon: 10, snapshot_mono_ns: t + 1, ..Plan::ZERO };
+            plan.header.cycle = cycle as u64 + 1;
+            for i in 0..2 {
+                let here = b.backend().true_state(i).expect("drone").position_m;
+                for (k, p) in points.iter().enumerate() {
+                    let q = if teleport { *p } else { here + p * 0.1 * (k + 1) as f64 };
+                    plan.trajectories[i].points[k] = q.into();
+                }
+            }
+            b.on_plan(&plan, t + 1);
+            for _ in 0..gap_cycles * 5 {
+                t += 20_000_000;
+                b.poll(t).expect("poll");
+                b.tick(t, &mut out).expect("tick");
+                for (i, prev) in last.iter_mut().enumerate() {
+                    if !out.sent[i] {
+                        *prev = None;
+                        continue;
+                    }
+                    sent += 1;
+                    let p = Vector3::from(out.position_m[i]);
+                    prop_assert!(fence.contains(&p), "{p:?}");
+                    prop_assert!(!inside_any(&p, &inflated), "{p:?} inside the obstacle");
+                    if let Some((q, tq)) = *prev {
+                        let dt = (t - tq) as f64 * 1e-9;
+                        prop_assert!((p - q).norm() <= vmax * dt + EPS, "{q:?} -> {p:?} in {dt} s");
+                    }
+                    *prev = Some((p, t));
+                }
+            }
+        }
+        prop_assert!(sent > 0);
+    }
+}
+
+fn finite_v3() -> impl Strategy<Value = Vector3<f64>> {
+    (-4.0..4.0f64, -4.0..4.0f64, -1.0..3.0f64).prop_map(|(x, y, z)| Vector3::new(x, y, z))
+}
+
+/// Mostly finite plan points (a plan with a NaN is rejected whole), some wild.
+fn plan_point() -> impl Strategy<Value = Vector3<f64>> {
+    prop_oneof![40 => finite_v3(), 1 => any_v3()]
+}
