@@ -21,6 +21,11 @@ use crate::{Setpoint, SetpointLimits};
 /// between two setpoints (a paused bridge) it moves as if only this much had passed.
 pub const MAX_ENVELOPE_DT_S: f64 = 0.1;
 
+/// Distance before an (inflated) obstacle face at which the envelope brakes to a stop,
+/// m: room for the drone's tracking overshoot. Only a reference that keeps pushing
+/// reaches the face itself (the hard limit).
+pub const OBSTACLE_STANDOFF_M: f64 = 0.02;
+
 /// Tolerance of the envelope's bounds, m (rounding).
 pub const ENVELOPE_EPS_M: f64 = 1e-9;
 
@@ -235,7 +240,7 @@ impl Envelope {
             if let Some((a, gap, side)) = separating_axis(&prev.p, b) {
                 // `side` > 0: the box lies towards +a.
                 if v[a] * side > 0.0 {
-                    let cap = brake_speed(gap, a_axis, dt);
+                    let cap = brake_speed(gap - OBSTACLE_STANDOFF_M, a_axis, dt);
                     if v[a].abs() > cap {
                         v[a] = cap.copysign(v[a]);
                         flags |= BridgeSetpoints::CLAMP_OBSTACLE;

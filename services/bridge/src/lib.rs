@@ -66,7 +66,7 @@ pub use crazyswarm2_backend::{
     REMAIN_VALID_MS, TAKEOFF_SPEED_MPS, WireStats,
 };
 pub use dry_run_backend::DryRunBackend;
-pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S};
+pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S, OBSTACLE_STANDOFF_M};
 pub use error::{BackendError, BridgeError, PlanError};
 pub use geofence::Geofence;
 pub use limits::SetpointLimits;

@@ -1,7 +1,8 @@
 //! Offline check of the bridge's envelope on `configs/lab-4cf-obstacles.toml`: the
 //! episode's executed paths (outside every inflated obstacle, shielded) are streamed to
 //! the bridge as plans every 0.1 s, as the coordinator would; the bridge's smoothed
-//! reference cuts the obstacles' corners, the streamed setpoints must not.
+//! reference may cut the obstacles' corners, the streamed setpoints (and so the
+//! simulated drones) must not.
 
 use brswarm_bridge::{Backend, Bridge, BridgeParams, SimBackend};
 use brswarm_config::RunConfig;
@@ -76,4 +77,7 @@ fn lab4cf_setpoints_stay_out_of_the_inflated_obstacles() {
         worst_reference, worst_sent, worst_truth
     );
     assert!(worst_sent <= 0.0, "a setpoint {worst_sent} m inside an inflated obstacle");
+    // The envelope stops OBSTACLE_STANDOFF_M short of the faces: room for the drone's
+    // overshoot (without it the simulated drone went ≈ 1 cm in).
+    assert!(worst_truth <= 0.0, "the simulated drone went {worst_truth} m into an inflated obstacle");
 }

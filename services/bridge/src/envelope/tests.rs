@@ -83,8 +83,9 @@ fn slides_along_an_obstacle_face_instead_of_stopping() {
         assert!(!inside_any(&s.position_m, &obstacles), "{s:?}");
         last = s.position_m;
     }
-    // It stops before the face (x ≤ -0.75) but has moved along it to the target's y.
-    assert!(last.x <= -0.75 && last.x > -0.80, "{last:?}");
+    // It stops before the face (x ≤ -0.75, by the standoff) but has moved along it to
+    // the target's y.
+    assert!(last.x <= -0.75 - OBSTACLE_STANDOFF_M + 1e-3 && last.x > -0.80, "{last:?}");
     assert!((last.y - 0.5).abs() < 1e-3, "slid along the face to y = 0.5: {last:?}");
 }
 
@@ -116,7 +117,9 @@ fn brakes_ahead_of_an_obstacle_within_the_acceleration_limit() {
         (prev, prev_v) = (s.position_m, v);
     }
     assert!(obstacle_flags > 5);
-    assert!(prev.x <= -0.75 && prev.x > -0.76 && prev_v.norm() < 1e-6, "{prev:?} {prev_v:?}");
+    // Stopped OBSTACLE_STANDOFF_M before the face x = -0.75.
+    let stop = -0.75 - OBSTACLE_STANDOFF_M;
+    assert!((prev.x - stop).abs() < 1e-3 && prev_v.norm() < 1e-6, "{prev:?} {prev_v:?}");
 }
 
 #[test]
