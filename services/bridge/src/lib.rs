@@ -58,12 +58,12 @@ mod trajectory_csv;
 mod truth;
 
 pub use agent_mode::{AgentMode, BridgeState, HoldReason};
-pub use backend::{Backend, DronePhase, TrueState};
+pub use backend::{Backend, BackendLink, DronePhase, TrueState};
 pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
 pub use crazyswarm2_backend::{
     CS2_LAND_SPEED_MPS, Crazyswarm2Backend, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M,
-    REMAIN_VALID_MS, TAKEOFF_SPEED_MPS, WireStats,
+    REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, TAKEOFF_SPEED_MPS, WireStats,
 };
 pub use dry_run_backend::DryRunBackend;
 pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S, OBSTACLE_STANDOFF_M};
@@ -73,7 +73,7 @@ pub use limits::SetpointLimits;
 pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
-pub use params::{BridgeParams, FAILED_HOLD_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use params::{BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
 pub use plan_check::{
     FlightPhase, GoToMove, GoToPlan, MIN_GO_TO_S, PLAN_CHECK_HZ, PLAN_CHECK_TOLERANCE_M, PlanCheck, PlanSafetyError,
 };
@@ -81,7 +81,7 @@ pub use plan_fit::{FittedPlan, PEAK_SAMPLES_PER_PIECE, PlanFitError, STRETCH_MAR
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};
-pub use service::{EXIT_LINGER, PROCESS_NAME, make_backend, run, run_with};
+pub use service::{EXIT_LINGER, LANDER_NAME, PROCESS_NAME, make_backend, run, run_lander, run_with};
 pub use setpoint::Setpoint;
 pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};
 pub use sim_drone::{

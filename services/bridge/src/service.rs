@@ -3,7 +3,9 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::{BridgeBackend, RunConfig};
-use brswarm_msgs::{BridgeSetpoints, Control, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
+use brswarm_msgs::{
+    BridgeSetpoints, Control, MocapState, Plan, ProcessKind, SafetyReason, SimTruth, monotonic_ns, topic,
+};
 use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
 use iceoryx2::prelude::CallbackProgression;
 
@@ -57,8 +59,61 @@ pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {
     run_with(&mut ctx, backend, params)
 }
 
+/// The *lander*: a bridge started by the launcher after the bridge died or hung, to land
+/// every drone from its last known position `positions_m` (m, one per agent).
+///
+/// Sim backend: simulated drones hovering at `positions_m` (the dead bridge's drones,
+/// from its last `sim/truth`), landed at once and recorded. Crazyswarm2 backend: connects,
+/// takes every robot as airborne at `positions_m`, and lands it. Node name
+/// `bridge-lander`; reason `process-fault`.
+pub fn run_lander(args: &ServiceArgs, positions_m: &[nalgebra::Vector3<f64>]) -> Result<(), BridgeError> {
+    let mut ctx = ServiceContext::start(ProcessKind::Bridge, LANDER_NAME, None, args)?;
+    let mut params = BridgeParams::from_config(&ctx.config);
+    if positions_m.len() != params.starts.len() {
+        let e = BridgeError::AgentCount {
+            backend: "lander",
+            config: params.starts.len(),
+            backend_agents: positions_m.len(),
+        };
+        ctx.report_error(&e)?;
+        return Err(e);
+    }
+    params.starts = positions_m.to_vec();
+    let backend: Box<dyn Backend> = match ctx.config.bridge.backend {
+        BridgeBackend::Sim => {
+            Box::new(SimBackend::new(crate::SimDroneParams::from_config(&ctx.config), positions_m, ctx.config.seed())?)
+        }
+        BridgeBackend::Crazyswarm2 => match make_backend(&ctx.config) {
+            Ok(mut b) => {
+                for (agent, p) in positions_m.iter().enumerate() {
+                    b.assume_airborne(agent, *p)?;
+                }
+                b
+            }
+            Err(e) => {
+                ctx.report_error(&e)?;
+                return Err(e.into());
+            }
+        },
+    };
+    run_landing(&mut ctx, backend, params, Some(SafetyReason::ProcessFault))
+}
+
+/// The lander's node name on the bus.
+pub const LANDER_NAME: &str = "bridge-lander";
+
 /// [`run`] with a given backend and parameters (tests, other backends).
 pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: BridgeParams) -> Result<(), BridgeError> {
+    run_landing(ctx, backend, params, None)
+}
+
+/// [`run_with`], landing every drone at once for `land_now` when given (the lander).
+fn run_landing<B: Backend>(
+    ctx: &mut ServiceContext,
+    backend: B,
+    params: BridgeParams,
+    land_now: Option<SafetyReason>,
+) -> Result<(), BridgeError> {
     let sim_rate_hz = ctx.config.bridge.sim_rate_hz;
     let epoch_ns = monotonic_ns();
     let period_ns = ((1e9 / params.setpoint_hz).round() as u64).max(1);
@@ -67,12 +122,16 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
     bridge.take_off_waiting()?;
 
     let plans = ctx.bus.subscriber(topic::PLAN)?;
+    let mocap = ctx.bus.subscriber(topic::MOCAP_STATE)?;
     let controls = ctx.bus.subscriber(topic::CONTROL)?;
+    let safety_pub = ctx.bus.publisher(topic::BRIDGE_SAFETY)?;
     let truth_pub = ctx.bus.publisher(topic::SIM_TRUTH)?;
     let setpoints_pub = ctx.bus.publisher(topic::BRIDGE_SETPOINTS)?;
     let waitset = ctx.bus.waitset()?;
     let _plan_guard = plans.attach(&waitset)?;
     let _control_guard = controls.attach(&waitset)?;
+    let _mocap_guard = mocap.attach(&waitset)?;
+    let mut last_safety: Option<Instant> = None;
 
     let truth_every = truth_every_steps(sim_rate_hz);
     let step_ns = 1e9 / sim_rate_hz;
@@ -85,22 +144,40 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
     let mut last_status: Option<Instant> = None;
     let mut publish_errors = 0u64;
     let mut deadline_misses = 0u64;
+    if let Some(reason) = land_now {
+        bridge.land_all(reason, 0.0);
+        landing_since_ns = Some(epoch_ns);
+    }
 
     loop {
         let now = monotonic_ns();
+        mocap.drain_with(|m: &MocapState| bridge.on_mocap(m, now))?;
         plans.drain_with(|plan: &Plan| {
             bridge.on_plan(plan, now);
         })?;
         commands.clear();
         controls.drain_into(&mut commands)?;
         for c in &commands {
-            bridge.on_control(c)?;
+            if let Err(e) = bridge.on_control(c, now) {
+                // The modes changed already (a refused emergency still stops streaming).
+                publish_errors += 1;
+                eprintln!("bridge: command {:?}: {e}", c.command());
+            }
         }
         if landing_since_ns.is_none() && ctx.should_stop()? {
-            bridge.land_all()?;
+            let reason = if ctx.shutdown.is_requested() { SafetyReason::Operator } else { SafetyReason::RunEnd };
+            bridge.land_all(reason, bridge.time_s(now));
             landing_since_ns = Some(now);
         }
         bridge.poll(now)?;
+        if bridge.safety().changed != 0 || last_safety.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
+            let mut report = bridge.take_safety();
+            report.header = ctx.bus.header(bridge.cycle());
+            if safety_pub.publish(&report).is_err() {
+                publish_errors += 1;
+            }
+            last_safety = Some(Instant::now());
+        }
 
         if let Some(step) = bridge.backend().sim_step()
             && step >= next_truth_step
@@ -152,8 +229,16 @@ pub fn run_with<B: Backend>(ctx: &mut ServiceContext, backend: B, params: Bridge
             let still_flying = bridge.airborne_count();
             if ctx.shutdown.signals() >= 2 {
                 // Second ctrl-c: motors off.
-                let emergency = bridge.backend_mut().emergency();
-                return Err(BridgeError::Interrupted { still_flying, emergency: emergency.err() });
+                let emergency = bridge.emergency(bridge.time_s(now));
+                let mut report = bridge.take_safety();
+                report.header = ctx.bus.header(bridge.cycle());
+                let _ = safety_pub.publish(&report);
+                std::thread::sleep(EXIT_LINGER);
+                let emergency = match emergency {
+                    Err(BridgeError::Backend(e)) => Some(e),
+                    _ => None,
+                };
+                return Err(BridgeError::Interrupted { still_flying, emergency });
             }
             if now.saturating_sub(since) as f64 * 1e-9 > LAND_TIMEOUT_S {
                 return Err(BridgeError::LandTimeout { timeout_s: LAND_TIMEOUT_S, still_flying });

@@ -41,6 +41,7 @@ fn lab4cf_setpoints_stay_out_of_the_inflated_obstacles() {
             let k0 = ((t_s / dt).floor() as usize).min(states.len() - 1);
             let frac = t_s / dt - k0 as f64;
             let mut plan = Plan { n_agents: n as u32, horizon: h as u32, snapshot_mono_ns: t_ns, ..Plan::ZERO };
+            plan.state_valid = [true; brswarm_msgs::MAX_AGENTS];
             plan.header.cycle = tick;
             for i in 0..n {
                 for j in 0..h {

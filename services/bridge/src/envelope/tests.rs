@@ -271,6 +271,7 @@ fn the_bridge_streams_no_setpoint_into_an_obstacle() {
         if k % 5 == 0 {
             // Both fly towards each other's start at 0.8 m/s, straight through the box.
             let mut plan = Plan { n_agents: 2, horizon: 10, snapshot_mono_ns: t, ..Plan::ZERO };
+            plan.state_valid = [true; brswarm_msgs::MAX_AGENTS];
             plan.header.cycle = k;
             for (i, s) in starts.iter().enumerate() {
                 let here = b.backend().true_state(i).expect("drone").position_m;
@@ -319,6 +320,7 @@ proptest! {
         let mut t = 0u64;
         for (cycle, (points, teleport, gap_cycles)) in plans.into_iter().enumerate() {
             let mut plan = Plan { n_agents: 2, horizon: 10, snapshot_mono_ns: t + 1, ..Plan::ZERO };
+            plan.state_valid = [true; brswarm_msgs::MAX_AGENTS];
             plan.header.cycle = cycle as u64 + 1;
             for i in 0..2 {
                 let here = b.backend().true_state(i).expect("drone").position_m;
