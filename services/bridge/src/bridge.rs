@@ -7,8 +7,8 @@ use brswarm_msgs::{
 use nalgebra::Vector3;
 
 use crate::{
-    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, HoldReason, LAND_RETRY_S, PlanError,
-    PlanTrack, Reference, Setpoint,
+    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, HoldReason, LAND_RETRY_S,
+    PlanError, PlanTrack, Reference, Setpoint,
 };
 
 /// One agent's bookkeeping.
@@ -30,6 +30,8 @@ struct AgentSlot {
     clamps: u64,
     /// A `land` that failed is tried again at this time, s.
     land_retry_s: Option<f64>,
+    /// What was streamed last (seeded when tracking starts, reset on hold and land).
+    envelope: Envelope,
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
@@ -148,6 +150,7 @@ impl<B: Backend> Bridge<B> {
                 hold_m: *s,
                 clamps: 0,
                 land_retry_s: None,
+                envelope: Envelope::default(),
             })
             .collect();
         let safety = SafetyReport { n_agents: params.starts.len() as u32, ..SafetyReport::ZERO };
@@ -320,7 +323,8 @@ impl<B: Backend> Bridge<B> {
                     // reference itself slows down and stops at the fence.
                     track.points.iter_mut().for_each(|p| *p = limits.geofence.clamp(p));
                     let slot = &mut self.agents[agent];
-                    let (start, _) = limits.clamp(&slot.reference.sample(now_s));
+                    let tracking = slot.mode == AgentMode::Tracking;
+                    let start = slot.envelope.replan_start(&limits, tracking, &slot.reference.sample(now_s), now_s);
                     slot.reference.replan_from(now_s, start, &track, self.params.blend_s);
                     slot.last_plan_s = Some(now_s);
                     slot.plan_state_invalid = false;
@@ -381,6 +385,7 @@ impl<B: Backend> Bridge<B> {
             return;
         }
         slot.mode = AgentMode::Landing;
+        slot.envelope.reset();
         self.record(agent, reason, now_s);
         self.try_land(agent, now_s);
     }
@@ -439,7 +444,9 @@ impl<B: Backend> Bridge<B> {
         for (i, slot) in self.agents.iter_mut().enumerate() {
             let shown = match slot.mode {
                 AgentMode::Tracking if self.backend.phase(i) == DronePhase::Flying => {
-                    let (sent, flags) = self.params.limits.clamp(&slot.reference.sample(now_s));
+                    let p = &self.params;
+                    let (sent, flags) =
+                        slot.envelope.step(&p.limits, &p.obstacles, &slot.reference.sample(now_s), now_s);
                     setpoints[i] = Some(sent);
                     out.sent[i] = true;
                     out.clamps[i] = flags;
@@ -506,7 +513,7 @@ impl<B: Backend> Bridge<B> {
             }
             return; // already hovering at its hold point
         }
-        let (here, _) = limits.clamp(&slot.reference.sample(now_s));
+        let here = slot.envelope.hold_point(&limits, &slot.reference.sample(now_s));
         slot.hold_m = here.position_m;
         slot.reference.hover_at(here.position_m);
         slot.mode = AgentMode::Holding { since_s: now_s, reason };

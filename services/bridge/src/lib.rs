@@ -2,9 +2,10 @@
 //!
 //! The Crazyswarm bridge (DESIGN §3): turns each agent's committed [`Plan`](brswarm_msgs::Plan)
 //! into a smooth position/velocity/acceleration [`Reference`], streams it as full-state
-//! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`], clamped to the [`Geofence`] and
-//! the speed and acceleration limits ([`SetpointLimits`]), and decides when drones hold
-//! and land ([`Bridge`]).
+//! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`] through each agent's
+//! [`Envelope`] (the position itself rate-limited to the speed and acceleration limits
+//! of [`SetpointLimits`], kept in the [`Geofence`] and out of the obstacles), and
+//! decides when drones hold and land ([`Bridge`]).
 //!
 //! Backends: `sim` ([`SimBackend`]: simulated Crazyflies with a PD + feed-forward
 //! controller, lagged and limited acceleration, speed limit, seeded noise; they start
@@ -38,11 +39,14 @@ pub mod conformance;
 mod crazyflies_yaml;
 mod crazyswarm2_backend;
 mod dry_run_backend;
+mod envelope;
 mod error;
 mod geofence;
 mod limits;
 mod min_snap;
 mod params;
+mod plan_check;
+mod plan_fit;
 mod plan_track;
 mod quintic;
 mod reference;
@@ -62,6 +66,7 @@ pub use crazyswarm2_backend::{
     REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, TAKEOFF_SPEED_MPS, WireStats,
 };
 pub use dry_run_backend::DryRunBackend;
+pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S, OBSTACLE_STANDOFF_M};
 pub use error::{BackendError, BridgeError, PlanError};
 pub use geofence::Geofence;
 pub use limits::SetpointLimits;
@@ -69,6 +74,10 @@ pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
 pub use params::{BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use plan_check::{
+    FlightPhase, GoToMove, GoToPlan, MIN_GO_TO_S, PLAN_CHECK_HZ, PLAN_CHECK_TOLERANCE_M, PlanCheck, PlanSafetyError,
+};
+pub use plan_fit::{FittedPlan, PEAK_SAMPLES_PER_PIECE, PlanFitError, STRETCH_MARGIN, fit_plan, stretch_needed};
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};
