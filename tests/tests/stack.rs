@@ -118,9 +118,13 @@ fn a_killed_planner_is_marked_failed_its_drone_holds_or_lands_and_the_others_arr
         }
     }
     assert_eq!(s["collisions"], 0, "{s:#}");
+    // The bridge's safety state machine: the failed planner's drone held, then landed
+    // (after safety.planner_land_s), or was still holding when the run ended and landed
+    // with the others.
+    assert_eq!(agents[2]["safety_state"], "landed", "{s:#}");
     assert!(
-        agents[2]["final_state"] == "holding" || agents[2]["final_state"] == "landed",
-        "the failed drone holds or lands: {s:#}"
+        agents[2]["reason"] == "planner-failed" || agents[2]["reason"] == "run-end",
+        "the failed drone holds, then lands: {s:#}"
     );
 }
 
