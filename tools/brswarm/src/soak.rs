@@ -4,9 +4,9 @@
 //! "Soak").
 //!
 //! Prints per minute the resident memory (RSS) of every process kind and the cycle-time
-//! p99, and at the end checks: RSS of every process flat after the warm-up minute (< 10 %
-//! growth from its first sample in minute 1 to its last; a restarted planner from its own
-//! first sample), cycle p99 of the last minute within 25 % (+2 ms) of the second minute's, and
+//! p99, and at the end checks: RSS of every process flat after warm-up (< 10 % growth
+//! from its first sample once the run and the process are [`WARM_UP`] old, to its last;
+//! a restarted planner counts from its own start), cycle p99 of the last minute within 25 % (+2 ms) of the second minute's, and
 //! no message lost in the MCAP without being counted (per single-publisher counter topic,
 //! the gaps in the file ≤ the recorder's `dropped` count). Exits non-zero when a check
 //! fails.
@@ -20,6 +20,9 @@ use anyhow::{Context, bail};
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Bus, Plan, topic};
 use serde::Serialize;
+
+/// How long a process runs before its memory counts as warm.
+pub const WARM_UP: Duration = Duration::from_secs(60);
 
 /// Options of `brswarm soak`.
 #[derive(Debug, Clone, clap::Args)]
@@ -144,6 +147,7 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
     let mut rss: BTreeMap<String, u64> = BTreeMap::new();
     let mut first_rss: BTreeMap<(String, u32), u64> = BTreeMap::new();
     let mut last_rss: BTreeMap<(String, u32), u64> = BTreeMap::new();
+    let mut seen: BTreeMap<u32, Instant> = BTreeMap::new();
     let mut faults: Vec<String> = Vec::new();
     let mut injected = 0u64;
     let every = args.fault_every_s.max(2);
@@ -166,7 +170,10 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
                 for (name, (pid, kb)) in rss_of_run(&run_id) {
                     let e = rss.entry(name.clone()).or_insert(0);
                     *e = (*e).max(kb);
-                    if k >= 1 {
+                    // the baseline: the first sample once the run and this process are
+                    // both a minute old (a process warms up after its own start too)
+                    let born = *seen.entry(pid).or_insert_with(Instant::now);
+                    if k >= 1 && born.elapsed() >= WARM_UP {
                         first_rss.entry((name.clone(), pid)).or_insert(kb);
                         last_rss.insert((name, pid), kb);
                     }
