@@ -3,7 +3,7 @@
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command};
+use std::process::Child;
 use std::time::Duration;
 
 use brswarm_e2e::poll_until;
@@ -44,21 +44,7 @@ pub fn at(p: [f64; 3], q: [f64; 3]) -> bool {
 }
 
 /// The venv python with `cyclonedds` (`BRSWARM_PYTHON`), or `None`: skip loudly on a
-/// developer machine; fail under CI (`CI` set) or when the python cannot import it.
+/// developer machine; fail under CI ([`brswarm_e2e::peer_python`]).
 pub fn python() -> Option<PathBuf> {
-    match std::env::var_os("BRSWARM_PYTHON") {
-        Some(p) => {
-            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
-            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
-            Some(PathBuf::from(p))
-        }
-        None => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
-            );
-            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
-            None
-        }
-    }
+    brswarm_e2e::peer_python("cyclonedds")
 }

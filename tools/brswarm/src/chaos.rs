@@ -126,7 +126,9 @@ pub const FAULTED_AGENT: usize = 1;
 /// coordinator or mocap is caught by the bridge (plan/mocap land after 1.5 s) and the
 /// watchdog (2 s): bound 4.5 s; a hung bridge or recorder by the watchdog: bound 4.5 s; a
 /// planner fault lands its drone after `safety.planner_land_s` = 3 s plus detection
-/// (`coordinator.dead_after` = 3 cycles or the watchdog): bound 6 s.
+/// (`coordinator.dead_after` = 3 cycles or the watchdog): bound 6 s. These are for drones
+/// flying at 0.3 m; higher starts add the longer descent, (z − 0.3 m) / 0.5 m/s
+/// ([`brswarm_bridge::LAND_SPEED_MPS`]).
 pub fn cases() -> Vec<Case> {
     use libc::{SIGKILL, SIGSTOP};
     let case = |name, fault, expect, bound_s, agent| Case { name, fault, expect, bound_s, agent, absorbed: false };
@@ -349,6 +351,8 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let n = config.agent_count();
     let floor = config.scenario().floor_z_m.unwrap_or(0.0);
     let safety = config.game.safety_distance_m;
+    let top_m = config.scenario().agents.iter().map(|a| a.start.z - floor).fold(0.0, f64::max);
+    let bound_s = case.bound_s + (top_m - 0.3).max(0.0) / brswarm_bridge::LAND_SPEED_MPS;
     let mut first_plan: Option<Instant> = None;
     let mut fault_ns: Option<u64> = None;
     let mut down_ns: Option<u64> = None;
@@ -453,8 +457,8 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         why.push("the fault was never injected (the run did not start?)".to_string());
     } else {
         match down_after_s {
-            Some(s) if s <= case.bound_s => {}
-            Some(s) => why.push(format!("down after {s:.2} s > bound {:.1} s", case.bound_s)),
+            Some(s) if s <= bound_s => {}
+            Some(s) => why.push(format!("down after {s:.2} s > bound {bound_s:.1} s")),
             None => why.push("the concerned drones never reached the ground".to_string()),
         }
     }
@@ -480,7 +484,7 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     Ok(Row {
         case: case.name.to_string(),
         down_after_s,
-        bound_s: case.bound_s,
+        bound_s,
         all_down_at_end: all_down,
         min_separation_m: min_sep,
         safety_distance_m: safety,

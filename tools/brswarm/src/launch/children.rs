@@ -74,12 +74,24 @@ impl Child {
         }
     }
 
-    /// The last `n` lines of its log (empty without a log).
+    /// What its log says last, at most `n` lines (empty without a log): from its last
+    /// `Error:` report up to a stack backtrace when there is one (a backtrace names no
+    /// cause), else the last lines.
     pub fn log_tail(&self, n: usize) -> Vec<String> {
         let Some(path) = &self.spec.log else { return Vec::new() };
         let text = std::fs::read_to_string(path).unwrap_or_default();
         let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-        lines[lines.len().saturating_sub(n)..].iter().map(|l| l.to_string()).collect()
+        let pick: &[&str] = match lines.iter().rposition(|l| l.starts_with("Error:")) {
+            Some(start) => {
+                let end = lines[start..]
+                    .iter()
+                    .position(|l| l.starts_with("Stack backtrace"))
+                    .map_or(lines.len(), |e| start + e);
+                &lines[start..end.min(start + n)]
+            }
+            None => &lines[lines.len().saturating_sub(n)..],
+        };
+        pick.iter().map(|l| l.to_string()).collect()
     }
 
     /// Sends `sig` to it if it still runs (SIGKILL also ends a stopped process).
