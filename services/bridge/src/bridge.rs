@@ -513,7 +513,18 @@ impl<B: Backend> Bridge<B> {
             }
             return; // already hovering at its hold point
         }
-        let here = slot.envelope.hold_point(&limits, &slot.reference.sample(now_s));
+        // Where the drone comes to rest braking at bridge.max_accel_mps2 from its last
+        // streamed velocity (not where it is: it would overshoot that), kept in the fence.
+        let v = slot.envelope.last().map_or_else(Vector3::zeros, |s| s.velocity_m_s);
+        let mut here = slot.envelope.hold_point(&limits, &slot.reference.sample(now_s));
+        let a = limits.max_accel_mps2.max(1e-3);
+        let stop = limits.geofence.clamp(&(here.position_m + v * (v.norm() / (2.0 * a))));
+        if !self.params.obstacles.iter().any(|b| b.contains_strictly(&stop)) {
+            here.position_m = stop;
+        }
+        let here = self.separated(agent, here.position_m);
+        let slot = &mut self.agents[agent];
+        let here = Setpoint::hover(here);
         slot.hold_m = here.position_m;
         slot.reference.hover_at(here.position_m);
         slot.mode = AgentMode::Holding { since_s: now_s, reason };
@@ -521,6 +532,44 @@ impl<B: Backend> Bridge<B> {
         if let Err(e) = self.backend.hold(agent, here.position_m) {
             self.note_error(e.to_string());
         }
+    }
+
+    /// `point` (m) moved, if it must, to at least the safety distance (+5 cm) from every
+    /// other holding drone's hold point and every other drone's last streamed position: holds
+    /// freeze the drones where their plans took them, which kept them apart by moving on
+    /// (docs/safety.md). The point stays in the fence and out of the inflated obstacles
+    /// (a push that would leave them is not made).
+    fn separated(&self, agent: usize, point: Vector3<f64>) -> Vector3<f64> {
+        let d = self.params.separation_m + 0.05;
+        let mut p = point;
+        for _ in 0..4 {
+            let mut moved = false;
+            for (j, other) in self.agents.iter().enumerate() {
+                if j == agent || matches!(other.mode, AgentMode::Landed | AgentMode::Emergency) {
+                    continue;
+                }
+                let q = match other.mode {
+                    AgentMode::Holding { .. } => other.hold_m,
+                    // where it is now: its last streamed position (a waiting drone: its start)
+                    _ => other.envelope.last().map_or(other.hold_m, |s| s.position_m),
+                };
+                let gap = p - q;
+                let dist = gap.norm();
+                if dist >= d {
+                    continue;
+                }
+                let dir = if dist > 1e-6 { gap / dist } else { Vector3::x() };
+                let candidate = self.params.limits.geofence.clamp(&(q + dir * d));
+                if !self.params.obstacles.iter().any(|b| b.contains_strictly(&candidate)) {
+                    p = candidate;
+                    moved = true;
+                }
+            }
+            if !moved {
+                break;
+            }
+        }
+        p
     }
 
     /// The cause that lands `agent` now, if its hold has lasted too long.

@@ -65,6 +65,9 @@ pub struct BridgeParams {
     /// The `[[obstacles]]` boxes inflated by half `scenario.agent_size_m`, m: where no
     /// drone's centre is streamed to ([`Envelope`](crate::Envelope)).
     pub obstacles: Vec<Aabb>,
+    /// Smallest distance between two drones' centres, m (`game.safety_distance_m`,
+    /// default 0.25): hold points are kept this far (+5 cm) apart.
+    pub separation_m: f64,
 }
 
 impl BridgeParams {
@@ -89,6 +92,7 @@ impl BridgeParams {
             },
             starts: scenario.agents.iter().map(|a| a.start).collect(),
             obstacles: scenario.obstacles.iter().map(|o| o.inflated(scenario.agent_size_m / 2.0)).collect(),
+            separation_m: config.game.safety_distance_m,
         }
     }
 
