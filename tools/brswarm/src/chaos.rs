@@ -189,20 +189,30 @@ pub struct Row {
 /// The pid of a live process of `run_id` whose executable is `exe` (planners: the one of
 /// `agent`).
 pub fn find_pid(run_id: &str, exe: &str, agent: usize) -> Option<i32> {
-    for e in std::fs::read_dir("/proc").ok()?.flatten() {
+    run_processes(run_id).into_iter().find_map(|(pid, args)| {
+        let is_exe = args.first().is_some_and(|a| Path::new(a).file_name().is_some_and(|f| f == exe));
+        let of_agent =
+            exe != "brswarm-planner" || args.windows(2).any(|w| w[0] == "--agent" && w[1] == agent.to_string());
+        (is_exe && of_agent).then_some(pid)
+    })
+}
+
+/// Every live process started for `run_id` (its command line carries `--run-id ID`),
+/// the launcher itself left out: pid and command line.
+pub fn run_processes(run_id: &str) -> Vec<(i32, Vec<String>)> {
+    let Ok(entries) = std::fs::read_dir("/proc") else { return Vec::new() };
+    let mut out = Vec::new();
+    for e in entries.flatten() {
         let Ok(pid) = e.file_name().to_string_lossy().parse::<i32>() else { continue };
         let Ok(raw) = std::fs::read(e.path().join("cmdline")) else { continue };
         let args: Vec<String> =
             raw.split(|b| *b == 0).filter(|s| !s.is_empty()).map(|s| String::from_utf8_lossy(s).into_owned()).collect();
-        let is_exe = args.first().is_some_and(|a| Path::new(a).file_name().is_some_and(|f| f == exe));
         let of_run = args.windows(2).any(|w| w[0] == "--run-id" && w[1] == run_id);
-        let of_agent =
-            exe != "brswarm-planner" || args.windows(2).any(|w| w[0] == "--agent" && w[1] == agent.to_string());
-        if is_exe && of_run && of_agent {
-            return Some(pid);
+        if of_run && args.get(1).is_none_or(|a| a != "launch") {
+            out.push((pid, args));
         }
     }
-    None
+    out
 }
 
 /// A stand-in process, killed on drop.

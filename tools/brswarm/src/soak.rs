@@ -79,29 +79,20 @@ pub struct SoakReport {
 /// `name → (pid, RSS kB)` of the run's live processes (`planner-I` for planners).
 fn rss_of_run(run_id: &str) -> BTreeMap<String, (u32, u64)> {
     let mut out = BTreeMap::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else { return out };
-    for e in entries.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
-        let Ok(raw) = std::fs::read(e.path().join("cmdline")) else { continue };
-        let args: Vec<String> =
-            raw.split(|b| *b == 0).filter(|s| !s.is_empty()).map(|s| String::from_utf8_lossy(s).into_owned()).collect();
-        if !args.windows(2).any(|w| w[0] == "--run-id" && w[1] == run_id) || args.get(1).is_some_and(|a| a == "launch")
-        {
-            continue;
-        }
+    for (pid, args) in crate::chaos::run_processes(run_id) {
         let exe = args.first().and_then(|a| Path::new(a).file_name()).map(|f| f.to_string_lossy().into_owned());
         let Some(exe) = exe else { continue };
         let mut name = exe.trim_start_matches("brswarm-").to_string();
         if let Some(w) = args.windows(2).find(|w| w[0] == "--agent") {
             name = format!("{name}-{}", w[1]);
         }
-        let status = std::fs::read_to_string(e.path().join("status")).unwrap_or_default();
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap_or_default();
         let rss = status
             .lines()
             .find_map(|l| l.strip_prefix("VmRSS:"))
             .and_then(|v| v.split_whitespace().next()?.parse::<u64>().ok())
             .unwrap_or(0);
-        out.insert(name, (pid, rss));
+        out.insert(name, (pid as u32, rss));
     }
     out
 }
