@@ -10,26 +10,41 @@ fn fault_swap(scratch: &Scratch) -> Vec<String> {
     vec![scratch.run_dir_set(), "scenario.diameter_m=5.0".into(), "game.samples=2000".into(), "game.steps=80".into()]
 }
 
+/// `brswarm ARGS` from the workspace (without backtraces; without `BRSWARM_PYTHON` when
+/// the venv is missing on a developer machine), waited for up to `timeout`: its output,
+/// stdout printed, and the JSON it wrote to `json`.
+fn brswarm_json(
+    args: &[String],
+    json: &std::path::Path,
+    timeout: Duration,
+) -> (std::process::Output, serde_json::Value) {
+    let mut cmd = std::process::Command::new(brswarm());
+    cmd.current_dir(workspace()).args(args).arg("--json").arg(json).env("RUST_BACKTRACE", "0");
+    if peer_python("mcap").is_none() {
+        cmd.env_remove("BRSWARM_PYTHON");
+    }
+    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("brswarm");
+    let out = wait_output(child, timeout);
+    println!("{}", String::from_utf8_lossy(&out.stdout));
+    let value = if json.exists() { read_json(json) } else { serde_json::Value::Null };
+    (out, value)
+}
+
+/// `--set` arguments.
+fn sets(list: &[String]) -> Vec<String> {
+    list.iter().flat_map(|s| ["--set".to_string(), s.clone()]).collect()
+}
+
 #[test]
 fn every_process_fault_ends_with_every_drone_on_the_ground() {
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let json = scratch.path("chaos.json");
-    let mut cmd = std::process::Command::new(brswarm());
-    cmd.current_dir(workspace()).arg("chaos").arg("configs/swap4.toml");
-    for s in fault_swap(&scratch) {
-        cmd.arg("--set").arg(s);
-    }
-    cmd.arg("--out").arg(scratch.path("chaos")).arg("--json").arg(&json).env("RUST_BACKTRACE", "0");
-    if peer_python("mcap").is_none() {
-        cmd.env_remove("BRSWARM_PYTHON");
-    }
-    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("chaos");
-    let out = wait_output(child, Duration::from_secs(600));
+    let mut args = vec!["chaos".to_string(), "configs/swap4.toml".to_string()];
+    args.extend(sets(&fault_swap(&scratch)));
+    args.extend(["--out".to_string(), scratch.path("chaos").display().to_string()]);
+    let (out, rows) = brswarm_json(&args, &scratch.path("chaos.json"), Duration::from_secs(600));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
     assert!(out.status.success(), "fault matrix failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
-    let rows = read_json(&json);
     let rows = rows.as_array().expect("rows");
     // every process kind (SIGKILL, SIGSTOP), the mocap sources silent, a body untracked,
     // garbage packets, the Crazyswarm2 server gone
@@ -107,20 +122,12 @@ fn a_second_ctrl_c_sends_the_emergency_stop() {
 fn lab_swap_natnet_stops_and_coordinator_sigstop_land_every_drone() {
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let json = scratch.path("chaos.json");
-    let mut cmd = std::process::Command::new(brswarm());
-    cmd.current_dir(workspace()).args(["chaos", "configs/lab-6cf-swap.toml", "--set", "game.samples=2000"]);
-    cmd.arg("--set").arg(scratch.run_dir_set());
-    cmd.args(["--only", "natnet-silent", "--only", "coordinator-sigstop"]);
-    cmd.arg("--out").arg(scratch.path("chaos")).arg("--json").arg(&json).env("RUST_BACKTRACE", "0");
-    if peer_python("mcap").is_none() {
-        cmd.env_remove("BRSWARM_PYTHON");
-    }
-    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("chaos");
-    let out = wait_output(child, Duration::from_secs(300));
+    let mut args = vec!["chaos".to_string(), "configs/lab-6cf-swap.toml".to_string()];
+    args.extend(sets(&["game.samples=2000".to_string(), scratch.run_dir_set()]));
+    args.extend(["--only", "natnet-silent", "--only", "coordinator-sigstop"].map(String::from));
+    args.extend(["--out".to_string(), scratch.path("chaos").display().to_string()]);
+    let (out, rows) = brswarm_json(&args, &scratch.path("chaos.json"), Duration::from_secs(300));
     let stdout = String::from_utf8_lossy(&out.stdout);
-    println!("{stdout}");
-    let rows = read_json(&json);
     let rows = rows.as_array().expect("rows");
     assert_eq!(rows.len(), 2, "{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     for r in rows {
@@ -167,16 +174,12 @@ fn a_run_that_never_started_says_so_with_the_failing_process_error() {
 fn a_two_minute_soak_with_a_fault_every_30_s_stays_flat() {
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let json = scratch.path("soak.json");
-    let mut cmd = std::process::Command::new(brswarm());
-    cmd.current_dir(workspace()).args(["soak", "configs/swap4.toml", "--minutes", "2", "--fault-every-s", "30"]);
-    cmd.args(["--set", "scenario.diameter_m=5.0", "--set", "game.samples=2000"]);
-    cmd.arg("--out").arg(scratch.path("runs")).arg("--json").arg(&json).env("RUST_BACKTRACE", "0");
-    let child = cmd.stdout(std::process::Stdio::piped()).stderr(std::process::Stdio::piped()).spawn().expect("soak");
-    let out = wait_output(child, Duration::from_secs(300));
+    let mut args = ["soak", "configs/swap4.toml", "--minutes", "2", "--fault-every-s", "30"].map(String::from).to_vec();
+    args.extend(sets(&["scenario.diameter_m=5.0".to_string(), "game.samples=2000".to_string()]));
+    args.extend(["--out".to_string(), scratch.path("runs").display().to_string()]);
+    let (out, r) = brswarm_json(&args, &scratch.path("soak.json"), Duration::from_secs(300));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}\n{}", String::from_utf8_lossy(&out.stdout));
-    let r = read_json(&json);
     let minutes = r["minutes"].as_array().expect("minutes");
     assert_eq!(minutes.len(), 2, "{r:#}");
     let faults: usize = minutes.iter().map(|m| m["faults"].as_array().map_or(0, Vec::len)).sum();

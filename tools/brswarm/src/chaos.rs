@@ -267,32 +267,17 @@ fn start_standin(
             Ok(Some((peer, sets)))
         }
         Fault::Poses(_) => {
-            let py = std::env::var_os("BRSWARM_PYTHON")
-                .context("the /poses stand-in needs BRSWARM_PYTHON (a venv with tests/requirements.txt)")?;
             let domain = 120 + std::process::id() % 40;
-            let script = args.peers.join("poses_publisher.py");
-            let mut cmd = Process::new(py);
-            cmd.arg(&script).arg("--poses").arg(bodies.join(";")).arg("--domain").arg(domain.to_string());
-            cmd.arg("--stop-after").arg(&at).arg("--timeout").arg("120").arg("--log").arg(&log);
-            cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
-            let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", script.display()))?);
-            poll_log(&log, |v| v["kind"] == "ready", Duration::from_secs(20))
-                .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
+            let peer_args = ["--poses".to_string(), bodies.join(";"), "--stop-after".to_string(), at];
+            let peer = python_peer(&args.peers.join("poses_publisher.py"), domain, &peer_args, &log)?;
             Ok(Some((peer, vec!["mocap.source=\"poses\"".to_string(), format!("mocap.ros_domain_id={domain}")])))
         }
         Fault::Crazyswarm2Gone => {
-            let py = std::env::var_os("BRSWARM_PYTHON")
-                .context("the Crazyswarm2 stand-in needs BRSWARM_PYTHON (a venv with tests/requirements.txt)")?;
             let domain = 100 + std::process::id() % 20; // DDS domain ids end at 232
-            let script = args.peers.join("crazyswarm2_server.py");
             let names: Vec<String> = config.scenario().agents.iter().map(|a| a.name.clone()).collect();
-            let mut cmd = Process::new(py);
-            cmd.arg(&script).arg("--robots").arg(names.join(",")).arg("--domain").arg(domain.to_string());
-            cmd.arg("--exit-after").arg(format!("{SERVER_EXIT_S}")).arg("--timeout").arg("120").arg("--log").arg(&log);
-            cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
-            let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", script.display()))?);
-            poll_log(&log, |v| v["kind"] == "ready", Duration::from_secs(20))
-                .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
+            let peer_args =
+                ["--robots".to_string(), names.join(","), "--exit-after".to_string(), format!("{SERVER_EXIT_S}")];
+            let peer = python_peer(&args.peers.join("crazyswarm2_server.py"), domain, &peer_args, &log)?;
             let sets = vec![
                 "bridge.backend=\"crazyswarm2\"".to_string(),
                 "bridge.dry_run=true".to_string(),
@@ -303,6 +288,21 @@ fn start_standin(
             Ok(Some((peer, sets)))
         }
     }
+}
+
+/// Starts a cyclonedds stand-in `script` (`BRSWARM_PYTHON`) on DDS `domain` with
+/// `peer_args`, `--timeout 120` and `--log log`, and waits for its `ready` line.
+fn python_peer(script: &Path, domain: u32, peer_args: &[String], log: &Path) -> anyhow::Result<Peer> {
+    let py = std::env::var_os("BRSWARM_PYTHON")
+        .with_context(|| format!("{} needs BRSWARM_PYTHON (a venv with tests/requirements.txt)", script.display()))?;
+    let mut cmd = Process::new(py);
+    cmd.arg(script).args(peer_args).arg("--domain").arg(domain.to_string());
+    cmd.arg("--timeout").arg("120").arg("--log").arg(log);
+    cmd.stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
+    let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", script.display()))?);
+    poll_log(log, |v| v["kind"] == "ready", Duration::from_secs(20))
+        .with_context(|| format!("{} did not start (log {})", script.display(), log.display()))?;
+    Ok(peer)
 }
 
 /// The first JSON line of `path` that `f` accepts, waiting up to `timeout`.
