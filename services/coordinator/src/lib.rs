@@ -7,9 +7,9 @@
 //!
 //! The logic is plain and testable without IPC, one concept per module:
 //! [`CycleClock`] (the grid of cycle starts), [`CycleBudget`] (budget and round
-//! deadlines), [`round_schedule`] (Jacobi / Gauss-Seidel rounds), [`RoundTiming`]
-//! (expected round durations), [`IbrCycle`] (one cycle of IBR as a state machine — with
-//! no deadline missed it equals `Game::ibr`), [`AgentBook`] (late, silent, failed
+//! deadlines), [`round_schedule`] (the game's Jacobi / Gauss-Seidel / wavefront rounds), [`RoundTiming`]
+//! (expected round durations), [`IbrCycle`] (the game's IBR state machine under the cycle's
+//! clock — with no deadline missed it equals `Game::ibr`), [`AgentBook`] (late, silent, failed
 //! planners, rejoins), [`initial_profile`] (straight line, advanced plan, hold), [`Snapshot`],
 //! [`StartupGate`], [`run_end`], [`messages`] (`ibr/round` and `plan` payloads) and
 //! [`offline`] (the same cycle logic on a simulated clock, to measure IBR orders under
@@ -17,8 +17,8 @@
 //!
 //! # Example
 //! ```
-//! use brswarm_coordinator::{CycleBudget, IbrCycle, IbrSettings};
-//! use brswarm_game::{Game, GameParams, Profile, Scenario, StreamKey};
+//! use brswarm_coordinator::{CycleBudget, IbrCycle};
+//! use brswarm_game::{Game, GameParams, Profile, Scenario};
 //! use brswarm_coordinator::round_schedule::mask_agents;
 //! // One Gauss-Seidel cycle of 3 agents with planners answering in 2 ms (simulated clock).
 //! let game = Game::new(Scenario::swap(3, 4.0, 0.3, 0.1, 1000), GameParams::default()).unwrap();
@@ -26,13 +26,12 @@
 //! let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
 //! let start = Profile::straight_to_goals(&positions, &goals, 10, 0.2, 1.0);
 //! let budget = CycleBudget::new(0, 90_000_000, 30_000_000);
-//! let mut cycle = IbrCycle::new(0, IbrSettings::from_game(&game, 1), budget, positions.clone(), start, vec![true; 3]);
+//! let mut cycle = IbrCycle::new(&game, 0, 1, budget, positions.clone(), start, vec![true; 3]);
 //! let mut now = 0;
 //! while let Some(round) = cycle.next_round(now, |_| None) {
 //!     now += 2_000_000;
 //!     for i in mask_agents(round.mask) {
-//!         let key = StreamKey { seed: 1, agent: i as u32, cycle: 0, iteration: round.iteration };
-//!         let br = game.best_response(i, positions[i], cycle.profile(), key);
+//!         let br = game.best_response(i, positions[i], cycle.profile(), cycle.stream_key(i, round.iteration));
 //!         cycle.on_reply(i, 0, round.iteration, &br.actions, 2_000, now);
 //!     }
 //! }
@@ -61,10 +60,11 @@ pub mod startup_gate;
 
 pub use agent_book::{AgentBook, AgentRecord, FailReason, Incarnation};
 pub use args::CoordinatorArgs;
+pub use brswarm_game::ReplyOutcome;
 pub use cycle_budget::CycleBudget;
 pub use cycle_clock::CycleClock;
 pub use error::CoordinatorError;
-pub use ibr_cycle::{CycleOutcome, IbrCycle, IbrSettings, ReplyOutcome, RoundRequest};
+pub use ibr_cycle::{CycleOutcome, IbrCycle, RoundRequest};
 pub use round_timing::RoundTiming;
 pub use run_end::RunEnd;
 pub use service::{Coordinator, CoordinatorOptions, CoordinatorReport, CycleStats, STARTUP_TIMEOUT, run};

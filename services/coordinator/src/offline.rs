@@ -21,7 +21,7 @@
 //! ```
 
 use brswarm_config::{ConfigError, RunConfig};
-use brswarm_game::{EpisodeMetrics, StreamKey, dynamics};
+use brswarm_game::{EpisodeMetrics, dynamics};
 use brswarm_msgs::StopReason;
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -29,7 +29,7 @@ use rayon::prelude::*;
 use crate::cycle_budget::ms_to_ns;
 use crate::initial_profile::initial_profile;
 use crate::round_schedule::mask_agents;
-use crate::{CycleBudget, IbrCycle, IbrSettings, RoundTiming};
+use crate::{CycleBudget, IbrCycle, RoundTiming};
 
 /// How long planners take to answer a round: best responses share `cores` cores, each
 /// planner using at most `planner_threads` of them, plus a fixed round overhead.
@@ -138,7 +138,6 @@ pub fn simulate(config: &RunConfig, cost: &CostModel) -> Result<OfflineRun, Conf
     let game = config.game()?;
     let p = &game.params;
     let n = game.scenario.len();
-    let settings = IbrSettings::from_game(&game, config.seed());
     let period_s = 1.0 / config.coordinator.cycle_hz;
     let cycles = (p.steps as f64 * p.dt_s / period_s - 1e-9).ceil().max(1.0) as u64;
     let goals: Vec<Vector3<f64>> = game.scenario.agents.iter().map(|a| a.goal).collect();
@@ -164,17 +163,14 @@ pub fn simulate(config: &RunConfig, cost: &CostModel) -> Result<OfflineRun, Conf
         let prev = previous.as_ref().map(|plan| (plan, period_s));
         let initial = initial_profile(prev, &positions, &goals, &active, p.horizon, p.dt_s, p.speed_max_mps);
         let budget = CycleBudget::new(0, budget_ns, deadline_ns);
-        let mut cycle = IbrCycle::new(k, settings, budget, positions.clone(), initial, active.clone());
+        let mut cycle = IbrCycle::new(&game, k, config.seed(), budget, positions.clone(), initial, active.clone());
         let mut now = 0u64;
         while let Some(round) = cycle.next_round(now, |mask| timing.predict_ns(mask)) {
             let agents = mask_agents(round.mask);
             let profile = cycle.profile().clone();
             let strategies: Vec<_> = agents
                 .par_iter()
-                .map(|&i| {
-                    let key = StreamKey { seed: config.seed(), agent: i as u32, cycle: k, iteration: round.iteration };
-                    game.best_response(i, positions[i], &profile, key)
-                })
+                .map(|&i| game.best_response(i, positions[i], &profile, cycle.stream_key(i, round.iteration)))
                 .collect();
             let work: Vec<usize> = agents.iter().map(|&i| samples[i]).collect();
             let times = cost.reply_times_s(&work, p.horizon);

@@ -17,8 +17,8 @@ use crate::initial_profile::{hold, initial_profile};
 use crate::messages::{PlanReport, plan_message, round_message};
 use crate::run_end::run_end;
 use crate::{
-    AgentBook, CoordinatorArgs, CoordinatorError, CycleBudget, CycleClock, FailReason, IbrCycle, IbrSettings,
-    ReplyOutcome, RoundTiming, RunEnd, Snapshot, StartupGate, StartupNeeds, cycle_budget::ms_to_ns,
+    AgentBook, CoordinatorArgs, CoordinatorError, CycleBudget, CycleClock, FailReason, IbrCycle, ReplyOutcome,
+    RoundTiming, RunEnd, Snapshot, StartupGate, StartupNeeds, cycle_budget::ms_to_ns,
 };
 
 /// How long start-up may take before the coordinator gives up (s).
@@ -305,7 +305,7 @@ impl Coordinator {
         let h = game.params.horizon;
         let dt = game.params.dt_s;
         let goals: Vec<Vector3<f64>> = game.scenario.agents.iter().map(|a| a.goal).collect();
-        let settings = IbrSettings::from_game(game, self.ctx.config.seed());
+        let seed = self.ctx.config.seed();
         let flight_time_s = game.params.steps as f64 * dt;
         let stale_ns = ms_to_ns(self.ctx.config.mocap.stale_after_ms);
         let mut stats: Vec<CycleStats> = Vec::new();
@@ -352,7 +352,7 @@ impl Coordinator {
             let positions = state.snapshot.positions.clone();
             let initial = initial_profile(prev, &positions, &goals, &active, h, dt, game.params.speed_max_mps);
             let budget = CycleBudget::from_config(start, &cfg);
-            let mut cycle = IbrCycle::new(k, settings, budget, positions, initial, active);
+            let mut cycle = IbrCycle::new(game, k, seed, budget, positions, initial, active);
             loop {
                 let now = monotonic_ns();
                 if let Some(req) = cycle.next_round(now, |mask| state.timing.predict_ns(mask)) {

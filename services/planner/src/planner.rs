@@ -3,7 +3,7 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
-use brswarm_game::{Game, StreamKey};
+use brswarm_game::Game;
 use brswarm_msgs::{IbrRound, IbrStrategy};
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
@@ -41,13 +41,14 @@ impl Default for PlannerOptions {
 /// Agent `agent`'s planner: answers IBR rounds with its bounded-rational best response.
 ///
 /// Stateless between rounds: the answer to a round depends only on the round and on the
-/// stream key (run seed, agent, cycle, iteration), so any recorded round can be
+/// stream key (run seed, agent, cycle, iteration — iteration 0 for every iteration under
+/// `game.ibr_streams = "common"`, see `IbrParams::stream_key`), so any recorded round can be
 /// recomputed bit-identically (and equals `Game::best_response` offline).
 ///
 /// # Example
 /// ```
 /// use brswarm_config::RunConfig;
-/// use brswarm_game::{Profile, StreamKey};
+/// use brswarm_game::Profile;
 /// use brswarm_msgs::IbrRound;
 /// use brswarm_planner::{Planner, PlannerOptions, profile_wire};
 /// let config = RunConfig::from_toml_str_with_sets("", "inline", &["scenario.agents=2".into(), "game.samples=2000".into()]).unwrap();
@@ -62,7 +63,8 @@ impl Default for PlannerOptions {
 /// profile_wire::write_positions(&starts, &mut round.position_m);
 /// profile_wire::write_profile(&profile, &mut round.trajectories, &mut round.actions);
 /// let reply = planner.respond(&round).unwrap();
-/// let offline = game.best_response(1, starts[1], &profile, StreamKey { seed: 1, agent: 1, cycle: 3, iteration: 4 });
+/// let key = game.params.ibr.stream_key(1, 1, 3, 4);
+/// let offline = game.best_response(1, starts[1], &profile, key);
 /// assert_eq!(brswarm_planner::strategy_wire::strategy_actions(&reply), offline.actions);
 /// assert_eq!((reply.agent, reply.header.cycle, reply.iteration), (1, 3, 4));
 /// ```
@@ -170,12 +172,7 @@ impl Planner {
         self.check(round)?;
         let start = Instant::now();
         let (positions, profile) = profile_wire::round_profile(round);
-        let key = StreamKey {
-            seed: self.seed,
-            agent: self.agent as u32,
-            cycle: round.header.cycle,
-            iteration: round.iteration,
-        };
+        let key = self.game.params.ibr.stream_key(self.seed, self.agent, round.header.cycle, round.iteration);
         let strategy = self.pool.install(|| self.game.best_response(self.agent, positions[self.agent], &profile, key));
         let compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
         Ok(strategy_wire::strategy_message(

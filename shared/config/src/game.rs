@@ -1,10 +1,13 @@
 //! `[game]`: the game's numeric parameters (DESIGN §2 and §10).
 
-use brswarm_game::{IbrOrder, Sampling};
+use brswarm_game::{IbrOrder, IbrStreams, Sampling};
 use serde::{Deserialize, Serialize};
 
 /// Every IBR order, as the config spells them (`game.ibr_order`).
-pub const IBR_ORDERS: [IbrOrder; 2] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi];
+pub const IBR_ORDERS: [IbrOrder; 3] = IbrOrder::ALL;
+
+/// Every stream policy, as the config spells them (`game.ibr_streams`).
+pub const IBR_STREAMS: [IbrStreams; 2] = [IbrStreams::Common, IbrStreams::PerIteration];
 
 /// Every sampling scheme, as the config spells them (`game.sampling`).
 pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
@@ -16,7 +19,7 @@ pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
 /// # Example
 /// ```
 /// use brswarm_config::GameConfig;
-/// use brswarm_game::{IbrOrder, Sampling};
+/// use brswarm_game::{IbrOrder, IbrStreams, Sampling};
 /// let g = GameConfig::default();
 /// assert_eq!(g.beta, 0.1);
 /// assert_eq!(g.samples, 20_000);
@@ -26,6 +29,7 @@ pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
 /// assert_eq!(g.ibr_iterations, 10);
 /// assert_eq!(g.ibr_order, IbrOrder::GaussSeidel);
 /// assert_eq!(g.ibr_damping, 0.0);
+/// assert_eq!(g.ibr_streams, brswarm_game::IbrStreams::Common);
 /// assert_eq!(g.convergence_tol_m, 0.02);
 /// assert_eq!(g.safety_distance_m, 0.25);
 /// assert_eq!(g.goal_tolerance_m, 0.1);
@@ -52,8 +56,15 @@ pub struct GameConfig {
     /// `game.ibr_iterations`: maximum IBR iterations per cycle, ≥ 1. Default 10 (paper).
     pub ibr_iterations: usize,
     /// `game.ibr_order`: `"gauss-seidel"` (one agent at a time, random order each
-    /// iteration) or `"jacobi"` (all at once). Default `"gauss-seidel"`.
+    /// iteration), `"jacobi"` (all at once) or `"wavefront"` (Gauss-Seidel's order and
+    /// result, agents that cannot interact within the horizon answering in the same
+    /// round). Default `"gauss-seidel"`.
     pub ibr_order: IbrOrder,
+    /// `game.ibr_streams`: `"common"` (each agent reuses its sample stream in every IBR
+    /// iteration of a cycle: common random numbers, a deterministic best-response map
+    /// within the cycle) or `"per-iteration"` (a fresh stream every iteration). Default
+    /// `"common"` (`docs/ibr.md` has the measurements).
+    pub ibr_streams: IbrStreams,
     /// `game.ibr_damping`: weight of the old plan in an IBR update, in [0, 1):
     /// new = (1 − d)·BR + d·old. Default 0.0.
     pub ibr_damping: f64,
@@ -92,6 +103,7 @@ impl Default for GameConfig {
             steps: 80,
             ibr_iterations: 10,
             ibr_order: IbrOrder::GaussSeidel,
+            ibr_streams: IbrStreams::Common,
             ibr_damping: 0.0,
             convergence_tol_m: 0.02,
             safety_distance_m: 0.25,

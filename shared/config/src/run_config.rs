@@ -231,6 +231,7 @@ impl RunConfig {
                 order: g.ibr_order,
                 damping: g.ibr_damping,
                 convergence_tol_m: g.convergence_tol_m,
+                streams: g.ibr_streams,
             },
             sampling: g.sampling,
         }
@@ -442,7 +443,7 @@ mod tests {
     #[test]
     fn unknown_enum_strings_list_the_allowed_values() {
         for (arg, key, allowed) in [
-            ("game.ibr_order=foo", "game.ibr_order", "\"gauss-seidel\", \"jacobi\""),
+            ("game.ibr_order=foo", "game.ibr_order", "\"gauss-seidel\", \"jacobi\", \"wavefront\""),
             ("bridge.backend=crazyflie", "bridge.backend", "\"sim\", \"crazyswarm2\""),
             ("mocap.source=vicon", "mocap.source", "\"sim\", \"natnet\", \"poses\", \"replay\""),
             ("scenario.kind=circle", "scenario.kind", "\"swap\", \"explicit\""),
@@ -455,7 +456,7 @@ mod tests {
         let err = RunConfig::from_toml_str("[game]\nibr_order = \"foo\"\n", "f.toml").unwrap_err();
         assert_eq!(
             err.to_string(),
-            "game.ibr_order = \"foo\" (in f.toml) is not allowed: expected one of \"gauss-seidel\", \"jacobi\""
+            "game.ibr_order = \"foo\" (in f.toml) is not allowed: expected one of \"gauss-seidel\", \"jacobi\", \"wavefront\""
         );
     }
 

@@ -79,7 +79,9 @@ use KeyKind::{Bool, Count, CountList, Enum, Float, Str, Vec3};
 /// Allowed `scenario.kind` strings.
 pub const SCENARIO_KINDS: &[&str] = &["swap", "explicit"];
 /// Allowed `game.ibr_order` strings.
-pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi"];
+pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi", "wavefront"];
+/// Allowed `game.ibr_streams` strings.
+pub const IBR_STREAM_NAMES: &[&str] = &["common", "per-iteration"];
 /// Allowed `game.sampling` strings.
 pub const SAMPLING_NAMES: &[&str] = &["iid", "antithetic", "rqmc"];
 /// Allowed `bridge.backend` strings.
@@ -108,6 +110,7 @@ pub const KEYS: &[KeySpec] = &[
     key("game.steps", Count),
     key("game.ibr_iterations", Count),
     key("game.ibr_order", Enum(IBR_ORDER_NAMES)),
+    key("game.ibr_streams", Enum(IBR_STREAM_NAMES)),
     key("game.ibr_damping", Float),
     key("game.convergence_tol_m", Float),
     key("game.safety_distance_m", Float),
@@ -525,6 +528,11 @@ mod tests {
         use crate::{BridgeBackend, MocapSource, ScenarioKind, game::IBR_ORDERS};
         assert_eq!(SCENARIO_KINDS, ScenarioKind::ALL.map(|k| k.as_str()));
         assert_eq!(IBR_ORDER_NAMES, IBR_ORDERS.map(|k| k.as_str()));
+        assert_eq!(IBR_STREAM_NAMES, crate::game::IBR_STREAMS.map(|k| k.as_str()));
+        for name in IBR_STREAM_NAMES {
+            let v: brswarm_game::IbrStreams = Value::String(name.to_string()).try_into().expect("known policy");
+            assert_eq!(v.as_str(), *name);
+        }
         assert_eq!(SAMPLING_NAMES, crate::game::SAMPLINGS.map(|k| k.as_str()));
         for name in SAMPLING_NAMES {
             let v: brswarm_game::Sampling = Value::String(name.to_string()).try_into().expect("known scheme");

@@ -57,7 +57,14 @@ pub struct Sampler {
     kernel: Kernel,
     /// Kronecker steps of [`Sampling::Rqmc`], one per draw (u32 fixed point).
     alphas: Vec<u32>,
+    /// Leave out the others no sample can come near ([`Sampler::reaches`]). Default true.
+    cull: bool,
 }
+
+/// Extra distance (m) an other must keep beyond a sample's reach and the penalty radius to
+/// be left out of a best response: the kernel's f32 rollout and distance test err by a
+/// few µm at lab scale, so a left-out other could never have counted as near.
+pub const CULL_MARGIN_M: f64 = 0.05;
 
 /// Per-best-response data laid out for the kernel.
 struct Prepared {
@@ -90,7 +97,43 @@ impl Sampler {
             sampling: params.sampling,
             kernel: Kernel::detect(),
             alphas: kronecker_steps(3 * blocks),
+            cull: true,
         }
+    }
+
+    /// The same sampler evaluating every other agent, also those out of reach (for tests
+    /// and benchmarks: the results are bit-identical, only slower).
+    pub fn without_culling(&self) -> Self {
+        Self { cull: false, ..self.clone() }
+    }
+
+    /// True when some sample from `start` may come within the collision penalty radius
+    /// (+ [`CULL_MARGIN_M`]) of the other trajectory `other` (m, position after step k at
+    /// index k): at step k a sample is at most `speed_max · dt · (k + 1)` from its start.
+    /// An other that no sample reaches adds nothing to any utility (the penalty counts
+    /// near agents as integers), so the best response leaves it out, bit-identically.
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm_game::{Game, GameParams, Scenario};
+    /// use nalgebra::Vector3;
+    /// let game = Game::new(Scenario::swap(2, 6.0, 0.3, 0.1, 100), GameParams::default()).unwrap();
+    /// let s = game.sampler();
+    /// // 1 m/s × 10 steps of 0.2 s = 2 m of reach, 1 m penalty radius
+    /// let far = vec![Vector3::new(3.2, 0.0, 0.3); 10];
+    /// let near = vec![Vector3::new(2.9, 0.0, 0.3); 10];
+    /// assert!(!s.reaches(Vector3::new(0.0, 0.0, 0.3), &far));
+    /// assert!(s.reaches(Vector3::new(0.0, 0.0, 0.3), &near));
+    /// ```
+    pub fn reaches(&self, start: Vector3<f64>, other: &[Vector3<f64>]) -> bool {
+        let r = self.reward.params.collision_radius_m + CULL_MARGIN_M;
+        let step = f64::from(self.speed_max) * self.dt_s64;
+        (0..self.horizon).any(|k| {
+            let p = other.get(k).or(other.last()).copied().unwrap_or_else(Vector3::zeros);
+            // NaN counts as near (kept), like any doubt
+            let d = (p - start).norm();
+            d.is_nan() || d <= step * (k + 1) as f64 + r
+        })
     }
 
     /// The same sampler on kernel `kernel`, or `None` when this CPU cannot run it.
@@ -135,10 +178,12 @@ impl Sampler {
 
     fn prepare(&self, input: &BestResponseInput<'_>) -> Prepared {
         let h = self.horizon;
-        let n_others = input.others.len();
+        let others: Vec<&[Vector3<f64>]> =
+            input.others.iter().copied().filter(|o| !self.cull || self.reaches(input.start, o)).collect();
+        let n_others = others.len();
         let r = self.reward.params.collision_radius_m;
         let mut pairs = vec![0.0f32; h * n_others * 4];
-        for (j, traj) in input.others.iter().enumerate() {
+        for (j, traj) in others.iter().enumerate() {
             for k in 0..h {
                 let p = traj.get(k).or(traj.last()).copied().unwrap_or_else(Vector3::zeros);
                 let o = [p.x as f32, p.y as f32, p.z as f32];
@@ -522,6 +567,33 @@ mod tests {
         }
         let iid = game(1, 0.0, 1).sampler().best_response(&input(&g, &[], 0.0, 10_000, 3));
         assert!(iid.actions[0].norm() > 1e-4, "iid is not exact: {:?}", iid.actions[0]);
+    }
+
+    #[test]
+    fn leaving_out_agents_out_of_reach_changes_no_bit() {
+        // Agents 2–5 m beyond the reach of agent 0's samples (2 m + 1 m radius), one just
+        // inside it: the culled best response equals the one evaluating everybody.
+        let g = rich_game(Some(2), Sampling::Iid);
+        let start = g.scenario.agents[0].start;
+        let line = |d: f64| -> Vec<Vector3<f64>> {
+            (0..12).map(|k| start + Vector3::new(d - 0.05 * k as f64, 0.3, 0.0)).collect()
+        };
+        let (inside, far1, far2) = (line(2.5), line(3.0 + 0.05 * 12.0 + 1.2), line(8.0));
+        let others = [inside.as_slice(), far1.as_slice(), far2.as_slice()];
+        assert!(g.sampler().reaches(start, &inside));
+        assert!(!g.sampler().reaches(start, &far1) && !g.sampler().reaches(start, &far2));
+        for beta in [0.05, 3.0] {
+            let inp = BestResponseInput {
+                start,
+                goal: g.scenario.agents[0].goal,
+                beta,
+                samples: 3 * CHUNK_SAMPLES + 11,
+                others: &others,
+                key: StreamKey { seed: 2, agent: 0, cycle: 1, iteration: 0 },
+            };
+            let all = g.sampler().without_culling().best_response(&inp);
+            assert_eq!(g.sampler().best_response(&inp), all, "β {beta}");
+        }
     }
 
     #[test]

@@ -1,29 +1,69 @@
 //! Iterated best response (IBR) towards a bounded-rational Nash equilibrium.
 
 use nalgebra::Vector3;
-use rand::seq::SliceRandom;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::{BestResponseInput, Game, Profile, Strategy, StreamKey, profile::damp};
+use crate::ibr_schedule::mask_agents;
+use crate::{BestResponseInput, Game, IbrMachine, Profile, Strategy, StreamKey};
 
-/// The order in which agents best-respond within one IBR iteration.
+/// The order in which agents best-respond within one IBR iteration
+/// ([`crate::ibr_schedule::iteration_rounds`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IbrOrder {
     /// All agents at once against the profile at the start of the iteration (parallel).
     Jacobi,
     /// One agent at a time in a random order drawn anew each iteration, each seeing
-    /// the strategies already updated in this iteration. The default (DESIGN §10).
+    /// the strategies already updated in this iteration. The default
+    /// (`docs/architecture.md`, IBR).
     GaussSeidel,
+    /// Gauss-Seidel in the same random order, with agents that cannot interact within the
+    /// horizon (reachable sets at maximum speed plus the penalty radius apart) answering in
+    /// the same round: the same result as Gauss-Seidel in fewer rounds
+    /// ([`crate::ibr_schedule::wavefront_rounds`]).
+    Wavefront,
 }
 
 impl IbrOrder {
-    /// The config spelling: `jacobi` or `gauss-seidel`.
+    /// Every order.
+    pub const ALL: [IbrOrder; 3] = [IbrOrder::GaussSeidel, IbrOrder::Jacobi, IbrOrder::Wavefront];
+
+    /// The config spelling: `jacobi`, `gauss-seidel` or `wavefront`.
     pub fn as_str(&self) -> &'static str {
         match self {
             Self::Jacobi => "jacobi",
             Self::GaussSeidel => "gauss-seidel",
+            Self::Wavefront => "wavefront",
+        }
+    }
+
+    /// True when one round may ask several agents (Jacobi, wavefront).
+    pub fn parallel_rounds(&self) -> bool {
+        !matches!(self, Self::GaussSeidel)
+    }
+}
+
+/// Which random numbers the best responses of one cycle draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IbrStreams {
+    /// Common random numbers: each agent reuses one sample stream in every IBR iteration
+    /// of a cycle (key iteration 0), so its best-response map is a deterministic function
+    /// of the others' plans within the cycle and IBR can settle on its fixed point. The
+    /// default (see `docs/ibr.md` for the measurements).
+    Common,
+    /// A fresh stream per iteration (key iteration = the IBR iteration): every best
+    /// response is a new Monte-Carlo estimate.
+    PerIteration,
+}
+
+impl IbrStreams {
+    /// The config spelling: `common` or `per-iteration`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Common => "common",
+            Self::PerIteration => "per-iteration",
         }
     }
 }
@@ -32,12 +72,15 @@ impl IbrOrder {
 ///
 /// # Example
 /// ```
-/// use brswarm_game::{IbrOrder, IbrParams};
+/// use brswarm_game::{IbrOrder, IbrParams, IbrStreams};
 /// let p = IbrParams::default();
 /// assert_eq!(p.iterations, 10);
 /// assert_eq!(p.order, IbrOrder::GaussSeidel);
 /// assert_eq!(p.damping, 0.0);
 /// assert_eq!(p.convergence_tol_m, 0.02);
+/// assert_eq!(p.streams, IbrStreams::Common);
+/// // common random numbers: every iteration of a cycle draws the same stream
+/// assert_eq!(p.stream_key(1, 2, 3, 4), p.stream_key(1, 2, 3, 0));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct IbrParams {
@@ -50,11 +93,37 @@ pub struct IbrParams {
     /// IBR stops early when no trajectory point moved more than this in an iteration (m).
     /// Default 0.02.
     pub convergence_tol_m: f64,
+    /// The best responses' random streams. Default [`IbrStreams::Common`].
+    #[serde(default = "default_streams")]
+    pub streams: IbrStreams,
+}
+
+fn default_streams() -> IbrStreams {
+    IbrStreams::Common
 }
 
 impl Default for IbrParams {
     fn default() -> Self {
-        Self { iterations: 10, order: IbrOrder::GaussSeidel, damping: 0.0, convergence_tol_m: 0.02 }
+        Self {
+            iterations: 10,
+            order: IbrOrder::GaussSeidel,
+            damping: 0.0,
+            convergence_tol_m: 0.02,
+            streams: IbrStreams::Common,
+        }
+    }
+}
+
+impl IbrParams {
+    /// The random stream of agent `agent`'s best response in IBR iteration `iteration` of
+    /// cycle `cycle` under run seed `seed`: iteration 0's stream for every iteration with
+    /// [`IbrStreams::Common`], the iteration's own otherwise.
+    pub fn stream_key(&self, seed: u64, agent: usize, cycle: u64, iteration: u32) -> StreamKey {
+        let iteration = match self.streams {
+            IbrStreams::Common => 0,
+            IbrStreams::PerIteration => iteration,
+        };
+        StreamKey { seed, agent: agent as u32, cycle, iteration }
     }
 }
 
@@ -66,6 +135,10 @@ pub enum IbrStop {
     Converged,
     /// The iteration limit was reached.
     Iterations,
+    /// The caller's time budget cut it (the stack's cycle budget).
+    Budget,
+    /// Stopped without a result of its own (every planner failed, shutdown).
+    Aborted,
 }
 
 /// One IBR iteration as it happened.
@@ -73,8 +146,12 @@ pub enum IbrStop {
 pub struct IterationRecord {
     /// Iteration index from 0.
     pub iteration: usize,
-    /// The order agents were updated in (all agents, in id order, for Jacobi).
+    /// The order agents were updated in (round by round, ascending within a round; all
+    /// agents in id order for Jacobi).
     pub order: Vec<usize>,
+    /// The rounds of the iteration, each a `respond_mask`.
+    #[serde(default)]
+    pub rounds: Vec<u32>,
     /// Each agent's best response in this iteration, in agent id order.
     pub strategies: Vec<Strategy>,
     /// The profile after this iteration (damped plans).
@@ -90,8 +167,13 @@ pub struct ResponseEvent<'a> {
     pub iteration: usize,
     /// The responding agent.
     pub agent: usize,
-    /// Its turn within the iteration (Gauss-Seidel; 0 for Jacobi, where all answer at once).
+    /// Index of its round within the iteration (its Gauss-Seidel turn; 0 for Jacobi,
+    /// where all answer at once).
     pub turn: usize,
+    /// The agents of its round (`respond_mask`).
+    pub round_mask: u32,
+    /// True for the first reply of its round (the round's agents answer in id order).
+    pub first_in_round: bool,
     /// The profile it answered.
     pub input: &'a Profile,
     /// Its best response.
@@ -107,6 +189,9 @@ pub struct IbrOutcome {
     pub iterations: usize,
     /// Why IBR stopped.
     pub stop: IbrStop,
+    /// Rounds played.
+    #[serde(default)]
+    pub rounds: usize,
     /// Every iteration, in order.
     pub history: Vec<IterationRecord>,
 }
@@ -121,14 +206,6 @@ impl IbrOutcome {
     pub fn last_strategies(&self) -> &[Strategy] {
         self.history.last().map(|h| h.strategies.as_slice()).unwrap_or(&[])
     }
-}
-
-/// The Gauss-Seidel order of iteration `iteration` of cycle `cycle`: a permutation of
-/// `0..n` drawn from its own random stream.
-pub fn gauss_seidel_order(seed: u64, cycle: u64, iteration: u32, n: usize) -> Vec<usize> {
-    let mut order: Vec<usize> = (0..n).collect();
-    order.shuffle(&mut StreamKey::order(seed, cycle, iteration).rng(0));
-    order
 }
 
 impl Game {
@@ -152,8 +229,12 @@ impl Game {
     }
 
     /// As [`ibr`](Self::ibr), calling `on_response` for every best response with the profile
-    /// it answered (for recording rounds, e.g. `brswarm sim --mcap`): in id order after each
-    /// Jacobi iteration, in turn order under Gauss-Seidel.
+    /// it answered (for recording rounds, e.g. `brswarm sim --mcap`), round by round and in
+    /// id order within a round.
+    ///
+    /// Drives the [`IbrMachine`] the coordinator drives, with every reply in time: a
+    /// round's agents answer in parallel on the current rayon pool (one agent: its chunks
+    /// in parallel), so the result is the same for any thread count.
     pub fn ibr_observed(
         &self,
         positions: &[Vector3<f64>],
@@ -162,58 +243,59 @@ impl Game {
         seed: u64,
         on_response: &mut dyn FnMut(&ResponseEvent<'_>),
     ) -> IbrOutcome {
-        let p = &self.params.ibr;
         let n = self.scenario.len();
-        let dt = self.params.dt_s;
-        let mut profile = initial;
-        let mut history = Vec::with_capacity(p.iterations);
-        let mut stop = IbrStop::Iterations;
-        let key = |i: usize, it: usize| StreamKey { seed, agent: i as u32, cycle, iteration: it as u32 };
-        for it in 0..p.iterations.max(1) {
-            let before = profile.clone();
-            let (order, mut strategies) = match p.order {
-                IbrOrder::Jacobi => {
-                    let s: Vec<Strategy> = (0..n)
-                        .into_par_iter()
-                        .map(|i| self.best_response(i, positions[i], &before, key(i, it)))
-                        .collect();
-                    for (i, st) in s.iter().enumerate() {
-                        on_response(&ResponseEvent { iteration: it, agent: i, turn: 0, input: &before, strategy: st });
-                        profile.set(i, positions[i], damp(&before.actions[i], &st.actions, p.damping), dt);
-                    }
-                    ((0..n).collect(), s.into_iter().map(Some).collect::<Vec<_>>())
-                }
-                IbrOrder::GaussSeidel => {
-                    let order = gauss_seidel_order(seed, cycle, it as u32, n);
-                    let mut s: Vec<Option<Strategy>> = vec![None; n];
-                    for (turn, &i) in order.iter().enumerate() {
-                        let st = self.best_response(i, positions[i], &profile, key(i, it));
-                        on_response(&ResponseEvent { iteration: it, agent: i, turn, input: &profile, strategy: &st });
-                        let plan = damp(&profile.actions[i], &st.actions, p.damping);
-                        profile.set(i, positions[i], plan, dt);
-                        s[i] = Some(st);
-                    }
-                    (order, s)
-                }
+        let mut machine = IbrMachine::new(self, cycle, seed, positions.to_vec(), initial, vec![true; n]);
+        let mut history: Vec<IterationRecord> = Vec::with_capacity(self.params.ibr.iterations);
+        let mut order = Vec::with_capacity(n);
+        let mut rounds = Vec::new();
+        let mut strategies: Vec<Option<Strategy>> = vec![None; n];
+        while let Some(round) = machine.next_round(|_| true) {
+            let agents = mask_agents(round.mask);
+            let input = machine.profile().clone();
+            let answer =
+                |&i: &usize| self.best_response(i, positions[i], &input, machine.stream_key(i, round.iteration));
+            let replies: Vec<Strategy> = if agents.len() == 1 {
+                agents.iter().map(answer).collect()
+            } else {
+                agents.par_iter().map(answer).collect()
             };
-            let strategies: Vec<Strategy> = strategies
-                .iter_mut()
-                .map(|s| s.take().expect("every agent best-responds once per iteration"))
-                .collect();
-            let max_change_m = profile.max_displacement(&before);
-            history.push(IterationRecord {
-                iteration: it,
-                order,
-                strategies,
-                trajectories: profile.trajectories.clone(),
-                max_change_m,
-            });
-            if max_change_m <= p.convergence_tol_m {
-                stop = IbrStop::Converged;
-                break;
+            for (k, (&i, st)) in agents.iter().zip(replies).enumerate() {
+                on_response(&ResponseEvent {
+                    iteration: round.iteration as usize,
+                    agent: i,
+                    turn: round.index as usize,
+                    round_mask: round.mask,
+                    first_in_round: k == 0,
+                    input: &input,
+                    strategy: &st,
+                });
+                machine.on_reply(i, cycle, round.iteration, &st.actions);
+                order.push(i);
+                strategies[i] = Some(st);
+            }
+            rounds.push(round.mask);
+            if let Some(&max_change_m) = machine.iteration_changes_m().get(history.len()) {
+                history.push(IterationRecord {
+                    iteration: history.len(),
+                    order: std::mem::take(&mut order),
+                    rounds: std::mem::take(&mut rounds),
+                    strategies: strategies
+                        .iter_mut()
+                        .map(|s| s.take().expect("every agent best-responds once per iteration"))
+                        .collect(),
+                    trajectories: machine.profile().trajectories.clone(),
+                    max_change_m,
+                });
             }
         }
-        IbrOutcome { iterations: history.len(), profile, stop, history }
+        let out = machine.finish(IbrStop::Aborted);
+        IbrOutcome {
+            iterations: out.iterations as usize,
+            rounds: out.rounds as usize,
+            profile: out.profile,
+            stop: out.stop,
+            history,
+        }
     }
 }
 
@@ -242,17 +324,6 @@ mod tests {
     }
 
     #[test]
-    fn gauss_seidel_orders_are_permutations_and_vary() {
-        let a = gauss_seidel_order(1, 0, 0, 6);
-        let mut s = a.clone();
-        s.sort_unstable();
-        assert_eq!(s, (0..6).collect::<Vec<_>>());
-        let distinct: std::collections::HashSet<Vec<usize>> =
-            (0..10).map(|it| gauss_seidel_order(1, 0, it, 6)).collect();
-        assert!(distinct.len() > 5);
-    }
-
-    #[test]
     fn episodes_are_deterministic_across_thread_counts() {
         let params = GameParams { steps: 5, ..GameParams::default() };
         let game = Game::new(Scenario::swap(4, 6.0, 0.3, 0.1, 5000), params).expect("valid");
@@ -261,6 +332,46 @@ mod tests {
         let a = one.install(|| game.run_episode(9, |_| {}));
         let b = two.install(|| game.run_episode(9, |_| {}));
         assert_eq!(a, b);
+    }
+
+    #[test]
+    fn wavefront_equals_gauss_seidel_in_fewer_rounds() {
+        // 6 agents on a circle of 8 m: neighbours 4 m apart interact (reach 2 + 2 m plus the
+        // 1 m radius), the others do not; the result is Gauss-Seidel's to the bit.
+        let play = |order: IbrOrder| {
+            let mut params = GameParams { steps: 6, ..GameParams::default() };
+            params.ibr = IbrParams { order, iterations: 4, convergence_tol_m: 0.0, ..IbrParams::default() };
+            let game = Game::new(Scenario::swap(6, 8.0, 0.3, 0.1, 3000), params).expect("valid");
+            let (mut rounds, mut iterations) = (0, 0);
+            let result = game.run_episode(5, |s| {
+                rounds += s.ibr.rounds;
+                iterations += s.ibr.iterations;
+            });
+            (result, rounds, iterations)
+        };
+        let (gs, gs_rounds, gs_iterations) = play(IbrOrder::GaussSeidel);
+        let (wf, wf_rounds, wf_iterations) = play(IbrOrder::Wavefront);
+        assert_eq!(wf_iterations, gs_iterations);
+        assert_eq!(wf.metrics, gs.metrics);
+        assert_eq!(wf.states, gs.states);
+        assert_eq!(gs_rounds, 6 * gs_iterations);
+        assert!(wf_rounds < gs_rounds * 3 / 4, "{wf_rounds} rounds vs {gs_rounds}");
+    }
+
+    #[test]
+    fn common_random_numbers_repeat_a_best_response_for_the_same_input() {
+        let game = Game::new(Scenario::swap(2, 4.0, 0.3, 0.1, 2000), GameParams::default()).expect("valid");
+        let p = IbrParams::default();
+        assert_eq!(p.streams, IbrStreams::Common);
+        let per = IbrParams { streams: IbrStreams::PerIteration, ..p };
+        assert_eq!(p.stream_key(3, 1, 9, 0), per.stream_key(3, 1, 9, 0));
+        assert_ne!(per.stream_key(3, 1, 9, 0), per.stream_key(3, 1, 9, 1));
+        let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+        let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+        let profile = Profile::straight_to_goals(&starts, &goals, 10, 0.2, 1.0);
+        let br = |k| game.best_response(0, starts[0], &profile, k);
+        assert_eq!(br(p.stream_key(3, 0, 9, 0)), br(p.stream_key(3, 0, 9, 5)));
+        assert_ne!(br(per.stream_key(3, 0, 9, 0)), br(per.stream_key(3, 0, 9, 5)));
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //! Each agent's strategy is a distribution over action sequences; its bounded-rational
 //! best response π*(a) ∝ q(a)·exp(β·U(a)) is computed by self-normalised importance
 //! sampling from the uniform default policy q ([`Sampler`]); agents reach a
-//! bounded-rational Nash equilibrium by iterated best response ([`Game::ibr`]); a
+//! bounded-rational Nash equilibrium by iterated best response ([`Game::ibr`], one
+//! [`IbrMachine`] shared with the stack's coordinator); a
 //! receding-horizon [episode](Game::run_episode) executes the first action of every
 //! committed plan and replans.
 //!
@@ -31,6 +32,8 @@ pub mod episode;
 pub mod error;
 pub mod game;
 pub mod ibr;
+pub mod ibr_machine;
+pub mod ibr_schedule;
 pub mod kernel;
 pub mod metrics;
 pub mod params;
@@ -52,7 +55,9 @@ pub use counter_rng::CounterRng;
 pub use episode::{EpisodeResult, StepRecord};
 pub use error::GameError;
 pub use game::Game;
-pub use ibr::{IbrOrder, IbrOutcome, IbrParams, IbrStop, IterationRecord, ResponseEvent, gauss_seidel_order};
+pub use ibr::{IbrOrder, IbrOutcome, IbrParams, IbrStop, IbrStreams, IterationRecord, ResponseEvent};
+pub use ibr_machine::{IbrMachine, MachineOutcome, ReplyOutcome, RoundSpec};
+pub use ibr_schedule::gauss_seidel_order;
 pub use kernel::Kernel;
 pub use metrics::{AgentMetrics, EpisodeMetrics};
 pub use params::{GameParams, MAX_AGENTS, MAX_HORIZON};

@@ -15,7 +15,7 @@ use std::path::Path;
 
 use anyhow::Context;
 use brswarm_config::RunConfig;
-use brswarm_game::{Game, IbrOrder, IbrStop, ResponseEvent, StepRecord};
+use brswarm_game::{Game, IbrStop, ResponseEvent, StepRecord};
 use brswarm_msgs::{AgentStatus, Header, IbrRound, MAX_AGENTS, MocapState, Plan, SimTruth, StopReason, TopicId};
 use brswarm_planner::{profile_wire, strategy_wire};
 use brswarm_record::{RecordError, RecorderOptions, RunMetadata};
@@ -80,14 +80,13 @@ impl SimRecording {
         }
     }
 
-    /// Records one best response (and, at the start of a Jacobi iteration or for every
-    /// Gauss-Seidel turn, the round it answered).
+    /// Records one best response (and, with the first reply of a round, the round it
+    /// answered).
     pub fn response(&mut self, step: usize, e: &ResponseEvent<'_>) {
         self.step = step;
         let n = self.game.scenario.len();
         let h = self.game.params.horizon;
-        let jacobi = self.game.params.ibr.order == IbrOrder::Jacobi;
-        if !jacobi || e.agent == 0 {
+        if e.first_in_round {
             let t = self.time();
             let mut round = IbrRound {
                 header: self.header(t),
@@ -97,7 +96,7 @@ impl SimRecording {
                 ..IbrRound::ZERO
             };
             for i in 0..n.min(MAX_AGENTS) {
-                round.set_respond(i, jacobi || i == e.agent);
+                round.set_respond(i, i < 32 && e.round_mask & (1 << i) != 0);
                 round.state_valid[i] = true;
             }
             profile_wire::write_positions(&self.positions, &mut round.position_m);
@@ -121,7 +120,7 @@ impl SimRecording {
         let mut plan = Plan {
             header: self.header(t),
             iterations: s.ibr.iterations as u32,
-            rounds: s.ibr.iterations as u32,
+            rounds: s.ibr.rounds as u32,
             n_agents: n as u32,
             horizon: self.game.params.horizon as u32,
             finished: last,
@@ -130,6 +129,8 @@ impl SimRecording {
         plan.set_stop_reason(match s.ibr.stop {
             IbrStop::Converged => StopReason::Converged,
             IbrStop::Iterations => StopReason::IterationLimit,
+            IbrStop::Budget => StopReason::BudgetExhausted,
+            IbrStop::Aborted => StopReason::Aborted,
         });
         for i in 0..n.min(MAX_AGENTS) {
             plan.set_status(i, AgentStatus::Ok);

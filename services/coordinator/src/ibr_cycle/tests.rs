@@ -1,6 +1,6 @@
 //! The IBR state machine against the offline `Game::ibr`, and its deadline bookkeeping.
 
-use brswarm_game::{GameParams, Scenario, StreamKey};
+use brswarm_game::{GameParams, IbrOrder, Scenario};
 
 use super::*;
 use crate::round_schedule::mask_agents;
@@ -24,7 +24,7 @@ fn start(game: &Game) -> (Vec<Vector3<f64>>, Profile) {
 fn cycle_of(game: &Game, cycle: u64, budget: CycleBudget) -> IbrCycle {
     let (positions, profile) = start(game);
     let n = positions.len();
-    IbrCycle::new(cycle, IbrSettings::from_game(game, 7), budget, positions, profile, vec![true; n])
+    IbrCycle::new(game, cycle, 7, budget, positions, profile, vec![true; n])
 }
 
 /// Plays a cycle in which every asked planner answers `reply_ns` after the round (or never,
@@ -37,7 +37,7 @@ fn play(game: &Game, mut cycle: IbrCycle, reply_ns: u64, silent: u32) -> CycleOu
             if silent & (1 << i) != 0 {
                 continue;
             }
-            let key = StreamKey { seed: 7, agent: i as u32, cycle: cycle.cycle(), iteration: round.iteration };
+            let key = cycle.stream_key(i, round.iteration);
             let br = game.best_response(i, cycle.positions()[i], &profile, key);
             let stamp = now + reply_ns;
             let outcome = cycle.on_reply(i, cycle.cycle(), round.iteration, &br.actions, 5, stamp);
@@ -55,7 +55,9 @@ fn play(game: &Game, mut cycle: IbrCycle, reply_ns: u64, silent: u32) -> CycleOu
 
 #[test]
 fn without_deadline_misses_a_cycle_is_exactly_offline_ibr() {
-    for (order, damping) in [(IbrOrder::GaussSeidel, 0.0), (IbrOrder::Jacobi, 0.0), (IbrOrder::Jacobi, 0.5)] {
+    for (order, damping) in
+        [(IbrOrder::GaussSeidel, 0.0), (IbrOrder::Jacobi, 0.0), (IbrOrder::Jacobi, 0.5), (IbrOrder::Wavefront, 0.0)]
+    {
         let g = game(4, order, damping, 2000);
         let (positions, initial) = start(&g);
         let offline = g.ibr(&positions, initial, 3, 7);
@@ -65,8 +67,12 @@ fn without_deadline_misses_a_cycle_is_exactly_offline_ibr() {
         assert_eq!(stack.iterations as usize, offline.iterations, "{order:?}");
         let stop = if offline.converged() { StopReason::Converged } else { StopReason::IterationLimit };
         assert_eq!(stack.stop, stop);
-        let rounds_per_iteration = if order == IbrOrder::Jacobi { 1 } else { 4 };
-        assert_eq!(stack.rounds as usize, offline.iterations * rounds_per_iteration);
+        assert_eq!(stack.rounds as usize, offline.rounds);
+        match order {
+            IbrOrder::Jacobi => assert_eq!(offline.rounds, offline.iterations),
+            IbrOrder::GaussSeidel => assert_eq!(offline.rounds, 4 * offline.iterations),
+            IbrOrder::Wavefront => assert!(offline.rounds < 4 * offline.iterations, "opposite agents pair up"),
+        }
         assert_eq!(stack.late_rounds, vec![0; 4]);
         assert_eq!(stack.compute_us, vec![5 * offline.iterations as u32; 4]);
         let last = offline.history.last().expect("one iteration").max_change_m;
