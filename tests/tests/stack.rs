@@ -31,10 +31,10 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let run_id = "e2e-swap4";
     let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
     // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder,
-    // and each planner's best-response thread pinned to the core it was given.
+    // and each planner's threads pinned to the cores it was given (Gauss-Seidel: all of them).
     let pinned = |p: &RunProcess| {
-        let core = p.cmdline.windows(2).find(|w| w[0] == "--core").map(|w| w[1].clone());
-        core.is_some_and(|c| p.thread_cpus.contains(&c))
+        let cores = p.cmdline.windows(2).find(|w| w[0] == "--cores").map(|w| w[1].clone());
+        cores.is_some_and(|c| c.split(',').all(|core| p.thread_cpus.iter().any(|t| t == core)))
     };
     let procs = poll_until(Duration::from_secs(20), || {
         let p = run_processes(run_id);

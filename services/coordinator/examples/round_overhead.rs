@@ -37,7 +37,7 @@ fn main() {
     let stop = Arc::new(AtomicBool::new(false));
     let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
     let options = PlannerOptions { threads, ..PlannerOptions::default() };
-    let planners: Vec<_> = (0..agents).map(|i| spawn_planner(run.args(&path), i, options)).collect();
+    let planners: Vec<_> = (0..agents).map(|i| spawn_planner(run.args(&path), i, options.clone())).collect();
     let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
         .join()
         .expect("coordinator thread")

@@ -9,24 +9,28 @@ use rayon::{ThreadPool, ThreadPoolBuilder};
 
 use crate::{PlannerError, RoundError, affinity, profile_wire, strategy_wire};
 
-/// How a planner runs: threads, core, test hooks.
+/// How a planner runs: threads, cores, test hooks.
 ///
 /// # Example
 /// ```
 /// let o = brswarm_planner::PlannerOptions::default();
 /// assert_eq!(o.threads, 1);
-/// assert_eq!(o.core, None);
+/// assert!(o.cores.is_empty());
+/// assert!(!o.join_pool);
 /// assert_eq!(o.inject_delay, std::time::Duration::ZERO);
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub struct PlannerOptions {
     /// Best-response threads (rayon pool), ≥ 1. Default 1. Results are bit-identical for
     /// any count.
     pub threads: usize,
-    /// Pin the calling thread and the first pool thread to this core, the further pool
-    /// threads to the next allowed cores ([`affinity::worker_cores`]). Default `None`: no
-    /// pinning.
-    pub core: Option<usize>,
+    /// Cores to pin to: the calling thread to `cores[0]`, pool thread k to
+    /// `cores[k % len]`. Default empty: no pinning.
+    pub cores: Vec<usize>,
+    /// The calling thread becomes pool thread 0 (rayon's `use_current_thread`), so a best
+    /// response starts on it without a hand-over and only the other threads wake up. For
+    /// the planner process's main thread; a thread can join one pool only. Default false.
+    pub join_pool: bool,
     /// **Test hook**: sleep this long after computing a best response and before
     /// publishing it, to make the planner miss deadlines on purpose. Default zero.
     pub inject_delay: Duration,
@@ -34,7 +38,7 @@ pub struct PlannerOptions {
 
 impl Default for PlannerOptions {
     fn default() -> Self {
-        Self { threads: 1, core: None, inject_delay: Duration::ZERO }
+        Self { threads: 1, cores: Vec::new(), join_pool: false, inject_delay: Duration::ZERO }
     }
 }
 
@@ -78,7 +82,8 @@ pub struct Planner {
 
 impl Planner {
     /// The planner of `agent` in the game of `config`: validates the config, pins the
-    /// calling thread if `options.core` is set, and starts the pool (pinned likewise).
+    /// calling thread to `options.cores[0]` if cores are given, and starts the pool (its
+    /// threads pinned round robin to `options.cores`).
     pub fn new(config: &RunConfig, agent: usize, options: PlannerOptions) -> Result<Self, PlannerError> {
         Self::from_game(config.game()?, config.seed(), agent, options)
     }
@@ -92,20 +97,21 @@ impl Planner {
         if options.threads == 0 {
             return Err(PlannerError::NoThreads);
         }
-        let cores = match options.core {
-            Some(core) => {
-                let allowed = affinity::allowed_cores()?;
-                let cores = affinity::worker_cores(&allowed, core, options.threads)?;
-                affinity::pin_current_thread(core)?;
-                Some(cores)
+        if !options.cores.is_empty() {
+            let allowed = affinity::allowed_cores()?;
+            if let Some(&core) = options.cores.iter().find(|c| !allowed.contains(c)) {
+                return Err(PlannerError::CoreUnavailable { core, allowed });
             }
-            None => None,
-        };
-        let pool = ThreadPoolBuilder::new()
-            .num_threads(options.threads)
-            .thread_name(move |k| format!("planner-{agent}-br-{k}"))
-            .build()?;
-        if let Some(cores) = cores {
+            affinity::pin_current_thread(options.cores[0])?;
+        }
+        let mut builder =
+            ThreadPoolBuilder::new().num_threads(options.threads).thread_name(move |k| format!("planner-{agent}-br-{k}"));
+        if options.join_pool {
+            builder = builder.use_current_thread();
+        }
+        let pool = builder.build()?;
+        if !options.cores.is_empty() {
+            let cores = options.cores.clone();
             for result in pool.broadcast(|ctx| affinity::pin_current_thread(cores[ctx.index() % cores.len()])) {
                 result?;
             }
@@ -124,8 +130,8 @@ impl Planner {
     }
 
     /// The options it runs with.
-    pub fn options(&self) -> PlannerOptions {
-        self.options
+    pub fn options(&self) -> &PlannerOptions {
+        &self.options
     }
 
     /// This agent's rationality level β_i.
@@ -281,7 +287,7 @@ mod tests {
         ));
         let none = PlannerOptions { threads: 0, ..PlannerOptions::default() };
         assert!(matches!(Planner::new(&c, 0, none), Err(PlannerError::NoThreads)));
-        let far = PlannerOptions { core: Some(4096), ..PlannerOptions::default() };
+        let far = PlannerOptions { cores: vec![4096], ..PlannerOptions::default() };
         assert!(matches!(Planner::new(&c, 0, far), Err(PlannerError::CoreUnavailable { core: 4096, .. })));
     }
 }

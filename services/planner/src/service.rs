@@ -46,9 +46,13 @@ impl PlannerService {
     /// A planner service from parts (tests build the context themselves).
     pub fn new(mut ctx: ServiceContext, planner: Planner) -> Self {
         let o = planner.options();
-        let core = o.core.map_or_else(|| "-".to_string(), |c| c.to_string());
+        let cores = if o.cores.is_empty() {
+            "-".to_string()
+        } else {
+            o.cores.iter().map(ToString::to_string).collect::<Vec<_>>().join(",")
+        };
         let text = format!(
-            "agent {} β={} N={} threads={} core={core}",
+            "agent {} β={} N={} threads={} cores={cores}",
             planner.agent(),
             planner.beta(),
             planner.samples(),

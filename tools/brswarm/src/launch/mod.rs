@@ -19,6 +19,7 @@
 //!   non-zero naming every fault, with the last lines of the failed process's log.
 
 mod children;
+pub mod placement;
 mod plan_log;
 mod run_id;
 mod watchdog;
@@ -115,16 +116,6 @@ fn bin_dir(args: &LaunchArgs) -> anyhow::Result<PathBuf> {
     }
     let exe = std::env::current_exe().context("locating the brswarm executable")?;
     exe.parent().map(Path::to_path_buf).context("the brswarm executable has no parent folder")
-}
-
-/// The planners' cores: `launch.cores`, or every online core, round-robin over agents.
-pub fn planner_cores(config: &RunConfig, agents: usize) -> Vec<usize> {
-    let cores: Vec<usize> = if config.launch.cores.is_empty() {
-        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect()
-    } else {
-        config.launch.cores.clone()
-    };
-    (0..agents).map(|i| cores[i % cores.len()]).collect()
 }
 
 /// Why the flight phase ended.
@@ -323,7 +314,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
             .arg(config_path.display().to_string())
             .log(run_dir.join("logs").join(format!("{name}.log")))
     };
-    let cores = planner_cores(&config, n);
+    let placement = placement::config_placement(&config, n);
     let mut specs = vec![
         common("recorder", "brswarm-recorder")
             .arg("--output")
@@ -333,12 +324,13 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         common("mocap", "brswarm-mocap"),
         common("bridge", "brswarm-bridge"),
     ];
-    for (i, core) in cores.iter().enumerate() {
+    for (i, cores) in placement.iter().enumerate() {
+        let list: Vec<String> = cores.iter().map(ToString::to_string).collect();
         let mut s = common(&format!("planner-{i}"), "brswarm-planner")
             .arg("--agent")
             .arg(i.to_string())
-            .arg("--core")
-            .arg(core.to_string());
+            .arg("--cores")
+            .arg(list.join(","));
         for extra in &args.planner_args {
             match extra.split_once(':') {
                 Some((a, arg)) if a.parse() == Ok(i) => s = s.arg(arg),
@@ -351,7 +343,15 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     specs.push(common("coordinator", "brswarm-coordinator"));
     let lander = common("bridge-lander", "brswarm-bridge");
 
-    println!("run {run_id}: {n} agents, planners on cores {cores:?}, folder {}", run_dir.display());
+    println!(
+        "run {run_id}: {n} agents, planners on cores {:?} ({}), folder {}",
+        placement::launch_cores(&config),
+        match config.game.ibr_order {
+            brswarm_game::IbrOrder::Jacobi => "jacobi: a share each",
+            _ => "one computes at a time, on all of them",
+        },
+        run_dir.display()
+    );
     if config.bridge.dry_run {
         println!(
             "dry run: simulated drones close the loop; bridge.backend = {:?}{}",
