@@ -21,7 +21,7 @@ enum Command {
     Fly(brswarm::fly::FlyArgs),
     /// Run one of the paper's experiments: table + plot.
     Experiment(brswarm::experiment_cli::ExperimentArgs),
-    /// Best-response and IBR throughput figures.
+    /// Best-response and IBR throughput figures; `--stack CONFIG`: the stack against one process.
     Bench(brswarm::bench::BenchArgs),
     /// The fault matrix: launch once per fault, inject it, check every drone lands.
     Chaos(brswarm::chaos::ChaosArgs),
@@ -36,6 +36,7 @@ fn main() -> anyhow::Result<()> {
         Command::Analyze(a) => brswarm::analyze::run(&a).map(|_| ()),
         Command::Fly(a) => brswarm::fly::run(&a),
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
+        Command::Bench(a) if a.stack.is_some() => brswarm::bench::stack::run(&a).map(|_| ()),
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
         Command::Chaos(a) => brswarm::chaos::run(&a).map(|_| ()),
         Command::Soak(a) => brswarm::soak::run(&a).map(|_| ()),

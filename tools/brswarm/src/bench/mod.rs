@@ -5,9 +5,13 @@
 //! Per-core figures are measured with the thread's CPU clock (what the core actually
 //! spent, robust to other processes on a shared machine) and with the wall clock; every
 //! figure is the best of `--reps` runs.
+//!
+//! `--stack CONFIG` measures the multi-process stack against the same IBR in one process
+//! instead ([`stack`]), and nothing else.
 
 pub mod bound;
 pub mod clock;
+pub mod stack;
 pub mod variance;
 
 use std::path::PathBuf;
@@ -48,6 +52,19 @@ pub struct BenchArgs {
     /// Write the figures as JSON here.
     #[arg(long, value_name = "FILE")]
     pub json: Option<PathBuf>,
+    /// Stack benchmark only: run this config (TOML) through the stack (`brswarm launch`,
+    /// simulation) and the same cycles' IBR in one process, on the same cores, and print
+    /// the per-iteration ratio, exchange latency and coordinator overhead (see `bench::stack`).
+    #[arg(long, value_name = "CONFIG")]
+    pub stack: Option<PathBuf>,
+    /// Samples per best response of the stack benchmark (`game.samples`), one stack run
+    /// each, comma-separated (`2e4` works).
+    #[arg(long, value_delimiter = ',', default_value = "20000,100000", value_parser = stack::parse_samples, requires = "stack")]
+    pub stack_samples: Vec<usize>,
+    /// Stack benchmark: override a config key by its dotted path, as `brswarm launch --set`
+    /// (repeatable; `game.samples` comes from `--stack-samples`).
+    #[arg(long = "set", value_name = "KEY=VALUE", requires = "stack")]
+    pub set: Vec<String>,
 }
 
 /// One best-response throughput figure.
