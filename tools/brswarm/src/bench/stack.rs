@@ -33,7 +33,11 @@
 //!      which is not overhead): the reply's delivery and the coordinator's wake-up,
 //!      the profile update, the convergence check and the next round's message.
 //!
-//!    p50 and p99 are nearest-rank percentiles ([`percentile`]).
+//!    - *compute* per reply (µs): the `compute_us` of the same replies. The means of the
+//!      three (printed under the table) show where a stack round's time goes: compute +
+//!      exchange + coordinator ≈ the stack's time per round.
+//!
+//!    p50 and p99 are nearest-rank percentiles ([`percentile`]), means arithmetic.
 //! 4. **In-process figures** on the same inputs: for each recorded cycle, its first round's
 //!    snapshot positions and profile ([`profile_wire::round_profile`]) go through
 //!    `Game::ibr(&positions, initial, cycle, seed)` — the same orders, random streams,
@@ -192,6 +196,8 @@ pub struct StackTimings {
     pub cycles: Vec<StackCycle>,
     /// Exchange latency of every reply matched to its round, µs.
     pub exchange_us: Vec<f64>,
+    /// `compute_us` of the same replies, µs.
+    pub compute_us: Vec<f64>,
     /// Coordinator overhead of every pair of consecutive rounds (previous one answered on
     /// time by every agent asked), µs.
     pub overhead_us: Vec<f64>,
@@ -240,6 +246,7 @@ pub fn stack_timings(rounds: &[RoundStamp], replies: &[ReplyStamp], plans: &[Pla
                     continue;
                 };
                 out.exchange_us.push(ns_diff_us(reply.published_ns, r.published_ns) - f64::from(reply.compute_us));
+                out.compute_us.push(f64::from(reply.compute_us));
                 if reply.published_ns <= r.deadline_ns {
                     accepted += 1;
                     on_time += 1;
@@ -372,11 +379,13 @@ pub fn same_profile_bits(plan: &Plan, profile: &Profile) -> bool {
     bits(&committed.actions, &profile.actions) && bits(&committed.trajectories, &profile.trajectories)
 }
 
-/// p50 / p99 of a set of values (µs).
+/// Mean, p50 and p99 of a set of values (µs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Percentiles {
     /// Values.
     pub count: usize,
+    /// Mean, µs.
+    pub mean_us: Option<f64>,
     /// Median (nearest rank), µs.
     pub p50_us: Option<f64>,
     /// 99th percentile (nearest rank), µs.
@@ -384,9 +393,10 @@ pub struct Percentiles {
 }
 
 impl Percentiles {
-    /// The p50 and p99 of `values` (µs).
+    /// The mean, p50 and p99 of `values` (µs).
     pub fn of(values: &[f64]) -> Self {
-        Self { count: values.len(), p50_us: percentile(values, 0.5), p99_us: percentile(values, 0.99) }
+        let mean_us = (!values.is_empty()).then(|| values.iter().sum::<f64>() / values.len() as f64);
+        Self { count: values.len(), mean_us, p50_us: percentile(values, 0.5), p99_us: percentile(values, 0.99) }
     }
 }
 
@@ -417,6 +427,9 @@ pub struct StackFigure {
     pub exchange_latency: Percentiles,
     /// Coordinator overhead per round (µs).
     pub coordinator_overhead: Percentiles,
+    /// Best-response compute time per reply (`compute_us` of the replies of the
+    /// exchange latency, µs): with it and the two above, where a stack round's time goes.
+    pub compute: Percentiles,
     /// What went wrong in the stack run (the launcher's failures); empty for a clean run.
     pub failures: Vec<String>,
 }
@@ -608,6 +621,7 @@ fn measure(
         comparison: compare(&timings.cycles, &replays),
         exchange_latency: Percentiles::of(&timings.exchange_us),
         coordinator_overhead: Percentiles::of(&timings.overhead_us),
+        compute: Percentiles::of(&timings.compute_us),
         failures: outcome.failures.clone(),
     };
     Ok((figure, cores))
@@ -723,6 +737,13 @@ impl StackBenchReport {
                     String::new()
                 }
             );
+            let _ = writeln!(
+                s,
+                "    means per reply / round: compute {} us, exchange {} us, coordinator {} us",
+                opt(f.compute.mean_us, 0),
+                opt(f.exchange_latency.mean_us, 0),
+                opt(f.coordinator_overhead.mean_us, 0)
+            );
             for failure in &f.failures {
                 let _ = writeln!(s, "    stack run failure: {failure}");
             }
@@ -780,6 +801,7 @@ mod tests {
         assert_eq!((c.rounds_recorded, c.rounds_published), (4, 4));
         // 4.5 ms − 4.0; 4.2 − 4.0; 4.1 − 3.9; 4.3 − 4.0 (µs)
         let expected = [500.0, 200.0, 200.0, 300.0];
+        assert_eq!(t.compute_us, vec![4000.0, 4000.0, 3900.0, 4000.0]);
         assert_eq!(t.exchange_us.len(), 4);
         for (got, want) in t.exchange_us.iter().zip(expected) {
             assert!((got - want).abs() < 1e-9, "{got} vs {want}");
@@ -844,6 +866,7 @@ mod tests {
         let t = stack_timings(&rounds, &replies, &plans);
         // 12 − 11 ms; 13 − 10.2 − 2 ms
         assert_eq!(t.exchange_us.len(), 2);
+        assert_eq!(t.compute_us, vec![11_000.0, 2_000.0]);
         assert!((t.exchange_us[0] - 1000.0).abs() < 1e-9 && (t.exchange_us[1] - 800.0).abs() < 1e-9);
         // only round 1 → round 2 (round 0's agent was late): 14 − 13 ms
         assert_eq!(t.overhead_us, vec![1000.0]);
@@ -874,7 +897,8 @@ mod tests {
         assert_eq!(percentile(&[3.0, 1.0, 2.0], 0.5), Some(2.0));
         assert_eq!(percentile(&[], 0.5), None);
         let p = Percentiles::of(&[10.0, 20.0]);
-        assert_eq!((p.count, p.p50_us, p.p99_us), (2, Some(10.0), Some(20.0)));
+        assert_eq!((p.count, p.mean_us, p.p50_us, p.p99_us), (2, Some(15.0), Some(10.0), Some(20.0)));
+        assert_eq!(Percentiles::of(&[]).mean_us, None);
     }
 
     fn stack_cycle(cycle: u64, ibr_ms: u64, iterations: u32, equivalent: f64, clean: bool) -> StackCycle {
