@@ -149,7 +149,7 @@ impl Coordinator {
             mocap: bus.subscriber(topic::MOCAP_STATE)?,
             strategies: bus.subscriber(topic::IBR_STRATEGY)?,
             health: bus.subscriber(topic::HEALTH)?,
-            rounds: bus.publisher(topic::IBR_ROUND)?,
+            rounds: bus.addressed_publisher(topic::IBR_ROUND, self.game.scenario.len())?,
             plans: bus.publisher(topic::PLAN)?,
         };
         let n = self.game.scenario.len();
@@ -357,7 +357,8 @@ impl Coordinator {
                 let now = monotonic_ns();
                 if let Some(req) = cycle.next_round(now, |mask| state.timing.predict_ns(mask)) {
                     let msg = round_message(self.ctx.bus.header(k), &req, &state.snapshot, cycle.profile());
-                    ports.rounds.publish(&msg)?;
+                    // wake only the planners asked (the others keep sleeping)
+                    ports.rounds.publish_to(&msg, req.mask)?;
                     state.book.asked(req.mask);
                 }
                 if cycle.is_done() || state.stop {

@@ -104,8 +104,9 @@ impl Planner {
             }
             affinity::pin_current_thread(options.cores[0])?;
         }
-        let mut builder =
-            ThreadPoolBuilder::new().num_threads(options.threads).thread_name(move |k| format!("planner-{agent}-br-{k}"));
+        let mut builder = ThreadPoolBuilder::new()
+            .num_threads(options.threads)
+            .thread_name(move |k| format!("planner-{agent}-br-{k}"));
         if options.join_pool {
             builder = builder.use_current_thread();
         }

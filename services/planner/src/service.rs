@@ -70,7 +70,8 @@ impl PlannerService {
     /// deadline passed before it was read is skipped (both count as deadline misses in
     /// `health`). A malformed round is counted as an error and not answered.
     pub fn run(mut self) -> Result<PlannerReport, PlannerError> {
-        let rounds = self.ctx.bus.subscriber(topic::IBR_ROUND)?;
+        // woken only by rounds that ask this agent (the coordinator's `publish_to`)
+        let rounds = self.ctx.bus.addressed_subscriber(topic::IBR_ROUND, self.planner.agent())?;
         let strategies = self.ctx.bus.publisher(topic::IBR_STRATEGY)?;
         let waitset = self.ctx.bus.waitset()?;
         let _round_guard = rounds.attach(&waitset)?;

@@ -95,7 +95,7 @@ fn connect(
     let bus = Bus::open(&run.id, "test-coordinator").expect("bus");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
     let strategies = bus.subscriber(topic::IBR_STRATEGY).expect("sub");
-    let rounds = bus.publisher(topic::IBR_ROUND).expect("pub");
+    let rounds = bus.addressed_publisher(topic::IBR_ROUND, 4).expect("pub");
     let began = Instant::now();
     // The first heartbeat goes out before the planner is configured; wait for one that
     // names its β and sample budget.
@@ -122,7 +122,7 @@ fn the_binary_answers_bit_identically_and_exits_0_on_sigterm() {
     let (_bus, rounds, strategies) = connect(&run, 1);
 
     let round = round_for(&run.config, 1, 12, 3);
-    rounds.publish(&round).expect("publish");
+    rounds.publish_to(&round, round.respond_mask).expect("publish");
     let got = strategies.wait(Duration::from_secs(5)).expect("wait");
     assert_eq!(got.len(), 1);
     let config = RunConfig::load(&run.config, &[]).expect("config");
@@ -156,7 +156,7 @@ fn the_injected_delay_holds_the_reply_and_control_stop_ends_the_binary() {
     let (bus, rounds, strategies) = connect(&run, 2);
     let round = round_for(&run.config, 2, 0, 0);
     let sent = Instant::now();
-    rounds.publish(&round).expect("publish");
+    rounds.publish_to(&round, round.respond_mask).expect("publish");
     let got = strategies.wait(Duration::from_secs(5)).expect("wait");
     assert_eq!(got.len(), 1);
     assert!(sent.elapsed() >= Duration::from_millis(150), "{:?}", sent.elapsed());
@@ -165,7 +165,7 @@ fn the_injected_delay_holds_the_reply_and_control_stop_ends_the_binary() {
     // a round whose deadline passed is not answered
     let mut expired = round_for(&run.config, 2, 1, 0);
     expired.deadline_mono_ns = monotonic_ns();
-    rounds.publish(&expired).expect("publish");
+    rounds.publish_to(&expired, expired.respond_mask).expect("publish");
     assert!(strategies.wait(Duration::from_millis(300)).expect("wait").is_empty());
 
     let control = bus.publisher(topic::CONTROL).expect("pub");

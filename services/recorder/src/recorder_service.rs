@@ -26,6 +26,16 @@ const WRITER_QUEUE: usize = 1024;
 /// for it before starting the run).
 pub const READY_MESSAGE: &str = "recording";
 
+/// Topics that do not wake the recorder (they arrive in bursts during IBR) and are drained
+/// at least every [`BURST_DRAIN_PERIOD`] instead.
+pub const BURST_TOPICS: [TopicId; 2] = [TopicId::IbrRound, TopicId::IbrStrategy];
+
+/// Longest time between two drains of [`BURST_TOPICS`]: 2 ms. A subscriber buffers 64
+/// samples, so nothing is lost below 32 000 rounds (or replies) per second; a round of
+/// the stack takes ≥ 0.1 ms of exchange alone. 500 wake-ups a second cost the recorder
+/// well under 1 % of a core, against two per round when every message woke it.
+pub const BURST_DRAIN_PERIOD: Duration = Duration::from_millis(2);
+
 /// Why the recorder stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StopCause {
@@ -66,8 +76,9 @@ pub fn run(args: &RecorderArgs) -> Result<RecorderOutcome, RecorderError> {
 /// 1. starts the service (config, bus `recorder`, heartbeat kind `Recorder`), creates the
 ///    output (never overwriting) with its run metadata and one channel per
 ///    [`TopicId::ALL`] ([`channel_spec`]);
-/// 2. subscribes to every topic, attaches all to one WaitSet and beats [`READY_MESSAGE`];
-/// 3. sleeps in the WaitSet (waking at least every heartbeat period), and on every wake-up
+/// 2. subscribes to every topic, attaches all but the [`BURST_TOPICS`] to one WaitSet and
+///    beats [`READY_MESSAGE`];
+/// 3. sleeps in the WaitSet (waking at least every [`BURST_DRAIN_PERIOD`]), and on every wake-up
 ///    drains every subscriber: stamps each sample with the receive time ([`ReceiveClock`]),
 ///    postcard-encodes it straight from shared memory and queues it for the writer thread,
 ///    counting sequence gaps ([`LossTracker`](crate::LossTracker)) and full buffers;
@@ -126,7 +137,15 @@ fn receive(
 ) -> Result<Received, RecorderError> {
     let taps = subscribe_all(&ctx.bus, channels)?;
     let waitset = ctx.bus.waitset()?;
-    let guards = taps.iter().map(|t| t.attach(&waitset)).collect::<Result<Vec<_>, _>>()?;
+    // The IBR topics come in bursts (a round and a reply every few hundred µs while the
+    // planners compute): they do not wake the recorder, which drains them on every other
+    // wake-up and at least every BURST_DRAIN_PERIOD, so recording takes no CPU from a
+    // best response in mid-round.
+    let guards = taps
+        .iter()
+        .filter(|t| !BURST_TOPICS.contains(&t.topic()))
+        .map(|t| t.attach(&waitset))
+        .collect::<Result<Vec<_>, _>>()?;
     let started = Instant::now();
     progress.set_ready();
     ctx.health_mut().set_message(READY_MESSAGE);
@@ -135,7 +154,8 @@ fn receive(
 
     let mut sink = Sink { writer, clock, progress, stop_requested: false };
     let stop = loop {
-        let timeout = HEARTBEAT_PERIOD.saturating_sub(last_beat.elapsed()).max(Duration::from_millis(1));
+        let timeout =
+            HEARTBEAT_PERIOD.saturating_sub(last_beat.elapsed()).clamp(Duration::from_millis(1), BURST_DRAIN_PERIOD);
         // Signals are handled by ctrlc (the WaitSet's own handling is disabled): an interrupted
         // wait just returns early, like a timeout.
         waitset

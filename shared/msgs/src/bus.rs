@@ -260,6 +260,83 @@ impl<S: Service> BusOn<S> {
         }
     }
 
+    /// A publisher on `topic` that can also wake each of `addressees` subscribers on its
+    /// own ([`Publisher::publish_to`]); [`publish`](Publisher::publish) still wakes all.
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm_msgs::{Bus, topic};
+    /// use std::time::Duration;
+    /// let bus = Bus::open("doc-addressed", "p").unwrap();
+    /// let rounds = bus.addressed_publisher(topic::IBR_ROUND, 2).unwrap();
+    /// let to_one = bus.addressed_subscriber(topic::IBR_ROUND, 1).unwrap();
+    /// let waitset = bus.waitset().unwrap();
+    /// let _guard = to_one.attach(&waitset).unwrap();
+    /// rounds.publish_to(&brswarm_msgs::IbrRound::ZERO, 0b10).unwrap();
+    /// let mut woke = false;
+    /// waitset.wait_and_process_once_with_timeout(|_| { woke = true; iceoryx2::prelude::CallbackProgression::Continue }, Duration::from_secs(1)).unwrap();
+    /// assert!(woke);
+    /// assert_eq!(to_one.drain().unwrap().len(), 1);
+    /// ```
+    pub fn addressed_publisher<T: Payload>(
+        &self,
+        topic: Topic<T>,
+        addressees: usize,
+    ) -> Result<Publisher<T, S>, BusError> {
+        let publisher = self.publisher(topic)?;
+        let service = topic.service_name();
+        let notifiers = (0..addressees.min(32))
+            .map(|i| {
+                self.open_addressed_event(topic, i)?
+                    .notifier_builder()
+                    .default_event_id(SAMPLE_EVENT)
+                    .create()
+                    .map_err(|source| BusError::CreateNotifier { service, source })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(publisher.with_addressees(notifiers))
+    }
+
+    /// A subscriber on `topic` that sleeps on addressee `addressee`'s own event: woken by
+    /// [`Publisher::publish_to`] with its bit set (and by nothing else), it still receives
+    /// every sample of the topic.
+    pub fn addressed_subscriber<T: Payload>(
+        &self,
+        topic: Topic<T>,
+        addressee: usize,
+    ) -> Result<Subscriber<T, S>, BusError> {
+        let (pubsub, _) = self.open_services(topic)?;
+        let service = topic.service_name();
+        let listener = self
+            .open_addressed_event(topic, addressee)?
+            .listener_builder()
+            .create()
+            .map_err(|source| BusError::CreateListener { service, source })?;
+        let port = pubsub
+            .subscriber_builder()
+            .buffer_size(topic.limits().subscriber_max_buffer_size)
+            .create()
+            .map_err(|source| BusError::CreateSubscriber { service, source })?;
+        Ok(Subscriber::new(topic, pubsub, port, listener))
+    }
+
+    /// The event service `<topic>/to/<addressee>`.
+    fn open_addressed_event<T: Payload>(&self, topic: Topic<T>, addressee: usize) -> Result<EventFactory<S>, BusError> {
+        let service = topic.service_name();
+        let limits = topic.limits();
+        let name = ServiceName::new(&format!("{service}/to/{addressee}"))
+            .map_err(|source| BusError::ServiceName { service, source })?;
+        self.node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(limits.max_publishers)
+            .max_listeners(limits.max_subscribers)
+            .max_nodes(limits.max_nodes)
+            .event_id_max_value(EVENT_ID_MAX)
+            .open_or_create()
+            .map_err(|source| BusError::OpenEvent { service, source })
+    }
+
     fn open_services<T: Payload>(&self, topic: Topic<T>) -> Result<TopicServices<S, T>, BusError> {
         let service = topic.service_name();
         let limits = topic.limits();

@@ -19,6 +19,8 @@ pub struct Publisher<T: Payload, S: Service = ipc::Service> {
     service: PubSubFactory<S, T, ()>,
     port: iceoryx2::port::publisher::Publisher<S, T, ()>,
     notifier: Notifier<S>,
+    /// One notifier per addressee ([`Bus::addressed_publisher`](crate::Bus::addressed_publisher)).
+    addressed: Vec<Notifier<S>>,
 }
 
 impl<T: Payload, S: Service> Publisher<T, S> {
@@ -28,7 +30,32 @@ impl<T: Payload, S: Service> Publisher<T, S> {
         port: iceoryx2::port::publisher::Publisher<S, T, ()>,
         notifier: Notifier<S>,
     ) -> Self {
-        Self { topic, service, port, notifier }
+        Self { topic, service, port, notifier, addressed: Vec::new() }
+    }
+
+    pub(crate) fn with_addressees(mut self, addressed: Vec<Notifier<S>>) -> Self {
+        self.addressed = addressed;
+        self
+    }
+
+    /// Publishes `value` to every subscriber but wakes only the addressees in `mask` (bit
+    /// i: the subscriber made by [`Bus::addressed_subscriber`](crate::Bus::addressed_subscriber)
+    /// for addressee i); subscribers of the topic's own event (e.g. the recorder) are not
+    /// woken and read it when they next drain. Addressees beyond those the publisher was
+    /// made for are ignored. Returns the subscribers the sample was delivered to.
+    ///
+    /// One planner of a Gauss-Seidel round is woken instead of all of them, so the
+    /// others' sleep is not disturbed on every turn.
+    pub fn publish_to(&self, value: &T, mask: u32) -> Result<usize, BusError> {
+        let service = self.topic.service_name();
+        let sample = self.port.loan_uninit().map_err(|source| BusError::Loan { service, source })?;
+        let delivered = sample.write_payload(*value).send().map_err(|source| BusError::Send { service, source })?;
+        for (i, n) in self.addressed.iter().enumerate().take(32) {
+            if mask & (1 << i) != 0 {
+                n.notify().map_err(|source| BusError::Notify { service, source })?;
+            }
+        }
+        Ok(delivered)
     }
 
     /// Publishes a copy of `value`: loan a shared-memory sample, write, send, then notify

@@ -463,15 +463,9 @@ pub fn parse_samples(s: &str) -> Result<usize, String> {
     }
 }
 
-/// The distinct cores the planners of `config` are pinned to, in order.
+/// The cores the planners of `config` run on (`launch.cores`, or every online core).
 fn cores_of(config: &RunConfig) -> Vec<usize> {
-    let mut cores = Vec::new();
-    for c in launch::planner_cores(config, config.agent_count().max(1)) {
-        if !cores.contains(&c) {
-            cores.push(c);
-        }
-    }
-    cores
+    launch::placement::launch_cores(config)
 }
 
 /// A rayon pool with one thread per core of `cores`, each pinned to its core.
