@@ -28,9 +28,11 @@ impl CycleBudget {
         Self { start_ns, budget_ns, iteration_deadline_ns }
     }
 
-    /// From the `[coordinator]` config: `cycle_budget_ms` and `iteration_deadline_ms`.
+    /// From the `[coordinator]` config: the budget and round deadline in effect
+    /// ([`budget_ms`](brswarm_config::CoordinatorConfig::budget_ms), derived from
+    /// `cycle_hz` unless set).
     pub fn from_config(start_ns: u64, c: &brswarm_config::CoordinatorConfig) -> Self {
-        Self::new(start_ns, ms_to_ns(c.cycle_budget_ms), ms_to_ns(c.iteration_deadline_ms))
+        Self::new(start_ns, ms_to_ns(c.budget_ms()), ms_to_ns(c.deadline_ms()))
     }
 
     /// When the cycle started, ns.

@@ -142,8 +142,8 @@ pub fn simulate(config: &RunConfig, cost: &CostModel) -> Result<OfflineRun, Conf
     let cycles = (p.steps as f64 * p.dt_s / period_s - 1e-9).ceil().max(1.0) as u64;
     let goals: Vec<Vector3<f64>> = game.scenario.agents.iter().map(|a| a.goal).collect();
     let samples: Vec<usize> = game.scenario.agents.iter().map(|a| a.samples).collect();
-    let budget_ns = ms_to_ns(config.coordinator.cycle_budget_ms);
-    let deadline_ns = ms_to_ns(config.coordinator.iteration_deadline_ms);
+    let budget_ns = ms_to_ns(config.coordinator.budget_ms());
+    let deadline_ns = ms_to_ns(config.coordinator.deadline_ms());
     let mut positions: Vec<Vector3<f64>> = game.scenario.agents.iter().map(|a| a.start).collect();
     let mut states = vec![positions.clone()];
     let mut previous = None;

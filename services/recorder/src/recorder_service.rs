@@ -103,7 +103,7 @@ pub fn run_with_progress(
     };
     let clock = ReceiveClock::start();
     let metadata = run_metadata(args, &ctx.config, clock.start_wall_ns())?;
-    let budget_ms = ctx.config.coordinator.cycle_budget_ms;
+    let budget_ms = ctx.config.coordinator.budget_ms();
     let recorder =
         RunRecording::create(&args.output, options, &ctx.config, &metadata, budget_ms, clock.start_wall_ns())?;
     let channels = recorder.raw_channels().to_vec();

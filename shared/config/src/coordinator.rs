@@ -4,13 +4,19 @@ use serde::{Deserialize, Serialize};
 
 /// `[coordinator]`: how often the swarm replans and how long IBR may take.
 ///
+/// The budgets follow the rate unless set: the cycle budget is
+/// [`BUDGET_FRACTION`] of the cycle period, the round deadline a third of the budget.
+///
 /// # Example
 /// ```
 /// let c = brswarm_config::CoordinatorConfig::default();
 /// assert_eq!(c.cycle_hz, 10.0);
-/// assert_eq!(c.cycle_budget_ms, 90.0);
-/// assert_eq!(c.iteration_deadline_ms, 30.0);
+/// assert_eq!(c.cycle_budget_ms, None);
+/// assert_eq!(c.budget_ms(), 90.0); // 0.9 × 100 ms
+/// assert_eq!(c.deadline_ms(), 30.0); // a third of it
 /// assert_eq!(c.dead_after, 3);
+/// let fast = brswarm_config::CoordinatorConfig { cycle_hz: 20.0, ..c };
+/// assert_eq!((fast.budget_ms(), fast.deadline_ms()), (45.0, 15.0));
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -18,23 +24,46 @@ pub struct CoordinatorConfig {
     /// `coordinator.cycle_hz`: control cycles per second (Hz), > 0. Default 10.0.
     pub cycle_hz: f64,
     /// `coordinator.cycle_budget_ms`: time IBR may take per cycle (ms), > 0, at most the
-    /// cycle period 1000 / `cycle_hz`. Default 90.0.
-    pub cycle_budget_ms: f64,
+    /// cycle period 1000 / `cycle_hz`. Default (unset): [`BUDGET_FRACTION`] of the period,
+    /// 90 ms at 10 Hz, 45 ms at 20 Hz (the rest publishes the plan and absorbs jitter).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cycle_budget_ms: Option<f64>,
     /// `coordinator.iteration_deadline_ms`: time a planner has to answer an IBR round,
-    /// from the round's publication (ms), > 0, at most `cycle_budget_ms`; the coordinator
+    /// from the round's publication (ms), > 0, at most the cycle budget; the coordinator
     /// also caps it by what is left of the cycle budget. A Jacobi round is a whole
-    /// iteration; a Gauss-Seidel round is one agent's turn. Default 30.0: on 2 cores a
-    /// best response of 2e4 samples (H = 10) takes ≈ 5 ms, so a Jacobi iteration of 6
-    /// planners ≈ 15 ms (10 planners ≈ 25 ms) and a Gauss-Seidel turn 2.5–5 ms; 8 ms
-    /// made every Jacobi round late.
-    pub iteration_deadline_ms: f64,
+    /// iteration; a Gauss-Seidel round is one agent's turn. Default (unset): a third of
+    /// the cycle budget, 30 ms at 10 Hz (a planner that misses it is late, not dead).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub iteration_deadline_ms: Option<f64>,
     /// `coordinator.dead_after`: consecutive cycles without an answer after which a
     /// planner counts as dead (cycles), ≥ 1. Default 3.
     pub dead_after: usize,
 }
 
+/// Share of the cycle period the default cycle budget takes: 0.9.
+pub const BUDGET_FRACTION: f64 = 0.9;
+
+impl CoordinatorConfig {
+    /// The cycle period, ms.
+    pub fn period_ms(&self) -> f64 {
+        1000.0 / self.cycle_hz
+    }
+
+    /// The cycle budget in effect (ms): `cycle_budget_ms`, or [`BUDGET_FRACTION`] of the
+    /// period.
+    pub fn budget_ms(&self) -> f64 {
+        self.cycle_budget_ms.unwrap_or(BUDGET_FRACTION * self.period_ms())
+    }
+
+    /// The round deadline in effect (ms): `iteration_deadline_ms`, or a third of
+    /// [`budget_ms`](Self::budget_ms).
+    pub fn deadline_ms(&self) -> f64 {
+        self.iteration_deadline_ms.unwrap_or(self.budget_ms() / 3.0)
+    }
+}
+
 impl Default for CoordinatorConfig {
     fn default() -> Self {
-        Self { cycle_hz: 10.0, cycle_budget_ms: 90.0, iteration_deadline_ms: 30.0, dead_after: 3 }
+        Self { cycle_hz: 10.0, cycle_budget_ms: None, iteration_deadline_ms: None, dead_after: 3 }
     }
 }

@@ -503,6 +503,8 @@ mod tests {
     fn schema_lists_exactly_the_serde_fields() {
         let mut c = RunConfig::default();
         c.prior.hold = Some(1);
+        c.coordinator.cycle_budget_ms = Some(90.0);
+        c.coordinator.iteration_deadline_ms = Some(30.0);
         c.workspace.min_m = Some([-1.0; 3]);
         c.workspace.max_m = Some([1.0; 3]);
         c.obstacles.push(ObstacleConfig { name: Some("o".into()), min_m: [0.0; 3], max_m: [0.1; 3] });

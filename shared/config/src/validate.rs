@@ -321,22 +321,34 @@ impl RunConfig {
     fn validate_services(&self) -> Result<(), ConfigError> {
         let c = &self.coordinator;
         positive("coordinator.cycle_hz", c.cycle_hz)?;
-        positive("coordinator.cycle_budget_ms", c.cycle_budget_ms)?;
-        let period_ms = 1000.0 / c.cycle_hz;
-        if c.cycle_budget_ms > period_ms {
-            return Err(ConfigError::invalid(
-                "coordinator.cycle_budget_ms",
-                num(c.cycle_budget_ms),
-                format!("exceeds the cycle period of {period_ms:?} ms at coordinator.cycle_hz = {:?}", c.cycle_hz),
-            ));
+        let period_ms = c.period_ms();
+        if let Some(budget) = c.cycle_budget_ms {
+            positive("coordinator.cycle_budget_ms", budget)?;
+            if budget > period_ms {
+                return Err(ConfigError::invalid(
+                    "coordinator.cycle_budget_ms",
+                    num(budget),
+                    format!("exceeds the cycle period of {period_ms:?} ms at coordinator.cycle_hz = {:?}", c.cycle_hz),
+                ));
+            }
         }
-        positive("coordinator.iteration_deadline_ms", c.iteration_deadline_ms)?;
-        if c.iteration_deadline_ms > c.cycle_budget_ms {
-            return Err(ConfigError::invalid(
-                "coordinator.iteration_deadline_ms",
-                num(c.iteration_deadline_ms),
-                format!("exceeds coordinator.cycle_budget_ms = {:?}", c.cycle_budget_ms),
-            ));
+        if let Some(deadline) = c.iteration_deadline_ms {
+            positive("coordinator.iteration_deadline_ms", deadline)?;
+            if deadline > c.budget_ms() {
+                let what = match c.cycle_budget_ms {
+                    Some(b) => format!("coordinator.cycle_budget_ms = {b:?}"),
+                    None => format!(
+                        "the cycle budget of {:?} ms (0.9 × the period at coordinator.cycle_hz = {:?})",
+                        c.budget_ms(),
+                        c.cycle_hz
+                    ),
+                };
+                return Err(ConfigError::invalid(
+                    "coordinator.iteration_deadline_ms",
+                    num(deadline),
+                    format!("exceeds {what}"),
+                ));
+            }
         }
         at_least_one("coordinator.dead_after", c.dead_after, "cycles")?;
 
@@ -688,9 +700,13 @@ mod tests {
         let e = rejects(&["bridge.max_speed_mps=0.8"], "game.speed_max_mps");
         assert!(e.to_string().contains("1.0") && e.to_string().contains("bridge.max_speed_mps = 0.8"), "{e}");
         assert!(RunConfig::from_toml_str("[game]\nspeed_max_mps = 3.0\n[bridge]\nmax_speed_mps = 3.0\n", "ok").is_ok());
-        rejects(&["coordinator.cycle_hz=20"], "coordinator.cycle_budget_ms");
+        // the budgets follow the rate: 20 Hz alone is a valid config (45 ms, 15 ms)
+        let fast = RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\n", "ok").expect("20 Hz alone");
+        assert_eq!((fast.coordinator.budget_ms(), fast.coordinator.deadline_ms()), (45.0, 15.0));
+        rejects(&["coordinator.cycle_hz=20", "coordinator.cycle_budget_ms=90"], "coordinator.cycle_budget_ms");
         assert!(RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\ncycle_budget_ms = 45\n", "ok").is_ok());
         rejects(&["coordinator.iteration_deadline_ms=95"], "coordinator.iteration_deadline_ms");
+        rejects(&["coordinator.cycle_hz=20", "coordinator.iteration_deadline_ms=50"], "coordinator.iteration_deadline_ms");
         rejects(&["coordinator.dead_after=0"], "coordinator.dead_after");
         rejects(&["mocap.dropout=1"], "mocap.dropout");
         rejects(&["mocap.dropout=-0.01"], "mocap.dropout");

@@ -126,7 +126,7 @@ pub fn plot(run: &RunFile, summary: &Summary, dir: &Path) -> anyhow::Result<Vec<
     let cycle_ms: Vec<f64> = run.plans.iter().map(|p| f64::from(p.value.cycle_elapsed_us) / 1e3).collect();
     if run.source == RunSource::Launch && !cycle_ms.is_empty() {
         let path = dir.join("cycle_time.png");
-        let budget = run.config.coordinator.cycle_budget_ms;
+        let budget = run.config.coordinator.budget_ms();
         let hi = cycle_ms.iter().copied().fold(budget, f64::max) * 1.05;
         let bins = 40usize;
         let width = hi / bins as f64;
