@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use brswarm_game::GameParams;
 
-use super::sweep::{Job, RunContext, SweepRun, Throughput, format_duration};
+use super::sweep::{Job, RunContext, StepTiming, SweepRun, Throughput, format_duration, run_jobs_timed};
 
 /// How and where one experiment runs.
 #[derive(Debug, Clone)]
@@ -33,7 +33,24 @@ impl Context {
     /// Runs the sweep; with progress on, first prints the expected wall time (from a
     /// ≈ 0.2 s calibration of the best-response throughput) and afterwards the measured one.
     pub fn sweep(&self, label: &str, jobs: &[Job]) -> anyhow::Result<Sweep> {
-        let estimate_s = if self.run.progress {
+        let estimate_s = self.announce(label, jobs)?;
+        let run = super::sweep::run_jobs(&self.run, label, jobs)?;
+        self.report_done(label, &run);
+        Ok(Sweep { run, estimate_s })
+    }
+
+    /// As [`sweep`](Self::sweep), but the episodes play one after the other, each on
+    /// the whole pool, with every step timed ([`run_jobs_timed`]).
+    pub fn sweep_timed(&self, label: &str, jobs: &[Job]) -> anyhow::Result<(Sweep, Vec<Vec<StepTiming>>)> {
+        let estimate_s = self.announce(label, jobs)?;
+        let (run, steps) = run_jobs_timed(&self.run, label, jobs)?;
+        self.report_done(label, &run);
+        Ok((Sweep { run, estimate_s }, steps))
+    }
+
+    /// With progress on: calibrates, prints the expected wall time and returns it.
+    fn announce(&self, label: &str, jobs: &[Job]) -> anyhow::Result<Option<f64>> {
+        Ok(if self.run.progress {
             let throughput = Throughput::calibrate(&self.run)?;
             let estimate = throughput.estimate_s(jobs);
             println!(
@@ -47,17 +64,19 @@ impl Context {
             Some(estimate)
         } else {
             None
-        };
-        let run = super::sweep::run_jobs(&self.run, label, jobs)?;
+        })
+    }
+
+    /// With progress on: prints the measured wall time of a finished sweep.
+    fn report_done(&self, label: &str, run: &SweepRun) {
         if self.run.progress {
             println!(
                 "{label}: {} episodes in {} (mean {:.2} IBR iterations per cycle)",
-                jobs.len(),
+                run.results.len(),
                 format_duration(run.wall_s),
                 run.mean_ibr_iterations
             );
         }
-        Ok(Sweep { run, estimate_s })
     }
 }
 
@@ -173,6 +192,18 @@ impl Markdown {
     }
 }
 
+/// The machine's load around a sweep in one sentence: the 1-minute load average
+/// before and after (`/proc/loadavg`) and, when given, the process CPU time over the
+/// wall time (s), i.e. how many cores the sweep kept busy on average.
+pub fn load_note(before: Option<f64>, after: Option<f64>, cpu_wall_s: Option<(f64, f64)>) -> String {
+    let load = |l: Option<f64>| l.map_or_else(|| "?".to_string(), |l| format!("{l:.2}"));
+    let cpu = cpu_wall_s
+        .filter(|(_, w)| *w > 0.0)
+        .map(|(c, w)| format!("; process CPU time {c:.1} s over {w:.1} s of wall time ({:.2} cores busy)", c / w))
+        .unwrap_or_default();
+    format!("1-minute load average {} before the sweep, {} after{cpu}.", load(before), load(after))
+}
+
 /// The game parameters in one sentence, for the reports.
 pub fn describe_params(p: &GameParams) -> String {
     let hold = p.prior.hold_steps(p.horizon);
@@ -249,6 +280,16 @@ mod tests {
         assert_eq!(t95(12), t95(10)); // between rows: the smaller df, conservative
         assert_eq!(t95(5000), 1.962);
         assert_eq!(t95(0), f64::INFINITY);
+    }
+
+    #[test]
+    fn load_sentence() {
+        assert_eq!(
+            load_note(Some(2.0), Some(3.456), Some((30.0, 20.0))),
+            "1-minute load average 2.00 before the sweep, 3.46 after; process CPU time 30.0 s over 20.0 s of wall \
+             time (1.50 cores busy)."
+        );
+        assert_eq!(load_note(None, Some(1.0), None), "1-minute load average ? before the sweep, 1.00 after.");
     }
 
     #[test]

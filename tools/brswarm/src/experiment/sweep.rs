@@ -21,6 +21,7 @@
 //! ```
 
 use std::io::IsTerminal;
+use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::{Duration, Instant};
 
@@ -67,6 +68,23 @@ impl Job {
     pub fn cost(&self, ibr_iterations: f64) -> f64 {
         self.round_cost() * ibr_iterations.min(self.params.ibr.iterations.max(1) as f64) * self.params.steps as f64
     }
+}
+
+/// The episodes of the run config at `path` with every `--set KEY=VALUE` of `sets`
+/// applied ([`brswarm_config::RunConfig::load`]), one per seed 1..=`seeds`: only the
+/// config's scenario and game parameters (an offline episode; `game.seed` is replaced
+/// by the job's seed).
+pub fn config_jobs(path: &Path, sets: &[String], seeds: usize) -> anyhow::Result<Vec<Job>> {
+    let config = brswarm_config::RunConfig::load(path, sets)
+        .with_context(|| format!("loading {} (paths are relative to the working directory)", path.display()))?;
+    let scenario = config.scenario();
+    let params = config.game_params();
+    Ok((1..=seeds as u64).map(|seed| Job { scenario: scenario.clone(), params: params.clone(), seed }).collect())
+}
+
+/// A config file's label in tables: its file stem (`configs/swap6.toml` → `swap6`).
+pub fn config_label(path: &Path) -> String {
+    path.file_stem().map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
 }
 
 /// How an experiment runs its episodes.
@@ -136,10 +154,77 @@ pub fn run_jobs(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<S
             .collect()
     })?;
     progress.finish();
+    Ok(summarise(results, started.elapsed().as_secs_f64()))
+}
+
+/// One executed step's IBR as an episode of [`run_jobs_timed`] played it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepTiming {
+    /// IBR iterations of the cycle.
+    pub iterations: usize,
+    /// IBR rounds of the cycle (one per agent and iteration for Gauss-Seidel, one per
+    /// iteration for Jacobi).
+    pub rounds: usize,
+    /// Whether the cycle's IBR stopped converged.
+    pub converged: bool,
+    /// Wall time of the step in process (s): from the previous step's end (the episode's
+    /// start for step 0) to this step's callback. IBR is nearly all of it; the step's
+    /// dynamics, shield and profile shift are in it too.
+    pub wall_s: f64,
+}
+
+/// Plays every job one after the other, each episode on the whole pool (its best
+/// responses, and the agents of a parallel round, spread over it), and times every
+/// step ([`StepTiming`]). The results are those of [`run_jobs`] (the same pure
+/// functions of the jobs); only the wall times depend on the machine and its load.
+pub fn run_jobs_timed(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<(SweepRun, Vec<Vec<StepTiming>>)> {
+    let games: Vec<Game> = jobs
+        .iter()
+        .enumerate()
+        .map(|(j, job)| {
+            Game::new(job.scenario.clone(), job.params.clone())
+                .with_context(|| format!("{label}: job {j} (seed {}) is not a valid game", job.seed))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    let units_per_step: Vec<u64> =
+        jobs.iter().map(|j| (j.round_cost() * ASSUMED_IBR_ITERATIONS).max(1.0) as u64).collect();
+    let total: u64 = jobs.iter().zip(&units_per_step).map(|(j, u)| u * j.params.steps as u64).sum();
+    let progress = Progress::new(ctx.progress, label, jobs.len(), total)?;
+    let started = Instant::now();
+    let (results, timings): (Vec<EpisodeResult>, Vec<Vec<StepTiming>>) = ctx.install(|| {
+        games
+            .iter()
+            .zip(jobs)
+            .zip(&units_per_step)
+            .map(|((game, job), &units)| {
+                let mut steps = Vec::with_capacity(job.params.steps);
+                let mut last = Instant::now();
+                let r = game.run_episode(job.seed, |s| {
+                    let now = Instant::now();
+                    steps.push(StepTiming {
+                        iterations: s.ibr.iterations,
+                        rounds: s.ibr.rounds,
+                        converged: s.ibr.converged(),
+                        wall_s: now.duration_since(last).as_secs_f64(),
+                    });
+                    progress.step(units);
+                    last = Instant::now();
+                });
+                progress.episode_done();
+                (r, steps)
+            })
+            .unzip()
+    })?;
+    progress.finish();
+    let run = summarise(results, started.elapsed().as_secs_f64());
+    Ok((run, timings))
+}
+
+fn summarise(results: Vec<EpisodeResult>, wall_s: f64) -> SweepRun {
     let cycles: usize = results.iter().map(|r| r.ibr_iterations.len()).sum();
     let iterations: usize = results.iter().map(|r| r.ibr_iterations.iter().sum::<usize>()).sum();
     let mean_ibr_iterations = if cycles == 0 { f64::NAN } else { iterations as f64 / cycles as f64 };
-    Ok(SweepRun { results, wall_s: started.elapsed().as_secs_f64(), mean_ibr_iterations })
+    SweepRun { results, wall_s, mean_ibr_iterations }
 }
 
 /// Progress of a sweep: an indicatif bar on a terminal, a line every 5 % otherwise.
@@ -296,6 +381,26 @@ mod tests {
         let two = run_jobs(&RunContext { threads: Some(2), progress: false }, "t2", &jobs).expect("runs");
         assert_eq!(one.results, two.results);
         assert!(one.mean_ibr_iterations >= 1.0);
+    }
+
+    #[test]
+    fn timed_runs_give_the_same_results_and_one_timing_per_step() {
+        let params = GameParams { steps: 3, ..GameParams::default() };
+        let jobs: Vec<Job> = (1..=2)
+            .map(|seed| Job { scenario: Scenario::swap(3, 4.0, 0.3, 0.1, 2000), params: params.clone(), seed })
+            .collect();
+        let ctx = RunContext { threads: Some(2), progress: false };
+        let plain = run_jobs(&ctx, "plain", &jobs).expect("runs");
+        let (timed, steps) = run_jobs_timed(&ctx, "timed", &jobs).expect("runs");
+        assert_eq!(plain.results, timed.results);
+        assert_eq!(plain.mean_ibr_iterations, timed.mean_ibr_iterations);
+        assert_eq!(steps.len(), 2);
+        for (r, s) in timed.results.iter().zip(&steps) {
+            assert_eq!(s.iter().map(|t| t.iterations).collect::<Vec<_>>(), r.ibr_iterations);
+            assert_eq!(s.iter().map(|t| t.converged).collect::<Vec<_>>(), r.ibr_converged);
+            // Gauss-Seidel: one round per agent and iteration
+            assert!(s.iter().all(|t| t.rounds == 3 * t.iterations && t.wall_s >= 0.0));
+        }
     }
 
     #[test]

@@ -96,6 +96,17 @@ pub fn num(v: f64, decimals: usize) -> String {
     }
 }
 
+/// A number with `decimals` decimals for tables, `–` for NaN (`fixed(2.345, 2)` = `2.35`).
+pub fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_nan() { "–".into() } else { format!("{v:.decimals$}") }
+}
+
+/// A fraction as a percentage with one decimal for tables (`percent(0.875)` = `87.5 %`),
+/// `–` for NaN.
+pub fn percent(f: f64) -> String {
+    if f.is_nan() { "–".into() } else { format!("{:.1} %", 100.0 * f) }
+}
+
 /// A plain number: up to 3 decimals, trailing zeros dropped (`10`, `2.5`, `0.125`).
 pub fn plain(v: f64) -> String {
     let s = format!("{v:.3}");
@@ -180,6 +191,15 @@ mod tests {
         assert_eq!(sci(0.0), "0");
         assert_eq!(sci(0.1), "0.1");
         assert_eq!(sci(-2000.0), "-2e3");
+    }
+
+    #[test]
+    fn fixed_and_percent() {
+        assert_eq!(fixed(2.345_1, 2), "2.35");
+        assert_eq!(fixed(f64::NAN, 2), "–");
+        assert_eq!(percent(0.875), "87.5 %");
+        assert_eq!(percent(1.0), "100.0 %");
+        assert_eq!(percent(f64::NAN), "–");
     }
 
     #[test]
