@@ -7,6 +7,10 @@
 //! | `samples-tradeoff` | R3, Fig. 3a | group travelled distance against samples K, per β |
 //! | `convergence` | Fig. 3b | samples needed to converge against β, 4/6/8 agents |
 //! | `min-distance` | R2, Figs. 4, 5 | per-step nearest-other distance at β = 0.1, 4/6/10 agents |
+//! | `ibr-streams` | – | common random numbers vs a fresh stream per IBR iteration, swap4–10 |
+//!
+//! The `ibr-streams` experiment is not the paper's: its full setting (not `--quick`)
+//! reads `configs/*.toml` from the working directory and runs in minutes.
 //!
 //! Without `--quick` the setting follows the paper (K = 5e5 samples per best response,
 //! 50 runs) — days of CPU on 2 cores; the expected wall time is printed before the
@@ -34,6 +38,7 @@
 
 pub mod convergence;
 pub mod ego_beta;
+pub mod ibr_streams;
 pub mod min_distance;
 pub mod report;
 pub mod samples_tradeoff;
@@ -58,6 +63,8 @@ pub enum ExperimentName {
     Convergence,
     /// R2, Figs. 4 and 5: per-step minimum distances and trajectories.
     MinDistance,
+    /// Common random numbers against a fresh sample stream per IBR iteration.
+    IbrStreams,
 }
 
 impl ExperimentName {
@@ -68,6 +75,7 @@ impl ExperimentName {
             Self::SamplesTradeoff => samples_tradeoff::NAME,
             Self::Convergence => convergence::NAME,
             Self::MinDistance => min_distance::NAME,
+            Self::IbrStreams => ibr_streams::NAME,
         }
     }
 }
@@ -95,10 +103,16 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
     if opts.threads == Some(0) {
         anyhow::bail!("--threads must be at least 1");
     }
+    let full = matches!(name, ExperimentName::IbrStreams);
     let ctx = Context {
         out_dir: opts.out_dir.clone(),
         run: RunContext { threads: opts.threads, progress: true },
-        setting: if opts.quick { "quick" } else { "paper" }.into(),
+        setting: match (opts.quick, full) {
+            (true, _) => "quick",
+            (false, true) => "full",
+            (false, false) => "paper",
+        }
+        .into(),
     };
     let seeds = |default: usize| opts.seeds.unwrap_or(default);
     match name {
@@ -122,6 +136,11 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
             let mut s = if opts.quick { min_distance::Settings::quick() } else { min_distance::Settings::paper() };
             s.seeds = seeds(s.seeds);
             min_distance::run(&s, &ctx)
+        }
+        ExperimentName::IbrStreams => {
+            let mut s = if opts.quick { ibr_streams::Settings::quick() } else { ibr_streams::Settings::full() };
+            s.seeds = seeds(s.seeds);
+            ibr_streams::run(&s, &ctx)
         }
     }
 }
@@ -228,6 +247,41 @@ mod tests {
         assert_eq!(csv.lines().count(), 1 + 5 * 5);
     }
 
+    /// A config of the repository, by its file stem (tests run in `tools/brswarm`).
+    fn repo_config(stem: &str) -> std::path::PathBuf {
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs").join(format!("{stem}.toml"))
+    }
+
+    #[test]
+    fn tiny_ibr_streams_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = ibr_streams::Settings {
+            configs: vec![repo_config("swap4")],
+            samples: 300,
+            seeds: 2,
+            steps: Some(3),
+            ..ibr_streams::Settings::quick()
+        };
+        let r = ibr_streams::run(&s, &ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 2 * 2);
+        assert_files(&r, 1);
+        let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
+        assert_eq!(csv.lines().count(), 1 + 2, "{csv}");
+        assert!(csv.starts_with("config,agents,streams,seeds,converged_fraction"));
+        assert!(r.table_markdown.contains("| swap4 "));
+        // deterministic by seed
+        let again = ibr_streams::run(&s, &ctx(&dir.path().join("again"))).expect("runs");
+        assert_eq!(std::fs::read_to_string(&again.csv_path).expect("csv"), csv);
+    }
+
+    #[test]
+    fn a_missing_config_names_its_path() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = ibr_streams::Settings { configs: vec!["no/such.toml".into()], ..ibr_streams::Settings::quick() };
+        let err = ibr_streams::run(&s, &ctx(dir.path())).expect_err("no file");
+        assert!(format!("{err:#}").contains("no/such.toml"), "{err:#}");
+    }
+
     #[test]
     fn names_are_kebab_case() {
         use clap::ValueEnum;
@@ -235,7 +289,7 @@ mod tests {
             .iter()
             .map(|v| v.to_possible_value().expect("visible").get_name().to_string())
             .collect();
-        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance"]);
+        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams"]);
         for v in ExperimentName::value_variants() {
             assert_eq!(v.to_possible_value().expect("visible").get_name(), v.as_str());
         }
