@@ -8,8 +8,9 @@
 //! | `convergence` | Fig. 3b | samples needed to converge against β, 4/6/8 agents |
 //! | `min-distance` | R2, Figs. 4, 5 | per-step nearest-other distance at β = 0.1, 4/6/10 agents |
 //! | `ibr-streams` | – | common random numbers vs a fresh stream per IBR iteration, swap4–10 |
+//! | `ibr-orders` | – | Gauss-Seidel, wavefront, (damped) Jacobi on swaps and lab configs |
 //!
-//! The `ibr-streams` experiment is not the paper's: its full setting (not `--quick`)
+//! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
 //! reads `configs/*.toml` from the working directory and runs in minutes.
 //!
 //! Without `--quick` the setting follows the paper (K = 5e5 samples per best response,
@@ -38,6 +39,7 @@
 
 pub mod convergence;
 pub mod ego_beta;
+pub mod ibr_orders;
 pub mod ibr_streams;
 pub mod min_distance;
 pub mod report;
@@ -65,6 +67,8 @@ pub enum ExperimentName {
     MinDistance,
     /// Common random numbers against a fresh sample stream per IBR iteration.
     IbrStreams,
+    /// The IBR orders: Gauss-Seidel, wavefront, damped and plain Jacobi.
+    IbrOrders,
 }
 
 impl ExperimentName {
@@ -76,6 +80,7 @@ impl ExperimentName {
             Self::Convergence => convergence::NAME,
             Self::MinDistance => min_distance::NAME,
             Self::IbrStreams => ibr_streams::NAME,
+            Self::IbrOrders => ibr_orders::NAME,
         }
     }
 }
@@ -103,7 +108,7 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
     if opts.threads == Some(0) {
         anyhow::bail!("--threads must be at least 1");
     }
-    let full = matches!(name, ExperimentName::IbrStreams);
+    let full = matches!(name, ExperimentName::IbrStreams | ExperimentName::IbrOrders);
     let ctx = Context {
         out_dir: opts.out_dir.clone(),
         run: RunContext { threads: opts.threads, progress: true },
@@ -141,6 +146,11 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
             let mut s = if opts.quick { ibr_streams::Settings::quick() } else { ibr_streams::Settings::full() };
             s.seeds = seeds(s.seeds);
             ibr_streams::run(&s, &ctx)
+        }
+        ExperimentName::IbrOrders => {
+            let mut s = if opts.quick { ibr_orders::Settings::quick() } else { ibr_orders::Settings::full() };
+            s.seeds = seeds(s.seeds);
+            ibr_orders::run(&s, &ctx)
         }
     }
 }
@@ -275,6 +285,24 @@ mod tests {
     }
 
     #[test]
+    fn tiny_ibr_orders_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let s = ibr_orders::Settings {
+            configs: vec![repo_config("swap4"), repo_config("lab-4cf-obstacles")],
+            seeds: 1,
+            steps: Some(3),
+            sets: vec!["game.samples=300".into()],
+            ..ibr_orders::Settings::quick()
+        };
+        let r = ibr_orders::run(&s, &ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 2 * 4);
+        assert_files(&r, 1);
+        assert_eq!(r.table_markdown.lines().count(), 2 + 2 * 4);
+        assert!(r.notes.iter().all(|n| !n.contains("BUG")), "{:?}", r.notes);
+        assert!(r.table_markdown.contains("yes, 1/1 seeds"), "{}", r.table_markdown);
+    }
+
+    #[test]
     fn a_missing_config_names_its_path() {
         let dir = tempfile::tempdir().expect("temp dir");
         let s = ibr_streams::Settings { configs: vec!["no/such.toml".into()], ..ibr_streams::Settings::quick() };
@@ -289,7 +317,7 @@ mod tests {
             .iter()
             .map(|v| v.to_possible_value().expect("visible").get_name().to_string())
             .collect();
-        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams"]);
+        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams", "ibr-orders"]);
         for v in ExperimentName::value_variants() {
             assert_eq!(v.to_possible_value().expect("visible").get_name(), v.as_str());
         }
