@@ -50,7 +50,7 @@ use std::path::PathBuf;
 
 use brswarm_game::{EpisodeResult, IbrOrder};
 
-use super::report::{Context, ExperimentReport, Markdown, describe_params, load_note};
+use super::report::{Context, ExperimentReport, Markdown, clearly_different, describe_params, load_note};
 use super::stats::{self, MeanStd};
 use super::sweep::{Job, StepTiming, config_jobs, config_label};
 use super::table::{Table, fixed, num, percent, plain};
@@ -381,6 +381,32 @@ pub fn checks(rows: &[Row]) -> Vec<String> {
             None => notes.push(format!("{}: no Gauss-Seidel episodes to compare wavefront with.", r.config)),
         }
     }
+    for gs in rows.iter().filter(|r| r.order == GAUSS_SEIDEL) {
+        let others: Vec<String> = rows
+            .iter()
+            .filter(|r| r.config == gs.config && r.order != GAUSS_SEIDEL && r.order != WAVEFRONT)
+            .map(|r| {
+                let (d, se, clear) = clearly_different(&r.travelled_m, &gs.travelled_m);
+                format!(
+                    "{} {:+.3} ± {} m ({}), {} collisions",
+                    r.order,
+                    d,
+                    fixed(se, 3),
+                    if clear { "clear at 95 %" } else { "not clear" },
+                    r.collisions
+                )
+            })
+            .collect();
+        if !others.is_empty() {
+            notes.push(format!(
+                "{}: travelled per agent against Gauss-Seidel ({} m, {} collisions): {}.",
+                gs.config,
+                gs.travelled_m.format(3),
+                gs.collisions,
+                others.join("; ")
+            ));
+        }
+    }
     notes
 }
 
@@ -668,6 +694,12 @@ mod tests {
         assert_eq!(gs.at_goal_fraction, 3.0 / 4.0);
         assert_eq!(gs.same_as_gauss_seidel, None);
         assert_eq!(r[1].rounds_per_iteration, 1.0);
+        // jacobi's one seed against Gauss-Seidel's two: no claim
+        assert_eq!(
+            checks(&r),
+            ["swap6: travelled per agent against Gauss-Seidel (6.500 ± 0.000 m, 0 collisions): jacobi -0.500 ± – m \
+                 (not clear), 0 collisions."]
+        );
         let t = table(&r);
         assert_eq!(
             t.rows[0],
@@ -715,6 +747,7 @@ mod tests {
             "{}",
             notes[1]
         );
+        assert_eq!(notes.len(), 2, "{notes:?}");
         // a different iteration count alone is a difference
         eps[3].iterations += 1;
         assert_eq!(same_result(&eps, "swap6", GAUSS_SEIDEL, WAVEFRONT), (1, 2));

@@ -52,7 +52,7 @@ use std::path::PathBuf;
 
 use brswarm_game::{EpisodeResult, IbrStreams};
 
-use super::report::{Context, ExperimentReport, Markdown, describe_params, load_note};
+use super::report::{Context, ExperimentReport, Markdown, clearly_different, describe_params, load_note};
 use super::stats::{self, MeanStd};
 use super::sweep::{Job, config_jobs, config_label};
 use super::table::{Table, fixed, num, percent, plain, sci};
@@ -316,9 +316,11 @@ pub fn checks(rows: &[Row], iteration_limit: usize) -> Vec<String> {
         else {
             continue;
         };
+        let (d, se, clear) = clearly_different(&common.travelled_m, &per.travelled_m);
         notes.push(format!(
             "{c} ({} agents): converged cycles {} (common) vs {} (per-iteration), en route {} vs {}; iterations \
-             per cycle {} vs {}; travelled per agent {} vs {} m; smallest separation {} vs {} m.",
+             per cycle {} vs {}; travelled per agent {} vs {} m (common − per-iteration {:+.3} ± {} m SE, {} at \
+             95 %); smallest separation {} vs {} m.",
             common.agents,
             percent(common.converged_fraction),
             percent(per.converged_fraction),
@@ -328,6 +330,9 @@ pub fn checks(rows: &[Row], iteration_limit: usize) -> Vec<String> {
             fixed(per.iterations_per_cycle, 2),
             common.travelled_m.format(3),
             per.travelled_m.format(3),
+            d,
+            fixed(se, 3),
+            if clear { "clear" } else { "not clear" },
             fixed(common.min_separation_min_m, 3),
             fixed(per.min_separation_min_m, 3),
         ));
@@ -659,6 +664,8 @@ mod tests {
         let notes = checks(&rows(&eps), 10);
         assert_eq!(notes.len(), 3, "{notes:?}");
         assert!(notes[0].starts_with("swap6 (6 agents): converged cycles 90.0 % (common) vs 40.0 % (per-iteration)"));
+        // one seed each: no spread, no claim
+        assert!(notes[0].contains("(common − per-iteration -0.100 ± – m SE, not clear at 95 %)"), "{}", notes[0]);
         assert!(notes[1].contains("not met with per-iteration streams (40.0 %"), "{}", notes[1]);
         assert!(notes[2].contains("met with common streams (90.0 %"), "{}", notes[2]);
     }

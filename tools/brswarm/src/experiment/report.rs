@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Context as _;
 use brswarm_game::GameParams;
 
+use super::stats::MeanStd;
 use super::sweep::{Job, RunContext, StepTiming, SweepRun, Throughput, format_duration, run_jobs_timed};
 
 /// How and where one experiment runs.
@@ -258,6 +259,19 @@ pub fn clearly_nonzero(mean: f64, std: f64, n: usize) -> bool {
     n > 1 && mean.abs() > t95(n - 1) * std / (n as f64).sqrt()
 }
 
+/// Whether two independent means differ at the 95 % level (two-sided Welch t-test with
+/// the conservative df = min(n_a, n_b) − 1): |mean_a − mean_b| > t95(df) · SE with
+/// SE = √(std_a²/n_a + std_b²/n_b). Returns (mean_a − mean_b, SE, clear); never clear
+/// with fewer than two values on either side.
+pub fn clearly_different(a: &MeanStd, b: &MeanStd) -> (f64, f64, bool) {
+    let diff = a.mean - b.mean;
+    if a.n < 2 || b.n < 2 {
+        return (diff, f64::NAN, false);
+    }
+    let se = (a.std.powi(2) / a.n as f64 + b.std.powi(2) / b.n as f64).sqrt();
+    (diff, se, diff.abs() > t95(a.n.min(b.n) - 1) * se)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -280,6 +294,18 @@ mod tests {
         assert_eq!(t95(12), t95(10)); // between rows: the smaller df, conservative
         assert_eq!(t95(5000), 1.962);
         assert_eq!(t95(0), f64::INFINITY);
+    }
+
+    #[test]
+    fn welch_with_conservative_df() {
+        let a = MeanStd { mean: 6.9, std: 0.3, n: 5 };
+        let b = MeanStd { mean: 6.6, std: 0.4, n: 5 };
+        // SE = √(0.09/5 + 0.16/5) = √0.05; t = 0.3/0.2236 = 1.34 < 2.776
+        let (d, se, clear) = clearly_different(&a, &b);
+        assert!((d - 0.3).abs() < 1e-12 && (se - 0.05f64.sqrt()).abs() < 1e-12 && !clear);
+        let c = MeanStd { mean: 7.6, std: 0.3, n: 5 };
+        assert!(clearly_different(&c, &b).2); // t = 1.0/0.2236 = 4.47 > 2.776
+        assert!(!clearly_different(&MeanStd { n: 1, ..c }, &b).2);
     }
 
     #[test]
