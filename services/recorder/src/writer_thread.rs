@@ -116,6 +116,7 @@ fn write_loop(
     give_back: SyncSender<Vec<u8>>,
     progress: Arc<RecorderProgress>,
 ) -> Result<RecorderStats, RecordError> {
+    lower_priority();
     loop {
         match commands.recv_timeout(IDLE_POLL) {
             Ok(WriterCommand::Message { channel, log_time_ns, publish_time_ns, data }) => {
@@ -140,4 +141,21 @@ fn write_loop(
             }
         }
     }
+}
+
+/// Nice value of the writer thread: 10. Compressing and writing chunks can wait a few
+/// milliseconds (the queue holds 1024 messages, about ten cycles of a 6-agent run), a
+/// planner's best response in mid-round cannot: at nice 10 the writer yields the cores
+/// to the planners during an IBR burst and catches up in the rest of the cycle, yet still
+/// gets about a tenth of a busy core, so it never falls behind for good.
+pub const WRITER_NICE: i32 = 10;
+
+/// Lowers the calling thread's priority to [`WRITER_NICE`] (Linux: a thread's own nice
+/// value). Failing is harmless (the thread keeps the default priority).
+fn lower_priority() {
+    // SAFETY: gettid has no preconditions.
+    let tid = unsafe { libc::gettid() };
+    // SAFETY: PRIO_PROCESS with a thread id of this process sets that thread's nice value;
+    // raising one's own nice value needs no privilege.
+    unsafe { libc::setpriority(libc::PRIO_PROCESS, tid as libc::id_t, WRITER_NICE) };
 }

@@ -706,7 +706,10 @@ mod tests {
         rejects(&["coordinator.cycle_hz=20", "coordinator.cycle_budget_ms=90"], "coordinator.cycle_budget_ms");
         assert!(RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\ncycle_budget_ms = 45\n", "ok").is_ok());
         rejects(&["coordinator.iteration_deadline_ms=95"], "coordinator.iteration_deadline_ms");
-        rejects(&["coordinator.cycle_hz=20", "coordinator.iteration_deadline_ms=50"], "coordinator.iteration_deadline_ms");
+        rejects(
+            &["coordinator.cycle_hz=20", "coordinator.iteration_deadline_ms=50"],
+            "coordinator.iteration_deadline_ms",
+        );
         rejects(&["coordinator.dead_after=0"], "coordinator.dead_after");
         rejects(&["mocap.dropout=1"], "mocap.dropout");
         rejects(&["mocap.dropout=-0.01"], "mocap.dropout");

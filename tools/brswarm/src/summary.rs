@@ -56,6 +56,26 @@ pub struct IbrSummary {
     pub iterations_mean: f64,
     /// Fraction of cycles whose IBR stopped by convergence.
     pub converged_fraction: f64,
+    /// Fraction of cycles whose IBR the cycle budget cut short (stop reason
+    /// `budget-exhausted`: neither converged nor at `game.ibr_iterations`); 0 for `sim`.
+    #[serde(default)]
+    pub cut_by_budget_fraction: f64,
+}
+
+impl IbrSummary {
+    /// The fraction of `stops` that are `budget-exhausted` (0 without cycles).
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm::summary::IbrSummary;
+    /// use brswarm_msgs::StopReason::{BudgetExhausted, Converged};
+    /// assert_eq!(IbrSummary::cut_fraction(&[Some(Converged), Some(BudgetExhausted), None, Some(Converged)]), 0.25);
+    /// assert_eq!(IbrSummary::cut_fraction(&[]), 0.0);
+    /// ```
+    pub fn cut_fraction(stops: &[Option<brswarm_msgs::StopReason>]) -> f64 {
+        let cut = stops.iter().filter(|s| **s == Some(brswarm_msgs::StopReason::BudgetExhausted)).count();
+        cut as f64 / stops.len().max(1) as f64
+    }
 }
 
 /// Cycle timing of a live run (`null` for `sim`).
@@ -161,6 +181,7 @@ impl Summary {
             ibr: IbrSummary {
                 iterations_mean: ibr_iterations.iter().sum::<usize>() as f64 / cycles,
                 converged_fraction: ibr_converged.iter().filter(|c| **c).count() as f64 / cycles,
+                cut_by_budget_fraction: 0.0,
             },
             timing,
         }
@@ -180,7 +201,7 @@ impl Summary {
             obstacle_penetrations: 0,
             bounds_violations: 0,
             shield_interventions: 0,
-            ibr: IbrSummary { iterations_mean: 0.0, converged_fraction: 0.0 },
+            ibr: IbrSummary { iterations_mean: 0.0, converged_fraction: 0.0, cut_by_budget_fraction: 0.0 },
             timing,
         }
     }
@@ -238,14 +259,15 @@ impl Summary {
         }
         let _ = writeln!(
             s,
-            "min separation {:.3} m, collisions {}, obstacle penetrations {}, bounds violations {}, shield interventions {}, IBR iterations {:.2} (converged {:.0} %)",
+            "min separation {:.3} m, collisions {}, obstacle penetrations {}, bounds violations {}, shield interventions {}, IBR iterations {:.2} (converged {:.0} %, cut by the budget {:.0} %)",
             self.min_separation_m,
             self.collisions,
             self.obstacle_penetrations,
             self.bounds_violations,
             self.shield_interventions,
             self.ibr.iterations_mean,
-            100.0 * self.ibr.converged_fraction
+            100.0 * self.ibr.converged_fraction,
+            100.0 * self.ibr.cut_by_budget_fraction
         );
         if let Some(t) = &self.timing {
             let _ = writeln!(

@@ -83,6 +83,8 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             let mut s =
                 Summary::new(&run.config_label, run.config.seed(), &game, &metrics, &iterations, &converged, None);
             s.shield_interventions = run.shield_interventions;
+            let stops: Vec<_> = plans.iter().map(|p| p.stop_reason().ok()).collect();
+            s.ibr.cut_by_budget_fraction = crate::summary::IbrSummary::cut_fraction(&stops);
             Ok(s)
         }
     }

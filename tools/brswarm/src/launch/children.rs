@@ -19,12 +19,14 @@ pub struct ChildSpec {
     pub args: Vec<String>,
     /// Where its stdout and stderr go.
     pub log: Option<PathBuf>,
+    /// Cores the process may run on (its affinity from the start); empty: any.
+    pub cores: Vec<usize>,
 }
 
 impl ChildSpec {
     /// A process `name` running `program`.
     pub fn new(name: &str, program: PathBuf) -> Self {
-        Self { name: name.to_string(), program, args: Vec::new(), log: None }
+        Self { name: name.to_string(), program, args: Vec::new(), log: None, cores: Vec::new() }
     }
 
     /// Adds an argument.
@@ -36,6 +38,12 @@ impl ChildSpec {
     /// Sends stdout and stderr to `path`.
     pub fn log(mut self, path: PathBuf) -> Self {
         self.log = Some(path);
+        self
+    }
+
+    /// Runs the process on `cores` only (set before it executes).
+    pub fn cores(mut self, cores: &[usize]) -> Self {
+        self.cores = cores.to_vec();
         self
     }
 }
@@ -233,10 +241,23 @@ fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> 
             .with_context(|| format!("creating {}", log.display()))?;
         cmd.stdout(f.try_clone()?).stderr(f);
     }
-    // SAFETY: prctl is async-signal-safe; it only sets this child's parent-death signal.
+    // The affinity mask is built here, before the fork: the child only makes syscalls.
+    // SAFETY: cpu_set_t is plain data; all-zero is a valid (empty) set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    let max = 8 * size_of::<libc::cpu_set_t>();
+    for &c in spec.cores.iter().filter(|&&c| c < max) {
+        // SAFETY: c is below the set's capacity (filtered above).
+        unsafe { libc::CPU_SET(c, &mut set) };
+    }
+    let pin = !spec.cores.is_empty();
+    // SAFETY: prctl and sched_setaffinity are async-signal-safe syscalls; they only set this
+    // child's parent-death signal and its CPU affinity (`set` was built before the fork).
     unsafe {
-        cmd.pre_exec(|| {
+        cmd.pre_exec(move || {
             libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM);
+            if pin && libc::sched_setaffinity(0, size_of::<libc::cpu_set_t>(), &set) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
             Ok(())
         });
     }

@@ -340,7 +340,9 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         }
         specs.push(s);
     }
-    specs.push(common("coordinator", "brswarm-coordinator"));
+    // The coordinator shares a core with the planners' main threads: handing a round over
+    // and back is then a switch on one core, not a wake-up across cores (≈ 40 µs on a VM).
+    specs.push(common("coordinator", "brswarm-coordinator").cores(&placement::coordinator_cores(&placement)));
     let lander = common("bridge-lander", "brswarm-bridge");
 
     println!(
@@ -595,6 +597,7 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
         game.params.goal_tolerance_m,
     );
     let mut summary = Summary::new(config_label, config.seed(), &game, &metrics, &iterations, &converged, timing);
+    summary.ibr.cut_by_budget_fraction = crate::summary::IbrSummary::cut_fraction(&log.stops());
     summary.dt_s = 1.0 / config.coordinator.cycle_hz;
     let floor = game.scenario.floor_z_m.unwrap_or(0.0);
     for (a, status) in summary.agents.iter_mut().zip(log.statuses(n)) {

@@ -2,9 +2,12 @@
 //!
 //! Under Gauss-Seidel (and wavefront) IBR one planner computes at a time — the others
 //! sleep in their WaitSets — so every planner gets every core of `launch.cores`: its best
-//! response runs its chunks on all of them (bit-identical for any thread count). Its
-//! main thread starts on a different core per agent (`cores` rotated by the agent id),
-//! so the sleeping main threads spread over the cores. Under Jacobi every planner
+//! response runs its chunks on all of them (bit-identical for any thread count). Every
+//! planner's main thread is on the first core, with the coordinator
+//! ([`coordinator_cores`]): a round and its reply then pass between processes on one
+//! core (≈ 1 µs) instead of waking a sleeping core (≈ 35–55 µs each way on the 2-core
+//! VM, measured with a futex ping-pong); only the best response's own helper threads
+//! wake on the other cores. Under Jacobi every planner
 //! computes at once, so each gets its own share: one core each (round robin) when there
 //! are at least as many agents as cores, else an equal block of cores.
 
@@ -18,8 +21,8 @@ use brswarm_game::IbrOrder;
 /// ```
 /// use brswarm::launch::placement::planner_placement;
 /// use brswarm_game::IbrOrder;
-/// // Gauss-Seidel on 2 cores: every planner on both, main threads alternating
-/// assert_eq!(planner_placement(IbrOrder::GaussSeidel, &[0, 1], 3), vec![vec![0, 1], vec![1, 0], vec![0, 1]]);
+/// // Gauss-Seidel on 2 cores: every planner on both, main threads on the first
+/// assert_eq!(planner_placement(IbrOrder::GaussSeidel, &[0, 1], 3), vec![vec![0, 1]; 3]);
 /// // Jacobi: one core each, round robin
 /// assert_eq!(planner_placement(IbrOrder::Jacobi, &[0, 1], 3), vec![vec![0], vec![1], vec![0]]);
 /// // Jacobi with more cores than agents: a block each
@@ -32,11 +35,24 @@ pub fn planner_placement(order: IbrOrder, cores: &[usize], agents: usize) -> Vec
     }
     (0..agents)
         .map(|i| match order {
-            IbrOrder::GaussSeidel | IbrOrder::Wavefront => (0..c).map(|k| cores[(i + k) % c]).collect(),
+            IbrOrder::GaussSeidel | IbrOrder::Wavefront => cores.to_vec(),
             IbrOrder::Jacobi if agents >= c => vec![cores[i % c]],
             IbrOrder::Jacobi => cores[i * c / agents..(i + 1) * c / agents].to_vec(),
         })
         .collect()
+}
+
+/// The cores of the coordinator: the first core of the first planner (where every
+/// Gauss-Seidel planner's main thread runs), none (unpinned) without planners.
+///
+/// # Example
+/// ```
+/// use brswarm::launch::placement::{coordinator_cores, planner_placement};
+/// use brswarm_game::IbrOrder;
+/// assert_eq!(coordinator_cores(&planner_placement(IbrOrder::GaussSeidel, &[2, 3], 4)), vec![2]);
+/// ```
+pub fn coordinator_cores(placement: &[Vec<usize>]) -> Vec<usize> {
+    placement.first().and_then(|p| p.first()).map(|&c| vec![c]).unwrap_or_default()
 }
 
 /// The cores the planners of `config` may use: `launch.cores`, or every online core when

@@ -87,6 +87,13 @@ impl PlanLog {
         )
     }
 
+    /// Why IBR stopped, per cycle, in the order of [`episode`](Self::episode).
+    pub fn stops(&self) -> Vec<Option<StopReason>> {
+        let mut c: Vec<&CycleRecord> = self.cycles.iter().collect();
+        c.sort_by_key(|r| r.cycle);
+        c.iter().map(|r| r.stop).collect()
+    }
+
     /// Per agent: `failed` if any cycle marked it failed, else its last status.
     pub fn statuses(&self, n: usize) -> Vec<AgentStatus> {
         (0..n)
