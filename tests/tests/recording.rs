@@ -123,9 +123,9 @@ fn sim_mcap_analyzes_to_the_sim_summary_resims_bit_identically_and_python_reads_
         "--resim",
         "0:0:0",
         "--resim",
-        "12:3:2",
+        "12:1:2",
         "--resim",
-        "24:9:3",
+        "24:1:3",
     ]);
     assert_eq!(read_json(&an_json), read_json(&sim_json), "analyze recomputes exactly what sim printed");
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -137,10 +137,15 @@ fn sim_mcap_analyzes_to_the_sim_summary_resims_bit_identically_and_python_reads_
         let text = std::fs::read_to_string(csv.join(f)).expect(f);
         assert!(text.lines().count() > 25, "{f} has rows");
     }
-    // 25 steps × 10 iterations × 4 agents best responses, each with its Gauss-Seidel round.
+    // 25 steps × the IBR iterations × 4 agents best responses, each with its Gauss-Seidel round.
     let ours = Recording::open(&mcap).expect("open");
-    assert_eq!(ours.message_count("ibr/strategy"), 1000);
-    assert_eq!(ours.message_count("ibr/round"), 1000);
+    let summary = read_json(&sim_json);
+    let steps = summary["steps"].as_f64().expect("steps");
+    let iterations = (summary["ibr"]["iterations_mean"].as_f64().expect("iterations_mean") * steps).round();
+    let responses = 4 * iterations as u64;
+    assert!(responses > 4 * 25, "more than one iteration per step on average: {responses}");
+    assert_eq!(ours.message_count("ibr/strategy"), responses);
+    assert_eq!(ours.message_count("ibr/round"), responses);
     assert_eq!(ours.message_count("plan"), 25);
     python_check(&mcap);
 }
@@ -166,7 +171,7 @@ fn resim_detects_a_different_recorded_strategy() {
     let tampered = scratch.path("tampered.mcap");
     brswarm_e2e::rewrite_strategies(&mcap, &tampered, |ess| f64::from_bits(ess.to_bits() + 1));
     let out = Command::new(brswarm())
-        .args(["analyze", &s(&tampered), "--resim", "1:2:1"])
+        .args(["analyze", &s(&tampered), "--resim", "1:1:1"])
         .current_dir(workspace())
         .output()
         .expect("run");

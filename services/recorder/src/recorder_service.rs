@@ -251,19 +251,17 @@ fn run_metadata(args: &RecorderArgs, config: &RunConfig, started_wall_ns: u64) -
     Ok(m)
 }
 
-/// The planner pinning `launch.cores` asks for (round robin; empty = all online cores).
+/// The core assignment when the launcher did not pass one: what `launch.cores` asks for.
 ///
 /// ```text
-/// launch.cores = [0, 1], 3 agents  →  "planner-0=0,planner-1=1,planner-2=0 (launch.cores)"
+/// launch.cores = [0, 1]  →  "planners on launch.cores [0, 1] (assignment not passed)"
 /// ```
 fn configured_cores(config: &RunConfig) -> String {
-    let cores: Vec<usize> = if config.launch.cores.is_empty() {
-        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect()
+    // `brswarm launch` passes the assignment it applied (`--core-assignment`); a recorder
+    // started by hand only knows what the config asks for.
+    if config.launch.cores.is_empty() {
+        "planners on all online cores (launch.cores empty; assignment not passed)".to_string()
     } else {
-        config.launch.cores.clone()
-    };
-    let pins: Vec<String> =
-        (0..config.agent_count()).map(|i| format!("planner-{i}={}", cores[i % cores.len()])).collect();
-    let source = if config.launch.cores.is_empty() { "all online cores" } else { "launch.cores" };
-    format!("{} ({source})", pins.join(","))
+        format!("planners on launch.cores {:?} (assignment not passed)", config.launch.cores)
+    }
 }

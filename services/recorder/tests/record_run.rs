@@ -110,7 +110,7 @@ fn every_sample_of_every_topic_is_recorded_and_decodes_without_the_types() {
     let config = RunConfig::from_toml_str(&run_meta.config_toml, "metadata").expect("the recorded config parses");
     assert_eq!(config.agent_count(), 4);
     assert_eq!(run_meta.versions["brswarm-recorder"], env!("CARGO_PKG_VERSION"));
-    assert!(run_meta.core_assignment.starts_with("planner-0="), "{}", run_meta.core_assignment);
+    assert!(run_meta.core_assignment.starts_with("planners on "), "{}", run_meta.core_assignment);
 
     let mut last_log = 0;
     let (mut rounds_seen, mut strategies_seen) = (0, 0);

@@ -16,7 +16,7 @@ pub enum IbrOrder {
     Jacobi,
     /// One agent at a time in a random order drawn anew each iteration, each seeing
     /// the strategies already updated in this iteration. The default
-    /// (`docs/architecture.md`, IBR).
+    /// (`docs/ibr.md`).
     GaussSeidel,
     /// Gauss-Seidel in the same random order, with agents that cannot interact within the
     /// horizon (reachable sets at maximum speed plus the penalty radius apart) answering in

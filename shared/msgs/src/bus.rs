@@ -137,6 +137,15 @@ impl<S: Service> BusOn<S> {
     /// `control`).
     pub fn subscriber<T: Payload>(&self, topic: Topic<T>) -> Result<Subscriber<T, S>, BusError> {
         let (pubsub, event) = self.open_services(topic)?;
+        Self::subscriber_on(topic, pubsub, &event)
+    }
+
+    /// A subscriber port on `pubsub` sleeping on a listener of `event`.
+    fn subscriber_on<T: Payload>(
+        topic: Topic<T>,
+        pubsub: PubSubFactory<S, T, ()>,
+        event: &EventFactory<S>,
+    ) -> Result<Subscriber<T, S>, BusError> {
         let service = topic.service_name();
         let listener =
             event.listener_builder().create().map_err(|source| BusError::CreateListener { service, source })?;
@@ -306,18 +315,7 @@ impl<S: Service> BusOn<S> {
         addressee: usize,
     ) -> Result<Subscriber<T, S>, BusError> {
         let (pubsub, _) = self.open_services(topic)?;
-        let service = topic.service_name();
-        let listener = self
-            .open_addressed_event(topic, addressee)?
-            .listener_builder()
-            .create()
-            .map_err(|source| BusError::CreateListener { service, source })?;
-        let port = pubsub
-            .subscriber_builder()
-            .buffer_size(topic.limits().subscriber_max_buffer_size)
-            .create()
-            .map_err(|source| BusError::CreateSubscriber { service, source })?;
-        Ok(Subscriber::new(topic, pubsub, port, listener))
+        Self::subscriber_on(topic, pubsub, &self.open_addressed_event(topic, addressee)?)
     }
 
     /// The event service `<topic>/to/<addressee>`.

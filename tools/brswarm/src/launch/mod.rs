@@ -320,7 +320,9 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
             .arg("--output")
             .arg(mcap.display().to_string())
             .arg("--config-source")
-            .arg(args.config.display().to_string()),
+            .arg(args.config.display().to_string())
+            .arg("--core-assignment")
+            .arg(placement::describe(&placement)),
         common("mocap", "brswarm-mocap"),
         common("bridge", "brswarm-bridge"),
     ];

@@ -55,6 +55,27 @@ pub fn coordinator_cores(placement: &[Vec<usize>]) -> Vec<usize> {
     placement.first().and_then(|p| p.first()).map(|&c| vec![c]).unwrap_or_default()
 }
 
+/// The run's core assignment as the recorder records it (`core_assignment`):
+/// `planner-<i>=<cores joined by +>`, comma separated, then the coordinator's.
+///
+/// # Example
+/// ```
+/// use brswarm::launch::placement::{describe, planner_placement};
+/// use brswarm_game::IbrOrder;
+/// let p = planner_placement(IbrOrder::GaussSeidel, &[0, 1], 2);
+/// assert_eq!(describe(&p), "planner-0=0+1,planner-1=0+1,coordinator=0");
+/// ```
+pub fn describe(placement: &[Vec<usize>]) -> String {
+    let join = |cores: &[usize]| cores.iter().map(ToString::to_string).collect::<Vec<_>>().join("+");
+    let mut parts: Vec<String> =
+        placement.iter().enumerate().map(|(i, c)| format!("planner-{i}={}", join(c))).collect();
+    let coordinator = coordinator_cores(placement);
+    if !coordinator.is_empty() {
+        parts.push(format!("coordinator={}", join(&coordinator)));
+    }
+    parts.join(",")
+}
+
 /// The cores the planners of `config` may use: `launch.cores`, or every online core when
 /// it is empty.
 pub fn launch_cores(config: &RunConfig) -> Vec<usize> {
