@@ -75,10 +75,10 @@ pub fn run(args: &RecorderArgs) -> Result<RecorderOutcome, RecorderError> {
 ///
 /// 1. starts the service (config, bus `recorder`, heartbeat kind `Recorder`), creates the
 ///    output (never overwriting) with its run metadata and one channel per
-///    [`TopicId::ALL`] ([`channel_spec`]);
-/// 2. subscribes to every topic, attaches all but the [`BURST_TOPICS`] to one WaitSet and
+///    [`TopicId::ALL`] (`channel_spec`);
+/// 2. subscribes to every topic, attaches all but the `BURST_TOPICS` (`ibr/round`, `ibr/strategy`) to one WaitSet and
 ///    beats [`READY_MESSAGE`];
-/// 3. sleeps in the WaitSet (waking at least every [`BURST_DRAIN_PERIOD`]), and on every wake-up
+/// 3. sleeps in the WaitSet (waking at least every `BURST_DRAIN_PERIOD` (2 ms)), and on every wake-up
 ///    drains every subscriber: stamps each sample with the receive time ([`ReceiveClock`]),
 ///    postcard-encodes it straight from shared memory and queues it for the writer thread,
 ///    counting sequence gaps ([`LossTracker`](crate::LossTracker)) and full buffers;

@@ -43,7 +43,7 @@
 //!    `Game::ibr(&positions, initial, cycle, seed)` — the same orders, random streams,
 //!    damping and convergence test as the coordinator — with the game and seed of the
 //!    recorded config, timed with the wall clock (ns), on a rayon pool with one thread per
-//!    core the stack's planners were pinned to ([`launch::planner_cores`]: `launch.cores`,
+//!    core the stack's planners were pinned to ([`launch::placement::launch_cores`]: `launch.cores`,
 //!    empty = every online core), each thread pinned to its core
 //!    ([`affinity::pin_current_thread`]). A cycle is *identical* when the plan's committed
 //!    trajectories and actions are bit-identical to the in-process profile and the plan's
@@ -664,7 +664,7 @@ impl StackBenchReport {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "\nstack benchmark: {}{} | cpu: {} | cores: {:?} (planners pinned round-robin; in process: {} pinned rayon threads)",
+            "\nstack benchmark: {}{} | cpu: {} | cores: {:?} (planners as brswarm launch pins them; in process: {} pinned rayon threads)",
             self.config.display(),
             if self.sets.is_empty() { String::new() } else { format!(" --set {}", self.sets.join(" --set ")) },
             self.cpu,

@@ -1,8 +1,10 @@
 //! `brswarm launch CONFIG`: the multi-process stack.
 //!
 //! Creates the run id and `runs/<run-id>/`, writes the effective config there, starts
-//! recorder, mocap, bridge, one planner per agent (pinned to cores round-robin over
-//! `launch.cores`) and the coordinator as separate OS processes, and supervises them
+//! recorder, mocap, bridge, one planner per agent (pinned to `launch.cores` as
+//! [`placement`] decides: all of them each under Gauss-Seidel, a share each under
+//! Jacobi) and the coordinator (pinned with the planners' main threads) as separate OS
+//! processes, and supervises them
 //! (`docs/safety.md`, "The launcher"):
 //!
 //! - the run ends when the coordinator reports the scenario finished, at ctrl-c, when a
