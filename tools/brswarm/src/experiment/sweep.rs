@@ -126,8 +126,8 @@ pub struct SweepRun {
     pub mean_ibr_iterations: f64,
 }
 
-/// Plays every job (in parallel, see the module docs) and returns the results in job order.
-pub fn run_jobs(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<SweepRun> {
+/// Every job's game, its progress units per step and their total over the sweep.
+fn prepare(label: &str, jobs: &[Job]) -> anyhow::Result<(Vec<Game>, Vec<u64>, u64)> {
     let games: Vec<Game> = jobs
         .iter()
         .enumerate()
@@ -139,6 +139,12 @@ pub fn run_jobs(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<S
     let units_per_step: Vec<u64> =
         jobs.iter().map(|j| (j.round_cost() * ASSUMED_IBR_ITERATIONS).max(1.0) as u64).collect();
     let total: u64 = jobs.iter().zip(&units_per_step).map(|(j, u)| u * j.params.steps as u64).sum();
+    Ok((games, units_per_step, total))
+}
+
+/// Plays every job (in parallel, see the module docs) and returns the results in job order.
+pub fn run_jobs(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<SweepRun> {
+    let (games, units_per_step, total) = prepare(label, jobs)?;
     let progress = Progress::new(ctx.progress, label, jobs.len(), total)?;
     let started = Instant::now();
     let results: Vec<EpisodeResult> = ctx.install(|| {
@@ -178,17 +184,7 @@ pub struct StepTiming {
 /// step ([`StepTiming`]). The results are those of [`run_jobs`] (the same pure
 /// functions of the jobs); only the wall times depend on the machine and its load.
 pub fn run_jobs_timed(ctx: &RunContext, label: &str, jobs: &[Job]) -> anyhow::Result<(SweepRun, Vec<Vec<StepTiming>>)> {
-    let games: Vec<Game> = jobs
-        .iter()
-        .enumerate()
-        .map(|(j, job)| {
-            Game::new(job.scenario.clone(), job.params.clone())
-                .with_context(|| format!("{label}: job {j} (seed {}) is not a valid game", job.seed))
-        })
-        .collect::<anyhow::Result<_>>()?;
-    let units_per_step: Vec<u64> =
-        jobs.iter().map(|j| (j.round_cost() * ASSUMED_IBR_ITERATIONS).max(1.0) as u64).collect();
-    let total: u64 = jobs.iter().zip(&units_per_step).map(|(j, u)| u * j.params.steps as u64).sum();
+    let (games, units_per_step, total) = prepare(label, jobs)?;
     let progress = Progress::new(ctx.progress, label, jobs.len(), total)?;
     let started = Instant::now();
     let (results, timings): (Vec<EpisodeResult>, Vec<Vec<StepTiming>>) = ctx.install(|| {
