@@ -143,10 +143,50 @@ fn a_slow_planner_is_counted_late_and_cycles_keep_their_budget() {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let s = summary_of(&scratch, run_id);
     assert!(s["timing"]["deadline_misses"].as_u64().expect("deadline_misses") > 0, "{s:#}");
-    // The budget is 90 ms of a 100 ms cycle by default; allow scheduling slack.
-    let p99 = s["timing"]["cycle_ms_p99"].as_f64().expect("cycle_ms_p99");
-    assert!(p99 <= 100.0, "cycle p99 {p99} ms exceeds the cycle: {s:#}");
     assert_eq!(s["collisions"], 0, "{s:#}");
+    // The budget, as the coordinator enforces it (read from the recording, so it holds
+    // however loaded the machine is): every round is published, and due, within its
+    // cycle's budget (90 ms of a 100 ms cycle by default).
+    let mcap = scratch.path("runs").join(run_id).join("run.mcap");
+    let (budgets, rounds) = plans_and_rounds(&mcap);
+    assert!(!rounds.is_empty() && !budgets.is_empty(), "the recording has rounds and plans");
+    for r in &rounds {
+        let Some(&(start, budget_us)) = budgets.get(&r.header.cycle) else { continue };
+        let end = start + u64::from(budget_us) * 1000;
+        assert!(budget_us == 90_000, "cycle {}: budget {budget_us} µs, the default is 90 000", r.header.cycle);
+        assert!(r.header.mono_ns < end, "cycle {} round {} published after the budget", r.header.cycle, r.iteration);
+        assert!(r.deadline_mono_ns <= end, "cycle {} round {} due after the budget", r.header.cycle, r.iteration);
+    }
+    // No cycle waited for the slow planner's 150 ms: the median keeps the 100 ms cycle
+    // and even the slowest stay below the injected delay (wall time, hence the slack for
+    // a loaded CI machine; the figures themselves are `brswarm bench --stack`'s).
+    let p50 = s["timing"]["cycle_ms_p50"].as_f64().expect("cycle_ms_p50");
+    let p99 = s["timing"]["cycle_ms_p99"].as_f64().expect("cycle_ms_p99");
+    assert!(p50 <= 100.0, "cycle p50 {p50} ms exceeds the cycle: {s:#}");
+    assert!(p99 < 150.0, "cycle p99 {p99} ms: a cycle waited for the slow planner: {s:#}");
+}
+
+/// From a finalized recording: per cycle, its start (`CLOCK_MONOTONIC` ns) and budget
+/// (µs) from the `plan` topic, and every `ibr/round` message.
+fn plans_and_rounds(
+    path: &std::path::Path,
+) -> (std::collections::BTreeMap<u64, (u64, u32)>, Vec<brswarm_msgs::IbrRound>) {
+    let recording = brswarm_record::Recording::open(path).expect("open the recording");
+    let (mut budgets, mut rounds) = (std::collections::BTreeMap::new(), Vec::new());
+    for m in recording.messages() {
+        let m = m.expect("message");
+        match m.channel.topic.as_str() {
+            brswarm_msgs::services::PLAN => {
+                let p: brswarm_msgs::Plan = postcard::from_bytes(&m.data).expect("plan");
+                if p.budget_us > 0 {
+                    budgets.insert(p.header.cycle, (p.cycle_start_mono_ns, p.budget_us));
+                }
+            }
+            brswarm_msgs::services::IBR_ROUND => rounds.push(postcard::from_bytes(&m.data).expect("round")),
+            _ => {}
+        }
+    }
+    (budgets, rounds)
 }
 
 #[test]
