@@ -1,6 +1,6 @@
 //! # brswarm-bridge
 //!
-//! The Crazyswarm bridge (DESIGN §3): turns each agent's committed [`Plan`](brswarm_msgs::Plan)
+//! The Crazyswarm bridge (`docs/architecture.md`, "Processes and topics"): turns each agent's committed [`Plan`](brswarm_msgs::Plan)
 //! into a smooth position/velocity/acceleration [`Reference`], streams it as full-state
 //! [`Setpoint`]s at `bridge.setpoint_hz` to a [`Backend`] through each agent's
 //! [`Envelope`] (the position itself rate-limited to the speed and acceleration limits
@@ -50,6 +50,7 @@ mod plan_fit;
 mod plan_track;
 mod quintic;
 mod reference;
+mod run_loop;
 mod service;
 mod setpoint;
 mod sim_backend;
@@ -81,7 +82,7 @@ pub use plan_fit::{FittedPlan, PEAK_SAMPLES_PER_PIECE, PlanFitError, STRETCH_MAR
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};
-pub use service::{EXIT_LINGER, LANDER_NAME, PROCESS_NAME, make_backend, run, run_lander, run_with};
+pub use service::{LANDER_NAME, PROCESS_NAME, make_backend, run, run_lander, run_with};
 pub use setpoint::Setpoint;
 pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};
 pub use sim_drone::{

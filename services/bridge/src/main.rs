@@ -3,15 +3,12 @@
 //! bridge died.
 
 use anyhow::Context as _;
-use clap::Parser;
+use brswarm_service::ServiceCli;
 use nalgebra::Vector3;
 
-/// Streams the committed plans to the drones (bridge.backend: sim | crazyswarm2).
-#[derive(Debug, Parser)]
-#[command(name = "brswarm-bridge", version, about)]
-struct Cli {
-    #[command(flatten)]
-    service: brswarm_service::ServiceArgs,
+/// The bridge's own arguments.
+#[derive(Debug, Clone, clap::Args)]
+struct BridgeCli {
     /// Land every drone now from these positions (m), `x,y,z;x,y,z;...` one per agent:
     /// the lander the launcher starts after the bridge died or hung.
     #[arg(long, value_name = "POSITIONS", value_parser = parse_positions)]
@@ -37,9 +34,10 @@ fn parse_positions(text: &str) -> Result<Positions, String> {
 }
 
 fn main() -> anyhow::Result<()> {
-    let cli = Cli::parse();
+    let about = "Streams the committed plans to the drones (bridge.backend: sim | crazyswarm2)";
+    let cli = ServiceCli::<BridgeCli>::parse_as("brswarm-bridge", about);
     let run = &cli.service.run_id;
-    match &cli.land_from {
+    match &cli.extra.land_from {
         Some(p) => {
             brswarm_bridge::run_lander(&cli.service, &p.0).with_context(|| format!("brswarm-bridge lander (run {run})"))
         }

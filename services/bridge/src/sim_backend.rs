@@ -102,11 +102,6 @@ impl SimBackend {
         self.drones.get(agent)
     }
 
-    /// Simulated time, s (steps / rate).
-    pub fn time_s(&self) -> f64 {
-        self.step as f64 / self.params.rate_hz
-    }
-
     /// Steps skipped because a poll came more than [`MAX_CATCH_UP_S`] late.
     pub fn skipped_steps(&self) -> u64 {
         self.skipped_steps

@@ -1,6 +1,6 @@
 //! # brswarm-coordinator
 //!
-//! The coordinator of the brswarm stack (DESIGN §3): it owns the cycle clock
+//! The coordinator of the brswarm stack (docs/architecture.md): it owns the cycle clock
 //! (`coordinator.cycle_hz`), and every cycle snapshots `mocap/state`, plays iterated best
 //! responses over the planners through `ibr/round` / `ibr/strategy` within the cycle
 //! budget, and publishes the committed `plan`.
@@ -11,9 +11,9 @@
 //! (expected round durations), [`IbrCycle`] (the game's IBR state machine under the cycle's
 //! clock — with no deadline missed it equals `Game::ibr`), [`AgentBook`] (late, silent, failed
 //! planners, rejoins), [`initial_profile`] (straight line, advanced plan, hold), [`Snapshot`],
-//! [`StartupGate`], [`run_end`], [`messages`] (`ibr/round` and `plan` payloads) and
-//! [`offline`] (the same cycle logic on a simulated clock, to measure IBR orders under
-//! the real-time budget without the stack). [`Coordinator`] is the process around them.
+//! [`StartupGate`], [`run_end`] and [`messages`] (`ibr/round` and `plan` payloads).
+//! [`Coordinator`] is the process around them: its start-up, then the control cycle in
+//! four phases (begin cycle, play rounds, close cycle, idle; `cycle_loop.rs`).
 //!
 //! # Example
 //! ```
@@ -46,11 +46,11 @@ pub mod agent_book;
 mod args;
 pub mod cycle_budget;
 pub mod cycle_clock;
+mod cycle_loop;
 mod error;
 pub mod ibr_cycle;
 pub mod initial_profile;
 pub mod messages;
-pub mod offline;
 pub mod round_schedule;
 pub mod round_timing;
 pub mod run_end;

@@ -2,7 +2,7 @@
 
 use brswarm_game::Profile;
 use brswarm_msgs::{AgentStatus, Header, IbrRound, MAX_AGENTS, Plan, StopReason};
-use brswarm_planner::profile_wire::{write_positions, write_profile};
+use brswarm_wire::profile_wire::{write_positions, write_profile};
 
 use crate::{RoundRequest, Snapshot};
 

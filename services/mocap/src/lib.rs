@@ -1,6 +1,6 @@
 //! # brswarm-mocap
 //!
-//! The mocap service (DESIGN §3): a pose [`Source`] delivers [`Frame`]s of rigid bodies;
+//! The mocap service (`docs/architecture.md`, "Processes and topics"): a pose [`Source`] delivers [`Frame`]s of rigid bodies;
 //! the [`Tracker`] maps bodies to agents by name ([`BodyMap`]), filters each agent's
 //! track ([`BodyFilter`]: alpha-beta velocity estimate, outlier rejection, stale
 //! detection) and fills `mocap/state`.
@@ -77,7 +77,7 @@ pub use natnet_source::{NatnetParams, NatnetSource};
 pub use pose_names::{MAX_STAMP_AGE_NS, PoseNames};
 pub use poses_source::{POSES_POLL_MS, PosesParams, PosesSource};
 pub use replay_source::{ReplayParams, ReplaySource};
-pub use service::{EXIT_LINGER, LOG_PERIOD, MIN_LOG_PERIOD, PROCESS_NAME, make_source, run, run_with};
+pub use service::{LOG_PERIOD, MIN_LOG_PERIOD, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};
 pub use source::Source;
 pub use tracker::{Tracker, TrackerStats};

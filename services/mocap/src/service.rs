@@ -4,7 +4,7 @@ use std::time::{Duration, Instant};
 
 use brswarm_config::{MocapSource, RunConfig};
 use brswarm_msgs::{MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
-use brswarm_service::{HEARTBEAT_PERIOD, ServiceArgs, ServiceContext};
+use brswarm_service::{ServiceArgs, ServiceContext, Ticker};
 
 use crate::{
     FilterParams, Frame, MocapError, NatnetSource, PosesSource, ReplaySource, SimSource, Source, SourceError, Tracker,
@@ -12,9 +12,6 @@ use crate::{
 
 /// The mocap service's node name on the bus.
 pub const PROCESS_NAME: &str = "mocap";
-/// How long the service stays on the bus after its last messages, so that readers get
-/// them (iceoryx2 drops a departed publisher's unread samples).
-pub const EXIT_LINGER: Duration = Duration::from_millis(200);
 /// The source's [`Source::health_note`] goes to stderr (the run's log) this often.
 pub const LOG_PERIOD: Duration = Duration::from_secs(10);
 /// ... and sooner when new bad input arrived or the bodies' names changed, but not more
@@ -36,7 +33,7 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
 }
 
 /// Runs the mocap service until `control` Stop, SIGINT or SIGTERM; returns `Ok` then
-/// (after a last heartbeat and [`EXIT_LINGER`] on the bus).
+/// (after a last heartbeat and [`EXIT_LINGER`](brswarm_service::EXIT_LINGER) on the bus).
 ///
 /// Publishes `mocap/state` once per source frame (`mocap.rate_hz` for `sim`), with the
 /// header's cycle = the latest `plan` cycle seen, and a `health` heartbeat (kind
@@ -47,13 +44,7 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
 /// [`MIN_LOG_PERIOD`] of new bad input or a change in the number of named bodies.
 pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
     let mut ctx = ServiceContext::start(ProcessKind::Mocap, PROCESS_NAME, None, args)?;
-    let source = match make_source(&ctx.config) {
-        Ok(s) => s,
-        Err(e) => {
-            ctx.report_error(&e)?;
-            return Err(e.into());
-        }
-    };
+    let source = make_source(&ctx.config).map_err(|e| ctx.fail(e))?;
     run_with(&mut ctx, source)
 }
 
@@ -71,7 +62,7 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
     let mut state = MocapState::ZERO;
     let mut cycle = 0u64;
     let mut publish_errors = 0u64;
-    let mut last_status: Option<Instant> = None;
+    let mut status = Ticker::heartbeat();
     let mut last_log: Option<Instant> = None;
     let (mut logged_bad, mut logged_named) = (0u64, 0usize);
 
@@ -89,7 +80,7 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
                 publish_errors += 1;
             }
         }
-        if last_status.is_none_or(|t| t.elapsed() >= HEARTBEAT_PERIOD) {
+        if status.due() {
             let stats = tracker.stats();
             let at = frame.capture_mono_ns;
             let bad = source.bad_input_count();
@@ -119,7 +110,6 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
             health.errors = publish_errors + bad;
             health.set_message(&text);
             ctx.beat_now()?;
-            last_status = Some(Instant::now());
         }
         let now = monotonic_ns();
         let max_sleep = now + MAX_SLEEP_MS * 1_000_000;
@@ -128,9 +118,6 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
             source.wait(Duration::from_nanos(wake - now));
         }
     }
-    let health = ctx.health_mut();
-    health.set_message(&format!("{}: stopped", source.name()));
-    ctx.beat_now()?;
-    std::thread::sleep(EXIT_LINGER);
+    ctx.leave(&format!("{}: stopped", source.name()))?;
     Ok(())
 }

@@ -1,7 +1,5 @@
 //! Why a planner could not start, could not run, or could not answer a round.
 
-use std::io;
-
 /// Why the planner process failed.
 #[derive(Debug, thiserror::Error)]
 pub enum PlannerError {
@@ -25,25 +23,9 @@ pub enum PlannerError {
     /// `--threads 0`.
     #[error("--threads must be at least 1")]
     NoThreads,
-    /// `--core` names a core this process may not run on.
-    #[error("--core {core} is not available to this process (allowed cores: {allowed:?})")]
-    CoreUnavailable {
-        /// The core asked for.
-        core: usize,
-        /// The cores the process may run on.
-        allowed: Vec<usize>,
-    },
-    /// Reading or setting the CPU affinity failed.
-    #[error("cannot {action} the CPU affinity (core {core:?}): {source}")]
-    Affinity {
-        /// `"read"` or `"set"`.
-        action: &'static str,
-        /// The core being pinned to, if any.
-        core: Option<usize>,
-        /// The OS error.
-        #[source]
-        source: io::Error,
-    },
+    /// `--core` names a core this process may not run on, or pinning failed.
+    #[error(transparent)]
+    Affinity(#[from] brswarm_service::affinity::AffinityError),
     /// The rayon pool of best-response threads could not be built.
     #[error("cannot build the best-response thread pool: {0}")]
     ThreadPool(#[from] rayon::ThreadPoolBuildError),

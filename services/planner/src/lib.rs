@@ -1,6 +1,6 @@
 //! # brswarm-planner
 //!
-//! One agent's planner of the brswarm stack (DESIGN §3): a process per agent, pinned to
+//! One agent's planner of the brswarm stack (`docs/architecture.md`, "Processes and topics"): a process per agent, pinned to
 //! a core, that sleeps on `ibr/round` and answers every round whose `respond_mask`
 //! includes its agent with its bounded-rational best response (`brswarm-game`) on
 //! `ibr/strategy`: expected actions and trajectory, ESS, KL bits, log Z, samples and
@@ -12,9 +12,8 @@
 //! - [`Planner`]: the best-response engine, no IPC ([`Planner::respond`] maps a round to
 //!   its reply);
 //! - [`PlannerService`]: the process loop around it (WaitSet, heartbeat, control);
-//! - [`profile_wire`], [`strategy_wire`]: message arrays ↔ `brswarm_game` types (the
-//!   coordinator uses them too);
-//! - [`affinity`]: `sched_setaffinity` pinning.
+//! - the message arrays ↔ `brswarm_game` types conversions are `brswarm_wire`'s, the
+//!   pinning (`sched_setaffinity`) is `brswarm_service::affinity`.
 //!
 //! # Example
 //! ```
@@ -37,13 +36,10 @@
 
 #![warn(missing_docs)]
 
-pub mod affinity;
 mod args;
 mod error;
 mod planner;
-pub mod profile_wire;
 mod service;
-pub mod strategy_wire;
 
 pub use args::PlannerArgs;
 pub use error::{PlannerError, RoundError};

@@ -7,7 +7,10 @@ use brswarm_game::Game;
 use brswarm_msgs::{IbrRound, IbrStrategy};
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
-use crate::{PlannerError, RoundError, affinity, profile_wire, strategy_wire};
+use brswarm_service::affinity::{self, AffinityError};
+use brswarm_wire::{profile_wire, strategy_wire};
+
+use crate::{PlannerError, RoundError};
 
 /// How a planner runs: threads, cores, test hooks.
 ///
@@ -54,7 +57,8 @@ impl Default for PlannerOptions {
 /// use brswarm_config::RunConfig;
 /// use brswarm_game::Profile;
 /// use brswarm_msgs::IbrRound;
-/// use brswarm_planner::{Planner, PlannerOptions, profile_wire};
+/// use brswarm_planner::{Planner, PlannerOptions};
+/// use brswarm_wire::profile_wire;
 /// let config = RunConfig::from_toml_str_with_sets("", "inline", &["scenario.agents=2".into(), "game.samples=2000".into()]).unwrap();
 /// let planner = Planner::new(&config, 1, PlannerOptions::default()).unwrap();
 /// let game = config.game().unwrap();
@@ -69,7 +73,7 @@ impl Default for PlannerOptions {
 /// let reply = planner.respond(&round).unwrap();
 /// let key = game.params.ibr.stream_key(1, 1, 3, 4);
 /// let offline = game.best_response(1, starts[1], &profile, key);
-/// assert_eq!(brswarm_planner::strategy_wire::strategy_actions(&reply), offline.actions);
+/// assert_eq!(brswarm_wire::strategy_wire::strategy_actions(&reply), offline.actions);
 /// assert_eq!((reply.agent, reply.header.cycle, reply.iteration), (1, 3, 4));
 /// ```
 pub struct Planner {
@@ -100,7 +104,7 @@ impl Planner {
         if !options.cores.is_empty() {
             let allowed = affinity::allowed_cores()?;
             if let Some(&core) = options.cores.iter().find(|c| !allowed.contains(c)) {
-                return Err(PlannerError::CoreUnavailable { core, allowed });
+                return Err(AffinityError::CoreUnavailable { core, allowed }.into());
             }
             affinity::pin_current_thread(options.cores[0])?;
         }
@@ -289,6 +293,9 @@ mod tests {
         let none = PlannerOptions { threads: 0, ..PlannerOptions::default() };
         assert!(matches!(Planner::new(&c, 0, none), Err(PlannerError::NoThreads)));
         let far = PlannerOptions { cores: vec![4096], ..PlannerOptions::default() };
-        assert!(matches!(Planner::new(&c, 0, far), Err(PlannerError::CoreUnavailable { core: 4096, .. })));
+        assert!(matches!(
+            Planner::new(&c, 0, far),
+            Err(PlannerError::Affinity(AffinityError::CoreUnavailable { core: 4096, .. }))
+        ));
     }
 }

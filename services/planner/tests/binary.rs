@@ -8,7 +8,9 @@ use std::time::{Duration, Instant};
 use brswarm_config::RunConfig;
 use brswarm_game::Profile;
 use brswarm_msgs::{Bus, Command, Control, IbrRound, ProcessKind, monotonic_ns, topic};
-use brswarm_planner::{Planner, PlannerOptions, affinity, profile_wire};
+use brswarm_planner::{Planner, PlannerOptions};
+use brswarm_service::affinity;
+use brswarm_wire::profile_wire;
 
 struct Run {
     id: String,

@@ -46,3 +46,12 @@ pub enum RecorderError {
     #[error("recorder: the writer thread panicked")]
     WriterPanicked,
 }
+
+impl From<brswarm_scene::RunRecordingError> for RecorderError {
+    fn from(e: brswarm_scene::RunRecordingError) -> Self {
+        match e {
+            brswarm_scene::RunRecordingError::Config(e) => Self::Config(e),
+            brswarm_scene::RunRecordingError::Record(e) => Self::Record(e),
+        }
+    }
+}

@@ -1,6 +1,6 @@
 //! # brswarm-recorder
 //!
-//! The recorder service (DESIGN §3, §5): subscribes to every service of a run
+//! The recorder service (`docs/architecture.md`, "Processes and topics"; `docs/recording.md`): subscribes to every service of a run
 //! ([`TopicId::ALL`](brswarm_msgs::TopicId::ALL)), sleeps in one WaitSet over all of them (no
 //! polling), and writes each sample — postcard-encoded, with its postcard-schema embedded —
 //! into `runs/<id>/run.mcap` through [`brswarm_record::McapRecorder`] on a writer thread.
@@ -13,7 +13,7 @@
 //!
 //! - **Channels**: one per service, topic = service name, message encoding `postcard`,
 //!   schema `brswarm::<Payload>` with encoding `postcard-schema`; channel metadata
-//!   `expected_rate_hz`, `publisher`, `loss_detection` ([`channel_spec`]). The table with rates
+//!   `expected_rate_hz`, `publisher`, `loss_detection` ([`brswarm_scene::channel_spec`]). The table with rates
 //!   is in `docs/recording.md`.
 //! - **Times**: log time = receive time ([`ReceiveClock`], non-decreasing across channels, so
 //!   the file is in log-time order), publish time = the header's `wall_ns`.
@@ -25,7 +25,7 @@
 //!   SIGINT/SIGTERM: writes the stats and the summary and exits 0. A SIGKILL leaves every
 //!   closed chunk on disk ([`brswarm_record::recover`]).
 //! - **Foxglove view**: next to the raw channels, the channels of [`brswarm_scene`] (3D
-//!   scene, `/tf`, `/diagnostics`), derived on the writer thread ([`RunRecording`]); the
+//!   scene, `/tf`, `/diagnostics`), derived on the writer thread ([`brswarm_scene::RunRecording`]); the
 //!   config is attached as `config.toml`.
 //! - **Heartbeat** kind `Recorder`: `header.cycle` = messages written, `errors` = samples
 //!   known lost, message [`READY_MESSAGE`]` + counts` once subscribed.
@@ -41,23 +41,19 @@
 #![warn(missing_docs)]
 
 mod args;
-mod channels;
 mod error;
 mod loss_tracker;
 mod progress;
 mod receive_clock;
 mod recorded;
 mod recorder_service;
-mod run_recording;
 mod topic_tap;
 mod writer_thread;
 
 pub use args::{CompressionArg, RecorderArgs};
-pub use channels::{channel_spec, expected_rate_hz};
 pub use error::RecorderError;
 pub use loss_tracker::{LossTracker, Probe};
 pub use progress::RecorderProgress;
 pub use receive_clock::ReceiveClock;
 pub use recorded::Recorded;
 pub use recorder_service::{READY_MESSAGE, RecorderOutcome, StopCause, run, run_with_progress};
-pub use run_recording::{CONFIG_ATTACHMENT, RunRecording};

@@ -16,7 +16,9 @@ use iceoryx2::prelude::CallbackProgression;
 
 use crate::topic_tap::{Sink, Tap, TopicTap};
 use crate::writer_thread::WriterThread;
-use crate::{ReceiveClock, RecorderArgs, RecorderError, RecorderProgress, RunRecording};
+use brswarm_scene::RunRecording;
+
+use crate::{ReceiveClock, RecorderArgs, RecorderError, RecorderProgress};
 
 /// Messages in flight between the receiving loop and the writer (≈ 1 s of a 10-agent run;
 /// at most ≈ 50 MB when all of them are 50 KB rounds).

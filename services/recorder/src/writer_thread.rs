@@ -11,7 +11,9 @@ use std::time::Duration;
 
 use brswarm_record::{ChannelId, RecordError, RecorderStats};
 
-use crate::{RecorderError, RecorderProgress, RunRecording};
+use brswarm_scene::RunRecording;
+
+use crate::{RecorderError, RecorderProgress};
 
 /// How often an idle writer checks whether the open chunk is due for flushing.
 const IDLE_POLL: Duration = Duration::from_millis(100);

@@ -1,6 +1,6 @@
 //! # brswarm-scene
 //!
-//! The Foxglove view of a run (DESIGN §5): channels in **Foxglove's own schemas**, derived
+//! The Foxglove view of a run (`docs/recording.md`): channels in **Foxglove's own schemas**, derived
 //! from the raw payloads, written next to the raw postcard channels by the recorder service
 //! and by `brswarm sim --mcap`, so a run opens in Foxglove with a 3D view and plots.
 //!
@@ -43,10 +43,14 @@ mod color;
 mod diagnostics;
 mod encode;
 mod geometry;
+mod raw_channels;
+mod run_recording;
 mod topics;
 mod view;
 
 pub use diagnostics::{AgentDiagnostics, Diagnostics, diagnostics_schema};
+pub use raw_channels::{channel_spec, expected_rate_hz};
+pub use run_recording::{CONFIG_ATTACHMENT, RunRecording, RunRecordingError};
 pub use topics::{
     DIAGNOSTICS_TOPIC, DRONES_TOPIC, IBR_TOPIC, PLAN_TOPIC, SceneTopic, TF_TOPIC, WORLD_FRAME, WORLD_TOPIC,
     channel_specs,

@@ -11,6 +11,10 @@ use crate::{ServiceArgs, ServiceError, Shutdown};
 /// Period of `health` heartbeats (5 Hz).
 pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(200);
 
+/// How long a process stays on the bus after its last messages ([`ServiceContext::leave`]),
+/// so that readers get them (iceoryx2 drops a departed publisher's unread samples).
+pub const EXIT_LINGER: Duration = Duration::from_millis(200);
+
 /// One service's view of the run: config, bus, heartbeat and control.
 pub struct ServiceContext {
     /// The effective run config.
@@ -73,6 +77,23 @@ impl ServiceContext {
         self.health.errors += 1;
         self.health.set_message(&format!("error: {e}"));
         self.beat_now()
+    }
+
+    /// Reports `e` as [`report_error`](Self::report_error) does and hands it back, for
+    /// `return Err(ctx.fail(e).into())` when a process cannot start (a failure to report
+    /// is dropped: the error itself matters more).
+    pub fn fail<E: std::fmt::Display>(&mut self, e: E) -> E {
+        let _ = self.report_error(&e);
+        e
+    }
+
+    /// Leaves the run: a last heartbeat saying `message`, then [`EXIT_LINGER`] on the bus
+    /// so that readers get the last messages.
+    pub fn leave(&mut self, message: &str) -> Result<(), ServiceError> {
+        self.health.set_message(message);
+        self.beat_now()?;
+        std::thread::sleep(EXIT_LINGER);
+        Ok(())
     }
 
     /// Mutable access to the heartbeat payload (errors, deadline misses, message, cycle).

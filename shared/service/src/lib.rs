@@ -21,12 +21,17 @@
 //! # }
 //! ```
 
+pub mod affinity;
 mod args;
+mod cli;
 mod context;
 mod error;
 mod shutdown;
+mod ticker;
 
 pub use args::ServiceArgs;
-pub use context::{HEARTBEAT_PERIOD, ServiceContext};
+pub use cli::{NoArgs, ServiceCli};
+pub use context::{EXIT_LINGER, HEARTBEAT_PERIOD, ServiceContext};
 pub use error::ServiceError;
 pub use shutdown::Shutdown;
+pub use ticker::Ticker;

@@ -17,9 +17,9 @@ use anyhow::Context;
 use brswarm_config::RunConfig;
 use brswarm_game::{Game, IbrStop, ResponseEvent, StepRecord};
 use brswarm_msgs::{AgentStatus, Header, IbrRound, MAX_AGENTS, MocapState, Plan, SimTruth, StopReason, TopicId};
-use brswarm_planner::{profile_wire, strategy_wire};
 use brswarm_record::{RecordError, RecorderOptions, RunMetadata};
-use brswarm_recorder::RunRecording;
+use brswarm_scene::RunRecording;
+use brswarm_wire::{profile_wire, strategy_wire};
 use nalgebra::Vector3;
 
 /// Name of the metadata record `sim` writes at the end.

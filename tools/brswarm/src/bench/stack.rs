@@ -72,8 +72,9 @@ use anyhow::{Context, bail};
 use brswarm_config::RunConfig;
 use brswarm_game::{Game, IbrOutcome, Profile};
 use brswarm_msgs::{IbrRound, IbrStrategy, Plan, StopReason};
-use brswarm_planner::{affinity, profile_wire};
 use brswarm_service::Shutdown;
+use brswarm_service::affinity;
+use brswarm_wire::profile_wire;
 use nalgebra::Vector3;
 use serde::Serialize;
 

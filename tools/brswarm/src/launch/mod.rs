@@ -583,7 +583,7 @@ fn safety_faults(summary: &Summary) -> Option<String> {
 }
 
 /// The summary of a stack run from its committed plans: the run summary `launch` prints and
-/// `brswarm analyze` recomputes from the recording (DESIGN §7.1). `dt_s` is the cycle period,
+/// `brswarm analyze` recomputes from the recording (`docs/architecture.md`, "Summary JSON"). `dt_s` is the cycle period,
 /// `steps` the cycles; per agent `status` and, for failed agents, `final_state`.
 pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> anyhow::Result<Summary> {
     let game = config.game()?;

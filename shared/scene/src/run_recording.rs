@@ -7,25 +7,34 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
+use crate::{RunView, SceneTopic, channel_spec};
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Payload, TopicId};
 use brswarm_record::{ChannelId, McapRecorder, RecordError, RecorderOptions, RecorderStats, RunMetadata};
-use brswarm_scene::{RunView, SceneTopic};
-
-use crate::{RecorderError, channel_spec};
 
 /// Name of the config attachment (the effective config, TOML).
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
 
+/// Why a run's recording could not start.
+#[derive(Debug, thiserror::Error)]
+pub enum RunRecordingError {
+    /// The run config does not describe a valid game.
+    #[error(transparent)]
+    Config(#[from] brswarm_config::ConfigError),
+    /// Creating or writing the MCAP file failed.
+    #[error(transparent)]
+    Record(#[from] RecordError),
+}
+
 /// One run's recording: every raw channel ([`channel_spec`], [`TopicId::ALL`] order) plus
-/// the Foxglove channels of [`brswarm_scene`], fed from the raw messages as they are written.
+/// the Foxglove channels of this crate ([`SceneTopic`]), fed from the raw messages as they are written.
 ///
 /// # Example
 /// ```
 /// use brswarm_config::RunConfig;
 /// use brswarm_msgs::{Plan, TopicId};
 /// use brswarm_record::{McapRecorder, RecorderOptions, Recording, RunMetadata};
-/// use brswarm_recorder::RunRecording;
+/// use brswarm_scene::RunRecording;
 /// let config = RunConfig::from_toml_str("[scenario]\nagents = 2\n", "inline").unwrap();
 /// let metadata = RunMetadata::new("run-1", config.seed(), &config.to_toml_string().unwrap());
 /// let recorder = McapRecorder::new(std::io::Cursor::new(Vec::new()), RecorderOptions::default()).unwrap();
@@ -54,7 +63,7 @@ impl RunRecording<BufWriter<File>> {
         metadata: &RunMetadata,
         budget_ms: f64,
         start_ns: u64,
-    ) -> Result<Self, RecorderError> {
+    ) -> Result<Self, RunRecordingError> {
         Self::new(McapRecorder::create(path, options)?, config, metadata, budget_ms, start_ns)
     }
 
@@ -74,7 +83,7 @@ impl<W: Write + Seek> RunRecording<W> {
         metadata: &RunMetadata,
         budget_ms: f64,
         start_ns: u64,
-    ) -> Result<Self, RecorderError> {
+    ) -> Result<Self, RunRecordingError> {
         let game = config.game()?;
         let mut metadata = metadata.clone();
         metadata.versions.insert("brswarm-scene".into(), env!("CARGO_PKG_VERSION").into());
@@ -164,7 +173,7 @@ impl<W: Write + Seek> RunRecording<W> {
         self.recorder.finish()
     }
 
-    fn write_view(&mut self, messages: Vec<brswarm_scene::ViewMessage>) -> Result<(), RecordError> {
+    fn write_view(&mut self, messages: Vec<crate::ViewMessage>) -> Result<(), RecordError> {
         for m in messages {
             self.recorder.write(self.scene[m.topic.index()], m.log_time_ns, m.log_time_ns, &m.data)?;
         }

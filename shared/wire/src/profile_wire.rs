@@ -5,7 +5,7 @@
 //! ```
 //! use brswarm_game::Profile;
 //! use brswarm_msgs::IbrRound;
-//! use brswarm_planner::profile_wire;
+//! use brswarm_wire::profile_wire;
 //! use nalgebra::Vector3;
 //! let starts = [Vector3::new(0.0, 0.0, 0.3), Vector3::new(1.0, 0.0, 0.3)];
 //! let goals = [Vector3::new(1.0, 0.0, 0.3), Vector3::new(0.0, 0.0, 0.3)];

@@ -4,7 +4,7 @@
 //! ```
 //! use brswarm_game::Strategy;
 //! use brswarm_msgs::Header;
-//! use brswarm_planner::strategy_wire::{strategy_actions, strategy_message};
+//! use brswarm_wire::strategy_wire::{strategy_actions, strategy_message};
 //! use nalgebra::Vector3;
 //! let s = Strategy {
 //!     actions: vec![Vector3::new(0.5, 0.0, 0.0); 10],

@@ -19,7 +19,7 @@ const OTHER_PROCESSES: usize = 5;
 ///
 /// ```
 /// use brswarm_msgs::TopicId;
-/// let spec = brswarm_recorder::channel_spec(TopicId::IbrRound, &brswarm_config::RunConfig::default());
+/// let spec = brswarm_scene::channel_spec(TopicId::IbrRound, &brswarm_config::RunConfig::default());
 /// assert_eq!((spec.topic.as_str(), spec.schema_name.as_str()), ("ibr/round", "brswarm::IbrRound"));
 /// assert_eq!(spec.metadata["loss_detection"], "iteration gaps within a cycle");
 /// ```
@@ -67,7 +67,7 @@ fn describe(topic: TopicId) -> (&'static str, &'static str) {
 ///
 /// ```
 /// use brswarm_msgs::TopicId;
-/// use brswarm_recorder::expected_rate_hz;
+/// use brswarm_scene::expected_rate_hz;
 /// // 6 agents, 10 Hz, 10 iterations
 /// let c = brswarm_config::RunConfig::from_toml_str("[game]\nibr_order = \"jacobi\"\n", "inline").unwrap();
 /// assert_eq!(expected_rate_hz(TopicId::IbrRound, &c), 100.0);

@@ -1,8 +1,9 @@
-//! CPU pinning with `sched_setaffinity(2)`: a planner runs on its own core(s).
+//! CPU pinning with `sched_setaffinity(2)`: a planner runs on its own core(s), the
+//! coordinator beside the planners' main threads, `brswarm bench --stack` likewise.
 //!
 //! # Example
 //! ```
-//! use brswarm_planner::affinity;
+//! use brswarm_service::affinity;
 //! let allowed = affinity::allowed_cores().unwrap();
 //! assert!(!allowed.is_empty());
 //! // Two best-response threads starting at the last allowed core wrap around.
@@ -14,16 +15,38 @@
 
 use std::io;
 
-use crate::PlannerError;
+/// Why a thread could not be pinned, or its affinity read.
+#[derive(Debug, thiserror::Error)]
+pub enum AffinityError {
+    /// A core this process may not run on.
+    #[error("--core {core} is not available to this process (allowed cores: {allowed:?})")]
+    CoreUnavailable {
+        /// The core asked for.
+        core: usize,
+        /// The cores the process may run on.
+        allowed: Vec<usize>,
+    },
+    /// Reading or setting the CPU affinity failed.
+    #[error("cannot {action} the CPU affinity (core {core:?}): {source}")]
+    Os {
+        /// `"read"` or `"set"`.
+        action: &'static str,
+        /// The core being pinned to, if any.
+        core: Option<usize>,
+        /// The OS error.
+        #[source]
+        source: io::Error,
+    },
+}
 
 /// The cores the calling thread may run on (its affinity mask), ascending.
-pub fn allowed_cores() -> Result<Vec<usize>, PlannerError> {
+pub fn allowed_cores() -> Result<Vec<usize>, AffinityError> {
     // SAFETY: cpu_set_t is plain data; all-zero is a valid (empty) set.
     let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
     // SAFETY: pid 0 = the calling thread; `set` is a valid, writable cpu_set_t of the size passed.
     let rc = unsafe { libc::sched_getaffinity(0, size_of::<libc::cpu_set_t>(), &mut set) };
     if rc != 0 {
-        return Err(PlannerError::Affinity { action: "read", core: None, source: io::Error::last_os_error() });
+        return Err(AffinityError::Os { action: "read", core: None, source: io::Error::last_os_error() });
     }
     let max = 8 * size_of::<libc::cpu_set_t>();
     // SAFETY: every index is below the set's capacity in bits.
@@ -31,9 +54,9 @@ pub fn allowed_cores() -> Result<Vec<usize>, PlannerError> {
 }
 
 /// Pins the calling thread to `core` alone.
-pub fn pin_current_thread(core: usize) -> Result<(), PlannerError> {
+pub fn pin_current_thread(core: usize) -> Result<(), AffinityError> {
     if core >= 8 * size_of::<libc::cpu_set_t>() {
-        return Err(PlannerError::CoreUnavailable { core, allowed: allowed_cores()? });
+        return Err(AffinityError::CoreUnavailable { core, allowed: allowed_cores()? });
     }
     // SAFETY: cpu_set_t is plain data; all-zero is a valid (empty) set.
     let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
@@ -42,7 +65,7 @@ pub fn pin_current_thread(core: usize) -> Result<(), PlannerError> {
     // SAFETY: pid 0 = the calling thread; `set` is a valid cpu_set_t of the size passed.
     let rc = unsafe { libc::sched_setaffinity(0, size_of::<libc::cpu_set_t>(), &set) };
     if rc != 0 {
-        return Err(PlannerError::Affinity { action: "set", core: Some(core), source: io::Error::last_os_error() });
+        return Err(AffinityError::Os { action: "set", core: Some(core), source: io::Error::last_os_error() });
     }
     Ok(())
 }
@@ -50,9 +73,9 @@ pub fn pin_current_thread(core: usize) -> Result<(), PlannerError> {
 /// The cores of `threads` best-response threads of a planner pinned to `core`: `core`
 /// first, then the next allowed cores in ascending order, wrapping around (a planner with
 /// 2 threads on a 2-core machine uses both cores during its turn).
-pub fn worker_cores(allowed: &[usize], core: usize, threads: usize) -> Result<Vec<usize>, PlannerError> {
+pub fn worker_cores(allowed: &[usize], core: usize, threads: usize) -> Result<Vec<usize>, AffinityError> {
     let Some(first) = allowed.iter().position(|&c| c == core) else {
-        return Err(PlannerError::CoreUnavailable { core, allowed: allowed.to_vec() });
+        return Err(AffinityError::CoreUnavailable { core, allowed: allowed.to_vec() });
     };
     Ok((0..threads).map(|k| allowed[(first + k) % allowed.len()]).collect())
 }
@@ -65,7 +88,7 @@ mod tests {
     fn worker_cores_wrap_around_the_allowed_set() {
         assert_eq!(worker_cores(&[0, 1], 1, 3).expect("allowed"), vec![1, 0, 1]);
         assert_eq!(worker_cores(&[2, 5, 7], 5, 2).expect("allowed"), vec![5, 7]);
-        assert!(matches!(worker_cores(&[0, 1], 4, 1), Err(PlannerError::CoreUnavailable { core: 4, .. })));
+        assert!(matches!(worker_cores(&[0, 1], 4, 1), Err(AffinityError::CoreUnavailable { core: 4, .. })));
     }
 
     #[test]
@@ -78,6 +101,6 @@ mod tests {
         })
         .join()
         .expect("thread");
-        assert!(matches!(pin_current_thread(1 << 20), Err(PlannerError::CoreUnavailable { .. })));
+        assert!(matches!(pin_current_thread(1 << 20), Err(AffinityError::CoreUnavailable { .. })));
     }
 }

@@ -1,0 +1,55 @@
+//! The command line of a service binary: the common [`ServiceArgs`] and the service's own.
+
+use clap::{Args, CommandFactory, FromArgMatches, Parser};
+
+use crate::ServiceArgs;
+
+/// `--run-id ID --config FILE [--set KEY=VALUE]...` plus the service's own arguments `X`
+/// (none by default), parsed under the binary's name.
+///
+/// # Example
+/// ```
+/// use brswarm_service::{NoArgs, ServiceCli};
+/// let cli = ServiceCli::<NoArgs>::try_parse_as(
+///     "brswarm-mocap",
+///     "Publishes the tracked poses",
+///     ["brswarm-mocap", "--run-id", "r1", "--config", "run.toml", "--set", "mocap.source=sim"],
+/// )
+/// .unwrap();
+/// assert_eq!((cli.service.run_id.as_str(), cli.service.set.len()), ("r1", 1));
+/// let err = ServiceCli::<NoArgs>::try_parse_as("brswarm-mocap", "", ["brswarm-mocap"]).unwrap_err();
+/// assert!(err.to_string().contains("--run-id"));
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq, Parser)]
+pub struct ServiceCli<X: Args = NoArgs> {
+    /// Run id, config and overrides.
+    #[command(flatten)]
+    pub service: ServiceArgs,
+    /// The service's own arguments.
+    #[command(flatten)]
+    pub extra: X,
+}
+
+/// No arguments beyond [`ServiceArgs`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Args)]
+pub struct NoArgs {}
+
+impl<X: Args> ServiceCli<X> {
+    /// Parses the process's arguments as binary `name` (`about` for `--help`); prints the
+    /// usage error and exits 2 on bad arguments, as clap does.
+    pub fn parse_as(name: &'static str, about: &'static str) -> Self {
+        Self::try_parse_as(name, about, std::env::args_os()).unwrap_or_else(|e| e.exit())
+    }
+
+    /// [`parse_as`](Self::parse_as) over `args` (the first is the program), returning
+    /// clap's error.
+    pub fn try_parse_as<I, T>(name: &'static str, about: &'static str, args: I) -> Result<Self, clap::Error>
+    where
+        I: IntoIterator<Item = T>,
+        T: Into<std::ffi::OsString> + Clone,
+    {
+        let mut command = Self::command().name(name).bin_name(name).about(about).version(env!("CARGO_PKG_VERSION"));
+        let matches = command.try_get_matches_from_mut(args)?;
+        Self::from_arg_matches(&matches).map_err(|e| e.format(&mut command))
+    }
+}
