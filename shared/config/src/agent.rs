@@ -4,6 +4,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use crate::ConfigError;
+use crate::check::{beta, finite3, num, samples, vec3};
+
 /// One `[agent.<i>]` table: what agent `i` does differently from `[game]` and the swap.
 ///
 /// For `scenario.kind = "swap"` every field is optional (`start_m`/`goal_m` move the
@@ -47,17 +50,35 @@ impl AgentConfig {
     /// The keys this table sets with their values as TOML text, in schema order
     /// (`name`, `beta`, `samples`, `start_m`, `goal_m`).
     pub fn given(&self) -> Vec<(&'static str, String)> {
-        let v3 = |v: &[f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
         [
             ("name", self.name.as_ref().map(|n| format!("{n:?}"))),
-            ("beta", self.beta.map(|b| format!("{b:?}"))),
+            ("beta", self.beta.map(num)),
             ("samples", self.samples.map(|s| s.to_string())),
-            ("start_m", self.start_m.as_ref().map(v3)),
-            ("goal_m", self.goal_m.as_ref().map(v3)),
+            ("start_m", self.start_m.as_ref().map(vec3)),
+            ("goal_m", self.goal_m.as_ref().map(vec3)),
         ]
         .into_iter()
         .filter_map(|(key, value)| value.map(|v| (key, v)))
         .collect()
+    }
+
+    /// Checks the table as `agent.<i>`, naming the key, its value and why: β finite and
+    /// ≥ 0, samples ≥ 1, positions finite. That `i` is an agent of the scenario, that the
+    /// names are unique and where the positions lie are checked with the whole config.
+    pub fn validate(&self, i: usize) -> Result<(), ConfigError> {
+        if let Some(b) = self.beta {
+            beta(&format!("agent.{i}.beta"), b)?;
+        }
+        if let Some(s) = self.samples {
+            samples(&format!("agent.{i}.samples"), s)?;
+        }
+        if let Some(start) = &self.start_m {
+            finite3(&format!("agent.{i}.start_m"), start)?;
+        }
+        if let Some(goal) = &self.goal_m {
+            finite3(&format!("agent.{i}.goal_m"), goal)?;
+        }
+        Ok(())
     }
 
     /// True when the table gives a start or a goal (it defines an explicit agent).
@@ -107,5 +128,15 @@ mod tests {
         for bad in ["", "01", "-1", "+1", "a", "1.0", " 1", "99999999999999999999999"] {
             assert_eq!(parse_index(bad), None, "{bad:?}");
         }
+    }
+
+    #[test]
+    fn per_agent_keys() {
+        use crate::test_support::rejects;
+        let e = rejects(&["agent.3.beta=-1"], "agent.3.beta");
+        assert!(e.to_string().contains("agent.3.beta = -1.0"), "{e}");
+        rejects(&["agent.3.beta=nan"], "agent.3.beta");
+        rejects(&["agent.1.samples=0"], "agent.1.samples");
+        rejects(&["agent.0.start_m=[0, 0, nan]"], "agent.0.start_m");
     }
 }

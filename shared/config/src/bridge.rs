@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::{at_least_one, check, non_negative, positive};
+
 /// The bridge backend (`bridge.backend`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -160,5 +163,79 @@ impl Default for BridgeConfig {
             service_attempts: 5,
             dry_run: false,
         }
+    }
+}
+
+impl BridgeConfig {
+    /// Checks the section's keys, naming the key, its value and why. The take-off height
+    /// against the workspace and `game.speed_max_mps` against `max_speed_mps` are checked
+    /// with the whole config.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("bridge.setpoint_hz", self.setpoint_hz)?;
+        positive("bridge.takeoff_height_m", self.takeoff_height_m)?;
+        non_negative("bridge.sim_lag_s", self.sim_lag_s)?;
+        positive("bridge.sim_max_accel_mps2", self.sim_max_accel_mps2)?;
+        non_negative("bridge.sim_noise_m", self.sim_noise_m)?;
+        positive("bridge.sim_rate_hz", self.sim_rate_hz)?;
+        check(
+            "bridge.sim_rate_hz",
+            self.sim_rate_hz,
+            self.sim_rate_hz >= 200.0,
+            "is too slow: the simulated drones integrate at >= 200 Hz",
+        )?;
+        positive("bridge.max_speed_mps", self.max_speed_mps)?;
+        positive("bridge.max_accel_mps2", self.max_accel_mps2)?;
+        if self.backend == BridgeBackend::Crazyswarm2 {
+            check(
+                "bridge.setpoint_hz",
+                self.setpoint_hz,
+                (30.0..=100.0).contains(&self.setpoint_hz),
+                "must be in [30, 100] Hz for the crazyswarm2 backend (Crazyswarm2 streams cmd_full_state at 30-100 Hz; the firmware levels out after 1 s without setpoints)",
+            )?;
+        }
+        if !self.dds_interface.is_empty() && self.dds_interface.trim().parse::<std::net::Ipv4Addr>().is_err() {
+            return Err(ConfigError::invalid(
+                "bridge.dds_interface",
+                format!("{:?}", self.dds_interface),
+                "is not an IPv4 address (e.g. \"127.0.0.1\" or the lab network's address); \"\" = every interface",
+            ));
+        }
+        positive("bridge.server_timeout_s", self.server_timeout_s)?;
+        positive("bridge.service_timeout_s", self.service_timeout_s)?;
+        at_least_one("bridge.service_attempts", self.service_attempts as usize, "requests")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn bridge_keys() {
+        for key in [
+            "bridge.setpoint_hz",
+            "bridge.sim_rate_hz",
+            "bridge.sim_max_accel_mps2",
+            "bridge.takeoff_height_m",
+            "bridge.max_speed_mps",
+            "bridge.max_accel_mps2",
+        ] {
+            rejects(&[&format!("{key}=0")], key);
+            rejects(&[&format!("{key}=-1")], key);
+        }
+        for key in ["bridge.sim_lag_s", "bridge.sim_noise_m"] {
+            rejects(&[&format!("{key}=-0.1")], key);
+        }
+        rejects(&["bridge.sim_rate_hz=150"], "bridge.sim_rate_hz");
+        rejects(&["bridge.backend=\"crazyswarm2\"", "bridge.setpoint_hz=20"], "bridge.setpoint_hz");
+        rejects(&["bridge.backend=\"crazyswarm2\"", "bridge.setpoint_hz=150"], "bridge.setpoint_hz");
+        assert!(RunConfig::from_toml_str("[bridge]\nbackend = \"crazyswarm2\"\nsetpoint_hz = 100\n", "ok").is_ok());
+        rejects(&["bridge.dds_interface=\"lo\""], "bridge.dds_interface");
+        assert!(RunConfig::from_toml_str("[bridge]\ndds_interface = \"127.0.0.1\"\n", "ok").is_ok());
+        rejects(&["bridge.service_mapping=\"fast\""], "bridge.service_mapping");
+        rejects(&["bridge.server_timeout_s=0"], "bridge.server_timeout_s");
+        rejects(&["bridge.service_timeout_s=-1"], "bridge.service_timeout_s");
+        rejects(&["bridge.service_attempts=0"], "bridge.service_attempts");
     }
 }

@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::{at_least_one, num, positive};
+
 /// `[coordinator]`: how often the swarm replans and how long IBR may take.
 ///
 /// The budgets follow the rate unless set: the cycle budget is
@@ -60,10 +63,74 @@ impl CoordinatorConfig {
     pub fn deadline_ms(&self) -> f64 {
         self.iteration_deadline_ms.unwrap_or(self.budget_ms() / 3.0)
     }
+
+    /// Checks the section's keys, naming the key, its value and why: the rate, the
+    /// budget within the period, the deadline within the budget, `dead_after`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("coordinator.cycle_hz", self.cycle_hz)?;
+        let period_ms = self.period_ms();
+        if let Some(budget) = self.cycle_budget_ms {
+            positive("coordinator.cycle_budget_ms", budget)?;
+            if budget > period_ms {
+                return Err(ConfigError::invalid(
+                    "coordinator.cycle_budget_ms",
+                    num(budget),
+                    format!(
+                        "exceeds the cycle period of {period_ms:?} ms at coordinator.cycle_hz = {:?}",
+                        self.cycle_hz
+                    ),
+                ));
+            }
+        }
+        if let Some(deadline) = self.iteration_deadline_ms {
+            positive("coordinator.iteration_deadline_ms", deadline)?;
+            if deadline > self.budget_ms() {
+                let what = match self.cycle_budget_ms {
+                    Some(b) => format!("coordinator.cycle_budget_ms = {b:?}"),
+                    None => format!(
+                        "the cycle budget of {:?} ms (0.9 × the period at coordinator.cycle_hz = {:?})",
+                        self.budget_ms(),
+                        self.cycle_hz
+                    ),
+                };
+                return Err(ConfigError::invalid(
+                    "coordinator.iteration_deadline_ms",
+                    num(deadline),
+                    format!("exceeds {what}"),
+                ));
+            }
+        }
+        at_least_one("coordinator.dead_after", self.dead_after, "cycles")
+    }
 }
 
 impl Default for CoordinatorConfig {
     fn default() -> Self {
         Self { cycle_hz: 10.0, cycle_budget_ms: None, iteration_deadline_ms: None, dead_after: 3 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn rate_budget_and_deadline() {
+        for key in ["coordinator.cycle_hz", "coordinator.cycle_budget_ms", "coordinator.iteration_deadline_ms"] {
+            rejects(&[&format!("{key}=0")], key);
+            rejects(&[&format!("{key}=-1")], key);
+        }
+        // the budgets follow the rate: 20 Hz alone is a valid config (45 ms, 15 ms)
+        let fast = RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\n", "ok").expect("20 Hz alone");
+        assert_eq!((fast.coordinator.budget_ms(), fast.coordinator.deadline_ms()), (45.0, 15.0));
+        rejects(&["coordinator.cycle_hz=20", "coordinator.cycle_budget_ms=90"], "coordinator.cycle_budget_ms");
+        assert!(RunConfig::from_toml_str("[coordinator]\ncycle_hz = 20\ncycle_budget_ms = 45\n", "ok").is_ok());
+        rejects(&["coordinator.iteration_deadline_ms=95"], "coordinator.iteration_deadline_ms");
+        rejects(
+            &["coordinator.cycle_hz=20", "coordinator.iteration_deadline_ms=50"],
+            "coordinator.iteration_deadline_ms",
+        );
+        rejects(&["coordinator.dead_after=0"], "coordinator.dead_after");
     }
 }

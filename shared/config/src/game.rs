@@ -1,7 +1,10 @@
 //! `[game]`: the game's numeric parameters (DESIGN §2 and §10).
 
-use brswarm_game::{IbrOrder, IbrStreams, Sampling};
+use brswarm_game::{IbrOrder, IbrStreams, MAX_HORIZON, Sampling};
 use serde::{Deserialize, Serialize};
+
+use crate::ConfigError;
+use crate::check::{at_least_one, beta, check, non_negative, num, positive, samples};
 
 /// Every IBR order, as the config spells them (`game.ibr_order`).
 pub const IBR_ORDERS: [IbrOrder; 3] = IbrOrder::ALL;
@@ -113,5 +116,76 @@ impl Default for GameConfig {
             seed: 1,
             sampling: Sampling::Iid,
         }
+    }
+}
+
+impl GameConfig {
+    /// Checks the section's own keys, naming the key, its value and why (also
+    /// `speed_min_mps` ≤ `speed_max_mps`). `speed_max_mps` against the bridge's limit is
+    /// checked with the whole config.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        beta("game.beta", self.beta)?;
+        samples("game.samples", self.samples)?;
+        if self.horizon == 0 || self.horizon > MAX_HORIZON {
+            return Err(ConfigError::invalid(
+                "game.horizon",
+                self.horizon,
+                format!("must be in 1..={MAX_HORIZON} steps"),
+            ));
+        }
+        positive("game.dt_s", self.dt_s)?;
+        at_least_one("game.steps", self.steps, "an episode executes at least one step")?;
+        at_least_one("game.ibr_iterations", self.ibr_iterations, "IBR runs at least one iteration")?;
+        check("game.ibr_damping", self.ibr_damping, (0.0..1.0).contains(&self.ibr_damping), "must be in [0, 1)")?;
+        non_negative("game.convergence_tol_m", self.convergence_tol_m)?;
+        positive("game.safety_distance_m", self.safety_distance_m)?;
+        positive("game.goal_tolerance_m", self.goal_tolerance_m)?;
+        non_negative("game.speed_min_mps", self.speed_min_mps)?;
+        positive("game.speed_max_mps", self.speed_max_mps)?;
+        if self.speed_min_mps > self.speed_max_mps {
+            return Err(ConfigError::invalid(
+                "game.speed_min_mps",
+                num(self.speed_min_mps),
+                format!("must be <= game.speed_max_mps = {:?}", self.speed_max_mps),
+            ));
+        }
+        if i64::try_from(self.seed).is_err() {
+            return Err(ConfigError::invalid("game.seed", self.seed, "must be <= 2^63 - 1 (a TOML integer)"));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn ranges_of_game_keys() {
+        for v in ["-0.1", "nan", "inf"] {
+            rejects(&[&format!("game.beta={v}")], "game.beta");
+        }
+        rejects(&["game.samples=0"], "game.samples");
+        rejects(&["game.samples=5000000000"], "game.samples");
+        rejects(&["game.sampling=sobol"], "game.sampling");
+        rejects(&["game.horizon=0"], "game.horizon");
+        let e = rejects(&["game.horizon=65"], "game.horizon");
+        assert!(e.to_string().contains("1..=64"), "{e}");
+        rejects(&["game.horizon=64", "game.dt_s=0"], "game.dt_s");
+        rejects(&["game.dt_s=-0.2"], "game.dt_s");
+        rejects(&["game.steps=0"], "game.steps");
+        rejects(&["game.ibr_iterations=0"], "game.ibr_iterations");
+        rejects(&["game.ibr_damping=1"], "game.ibr_damping");
+        rejects(&["game.ibr_damping=-0.1"], "game.ibr_damping");
+        rejects(&["game.speed_min_mps=-1"], "game.speed_min_mps");
+        rejects(&["game.speed_max_mps=-1"], "game.speed_max_mps");
+        let e = rejects(&["game.speed_min_mps=2"], "game.speed_min_mps");
+        assert!(e.to_string().contains("game.speed_max_mps = 1"), "{e}");
+        rejects(&["game.safety_distance_m=0"], "game.safety_distance_m");
+        rejects(&["game.goal_tolerance_m=0"], "game.goal_tolerance_m");
+        rejects(&["game.convergence_tol_m=-1"], "game.convergence_tol_m");
+        rejects(&["game.seed=-1"], "game.seed"); // wrong type: a count
+        assert!(RunConfig::from_toml_str("[game]\nibr_damping = 0.5\n", "ok").is_ok());
     }
 }

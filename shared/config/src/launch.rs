@@ -111,3 +111,17 @@ impl LaunchConfig {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn cores_once_and_a_run_dir() {
+        let e = rejects(&["launch.cores=[0, 1, 0]"], "launch.cores");
+        assert!(e.to_string().contains("core 0 is listed twice"), "{e}");
+        rejects(&["launch.run_dir="], "launch.run_dir");
+        assert!(RunConfig::from_toml_str("[launch]\ncores = [0, 1]\n", "ok").is_ok());
+    }
+}

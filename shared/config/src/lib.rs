@@ -5,7 +5,7 @@
 //! validation whose errors name the key, the value and why.
 //!
 //! Sections: `[scenario]` ([`ScenarioConfig`]), `[game]` ([`GameConfig`]), `[reward]`
-//! ([`RewardConfig`]), `[prior]` ([`PriorConfig`]), `[workspace]`
+//! ([`RewardParams`], the game's type), `[prior]` ([`PriorConfig`]), `[workspace]`
 //! ([`WorkspaceConfig`]), `[[obstacles]]` ([`ObstacleConfig`]), `[agent.<i>]`
 //! ([`AgentConfig`]), `[coordinator]` ([`CoordinatorConfig`]), `[bridge]`
 //! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]), `[safety]` ([`SafetyConfig`]) and
@@ -35,6 +35,7 @@
 
 pub mod agent;
 pub mod bridge;
+mod check;
 pub mod coordinator;
 pub mod error;
 pub mod game;
@@ -48,11 +49,14 @@ pub mod safety;
 pub mod scenario;
 pub mod schema;
 pub mod set;
+#[cfg(test)]
+mod test_support;
 pub mod validate;
 pub mod workspace;
 
 pub use agent::AgentConfig;
 pub use bridge::{BridgeBackend, BridgeConfig, ServiceMappingKind};
+pub use brswarm_game::RewardParams;
 pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
 pub use game::GameConfig;
@@ -60,7 +64,6 @@ pub use launch::{LaunchConfig, RestartPolicy};
 pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;
 pub use prior::PriorConfig;
-pub use reward::RewardConfig;
 pub use run_config::RunConfig;
 pub use safety::SafetyConfig;
 pub use scenario::{ScenarioConfig, ScenarioKind};

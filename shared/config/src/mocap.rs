@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::{check, non_negative, num, positive};
+
 /// The pose source (`mocap.source`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -172,5 +175,149 @@ impl Default for MocapConfig {
             replay_speed: 1.0,
             replay_loop: false,
         }
+    }
+}
+
+impl MocapConfig {
+    /// Checks the section's keys, naming the key, its value and why. The keys of the
+    /// real sources (`natnet`, `poses`, `replay`) are checked whatever the source, except
+    /// that `replay_file` must be given only for `replay`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        non_negative("mocap.noise_m", self.noise_m)?;
+        non_negative("mocap.latency_ms", self.latency_ms)?;
+        check(
+            "mocap.dropout",
+            self.dropout,
+            (0.0..1.0).contains(&self.dropout),
+            "is a probability: must be in [0, 1)",
+        )?;
+        positive("mocap.rate_hz", self.rate_hz)?;
+        positive("mocap.stale_after_ms", self.stale_after_ms)?;
+        let frame_ms = 1000.0 / self.rate_hz;
+        if self.stale_after_ms < frame_ms {
+            return Err(ConfigError::invalid(
+                "mocap.stale_after_ms",
+                num(self.stale_after_ms),
+                format!(
+                    "is shorter than one frame ({frame_ms:?} ms at mocap.rate_hz = {:?}): every pose would be stale",
+                    self.rate_hz
+                ),
+            ));
+        }
+        self.validate_sources()
+    }
+
+    /// The keys of the real sources.
+    fn validate_sources(&self) -> Result<(), ConfigError> {
+        let server_ok = self.natnet_server.parse::<std::net::SocketAddrV4>().is_ok_and(|a| a.port() != 0);
+        if !server_ok {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_server",
+                format!("{:?}", self.natnet_server),
+                "must be an IPv4 address with a port, e.g. \"192.168.1.10:1510\"",
+            ));
+        }
+        if self.natnet_local.parse::<std::net::Ipv4Addr>().is_err() {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_local",
+                format!("{:?}", self.natnet_local),
+                "must be an IPv4 address, e.g. \"0.0.0.0\" or \"192.168.1.20\"",
+            ));
+        }
+        if !self.natnet_multicast_group.parse::<std::net::Ipv4Addr>().is_ok_and(|a| a.is_multicast()) {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_multicast_group",
+                format!("{:?}", self.natnet_multicast_group),
+                "must be an IPv4 multicast address (224.0.0.0/4), e.g. \"239.255.42.99\"",
+            ));
+        }
+        if !(1..=65535).contains(&self.natnet_data_port) {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_data_port",
+                self.natnet_data_port,
+                "must be a UDP port, 1..=65535",
+            ));
+        }
+        if !NATNET_VERSIONS.contains(&self.natnet_version.as_str()) {
+            return Err(ConfigError::invalid(
+                "mocap.natnet_version",
+                format!("{:?}", self.natnet_version),
+                format!("must be one of {NATNET_VERSIONS:?}"),
+            ));
+        }
+        positive("mocap.natnet_retry_ms", self.natnet_retry_ms)?;
+        let topic = &self.poses_topic;
+        let topic_ok = topic.len() > 1
+            && topic.starts_with('/')
+            && !topic.ends_with('/')
+            && !topic.contains("//")
+            && topic.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_' || b == b'/');
+        if !topic_ok {
+            return Err(ConfigError::invalid(
+                "mocap.poses_topic",
+                format!("{topic:?}"),
+                "must be an absolute ROS 2 topic name of letters, digits, '_' and '/', e.g. \"/poses\"",
+            ));
+        }
+        if self.ros_domain_id > 232 {
+            return Err(ConfigError::invalid(
+                "mocap.ros_domain_id",
+                self.ros_domain_id,
+                "must be a ROS 2 domain id, 0..=232",
+            ));
+        }
+        if self.source == MocapSource::Replay && self.replay_file.is_empty() {
+            return Err(ConfigError::invalid(
+                "mocap.replay_file",
+                "\"\"",
+                "must name a recorded run.mcap when mocap.source = \"replay\"",
+            ));
+        }
+        positive("mocap.replay_speed", self.replay_speed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn mocap_keys() {
+        for key in ["mocap.rate_hz", "mocap.stale_after_ms"] {
+            rejects(&[&format!("{key}=0")], key);
+            rejects(&[&format!("{key}=-1")], key);
+        }
+        for key in ["mocap.noise_m", "mocap.latency_ms"] {
+            rejects(&[&format!("{key}=-0.1")], key);
+        }
+        rejects(&["mocap.dropout=1"], "mocap.dropout");
+        rejects(&["mocap.dropout=-0.01"], "mocap.dropout");
+        assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
+        rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
+        for (set, key) in [
+            ("mocap.natnet_server=10.0.0.1", "mocap.natnet_server"),
+            ("mocap.natnet_server=motive:1510", "mocap.natnet_server"),
+            ("mocap.natnet_server=10.0.0.1:0", "mocap.natnet_server"),
+            ("mocap.natnet_local=eth0", "mocap.natnet_local"),
+            ("mocap.natnet_multicast_group=10.0.0.1", "mocap.natnet_multicast_group"),
+            ("mocap.natnet_data_port=0", "mocap.natnet_data_port"),
+            ("mocap.natnet_data_port=70000", "mocap.natnet_data_port"),
+            ("mocap.natnet_version=2.9", "mocap.natnet_version"),
+            ("mocap.natnet_retry_ms=0", "mocap.natnet_retry_ms"),
+            ("mocap.poses_topic=poses", "mocap.poses_topic"),
+            ("mocap.poses_topic=/po ses", "mocap.poses_topic"),
+            ("mocap.ros_domain_id=233", "mocap.ros_domain_id"),
+            ("mocap.replay_speed=0", "mocap.replay_speed"),
+            ("mocap.source=replay", "mocap.replay_file"),
+        ] {
+            rejects(&[set], key);
+        }
+        let ok = RunConfig::from_toml_str(
+            "[mocap]\nsource = \"replay\"\nreplay_file = \"runs/x/run.mcap\"\nreplay_speed = 4\nreplay_loop = true\n\
+             natnet_server = \"192.168.1.10:1510\"\nnatnet_connection = \"unicast\"\nnatnet_version = \"3.1\"\n",
+            "ok",
+        );
+        assert!(ok.is_ok(), "{ok:?}");
     }
 }

@@ -4,6 +4,9 @@ use brswarm_game::Aabb;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::corners;
+
 /// One `[[obstacles]]` entry: a static axis-aligned box (not inflated; the game inflates
 /// it by half the agent size). In keys it is `obstacles.<n>`, n from 0 in file order.
 ///
@@ -33,11 +36,36 @@ impl ObstacleConfig {
         Aabb::new(Vector3::from(self.min_m), Vector3::from(self.max_m))
     }
 
+    /// Checks the entry as `obstacles.<n>`, naming the key, its value and why: both
+    /// corners finite, `max_m` ≥ `min_m` on every axis.
+    pub fn validate(&self, n: usize) -> Result<(), ConfigError> {
+        corners(&format!("obstacles.{n}.min_m"), &format!("obstacles.{n}.max_m"), &self.min_m, &self.max_m)
+    }
+
     /// `obstacle 1 (box2)` or `obstacle 1`, for messages.
     pub fn label(&self, n: usize) -> String {
         match &self.name {
             Some(name) => format!("obstacle {n} ({name})"),
             None => format!("obstacle {n}"),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::{err, names};
+
+    #[test]
+    fn corners_are_finite_and_ordered() {
+        let e = err(
+            "[[obstacles]]\nmin_m = [0, 0, 0]\nmax_m = [1, 1, 1]\n[[obstacles]]\nmin_m = [0, 0, 2]\nmax_m = [1, 1, 1]\n",
+            &[],
+        );
+        names(&e, "obstacles.1.max_m");
+        assert!(e.to_string().contains("z: 1.0 < 2.0"), "{e}");
+        names(&err("[[obstacles]]\nmin_m = [0, 0, 0]\n", &[]), "obstacles.0.max_m");
+        names(&err("[[obstacles]]\nmin_m = [0, 0, 0]\nmax_m = [1, 1, inf]\n", &[]), "obstacles.0.max_m");
+        assert!(RunConfig::from_toml_str("[[obstacles]]\nmin_m = [0, 0, 0]\nmax_m = [0.5, 0.5, 1]\n", "ok").is_ok());
     }
 }

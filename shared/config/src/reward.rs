@@ -1,65 +1,45 @@
-//! `[reward]`: the one-step reward's weights (DESIGN §10).
+//! `[reward]`: the one-step reward's weights. The section deserialises straight into
+//! the game's [`RewardParams`], which documents every key and its default; this file
+//! holds its validation.
 
 use brswarm_game::RewardParams;
-use serde::{Deserialize, Serialize};
 
-/// `[reward]`: weights of the one-step reward. Every penalty is per step; all are
-/// finite and ≥ 0.
+use crate::ConfigError;
+use crate::check::non_negative;
+
+/// Checks the `[reward]` section, naming the key, its value and why: every weight and
+/// the collision radius finite and ≥ 0.
 ///
 /// # Example
 /// ```
-/// let r = brswarm_config::RewardConfig::default();
-/// assert_eq!(r.goal_weight, 100.0);
-/// assert_eq!(r.collision_penalty, 1000.0);
-/// assert_eq!(r.collision_radius_m, 1.0);
-/// assert_eq!(r.obstacle_penalty, 1000.0);
-/// assert_eq!(r.bounds_penalty, 1000.0);
-/// assert_eq!(r.floor_penalty, 1000.0);
+/// use brswarm_game::RewardParams;
+/// assert!(brswarm_config::reward::validate(&RewardParams::default()).is_ok());
+/// let bad = RewardParams { collision_radius_m: -1.0, ..Default::default() };
+/// let e = brswarm_config::reward::validate(&bad).unwrap_err();
+/// assert_eq!(e.key(), Some("reward.collision_radius_m"));
 /// ```
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct RewardConfig {
-    /// `reward.goal_weight`: goal term −w·‖p − g‖ per step (1/m). Default 100.0.
-    pub goal_weight: f64,
-    /// `reward.collision_penalty`: penalty per step per other agent within
-    /// `collision_radius_m`. Default 1000.0.
-    pub collision_penalty: f64,
-    /// `reward.collision_radius_m`: radius of the step-shaped collision penalty, centre to
-    /// centre (m). Default 1.0 (not the safety distance: see DESIGN §10).
-    pub collision_radius_m: f64,
-    /// `reward.obstacle_penalty`: penalty per step inside an obstacle inflated by half the
-    /// agent size. Default 1000.0.
-    pub obstacle_penalty: f64,
-    /// `reward.bounds_penalty`: penalty per step outside the workspace shrunk by half the
-    /// agent size. Default 1000.0.
-    pub bounds_penalty: f64,
-    /// `reward.floor_penalty`: penalty per step below the floor. Default 1000.0.
-    pub floor_penalty: f64,
+pub fn validate(r: &RewardParams) -> Result<(), ConfigError> {
+    non_negative("reward.goal_weight", r.goal_weight)?;
+    non_negative("reward.collision_penalty", r.collision_penalty)?;
+    non_negative("reward.collision_radius_m", r.collision_radius_m)?;
+    non_negative("reward.obstacle_penalty", r.obstacle_penalty)?;
+    non_negative("reward.bounds_penalty", r.bounds_penalty)?;
+    non_negative("reward.floor_penalty", r.floor_penalty)
 }
 
-impl Default for RewardConfig {
-    fn default() -> Self {
-        Self {
-            goal_weight: 100.0,
-            collision_penalty: 1000.0,
-            collision_radius_m: 1.0,
-            obstacle_penalty: 1000.0,
-            bounds_penalty: 1000.0,
-            floor_penalty: 1000.0,
-        }
-    }
-}
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
 
-impl RewardConfig {
-    /// The game core's reward parameters.
-    pub fn params(&self) -> RewardParams {
-        RewardParams {
-            goal_weight: self.goal_weight,
-            collision_penalty: self.collision_penalty,
-            collision_radius_m: self.collision_radius_m,
-            obstacle_penalty: self.obstacle_penalty,
-            bounds_penalty: self.bounds_penalty,
-            floor_penalty: self.floor_penalty,
+    #[test]
+    fn every_weight_is_finite_and_non_negative() {
+        rejects(&["reward.collision_radius_m=-1"], "reward.collision_radius_m");
+        rejects(&["reward.goal_weight=nan"], "reward.goal_weight");
+        for key in ["collision_penalty", "obstacle_penalty", "bounds_penalty", "floor_penalty"] {
+            let key = format!("reward.{key}");
+            rejects(&[&format!("{key}=-0.5")], &key);
         }
+        assert!(RunConfig::from_toml_str("[reward]\ngoal_weight = 0\n", "ok").is_ok());
     }
 }

@@ -3,14 +3,14 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, Scenario};
+use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, RewardParams, Scenario};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use toml::Table;
 
 use crate::{
     AgentConfig, BridgeConfig, ConfigError, CoordinatorConfig, GameConfig, LaunchConfig, MocapConfig, ObstacleConfig,
-    PriorConfig, RewardConfig, SafetyConfig, ScenarioConfig, ScenarioKind, WorkspaceConfig, schema, set::apply_set,
+    PriorConfig, SafetyConfig, ScenarioConfig, ScenarioKind, WorkspaceConfig, schema, set::apply_set,
 };
 
 /// One run's configuration: the TOML file, after `--set` overrides.
@@ -42,8 +42,9 @@ pub struct RunConfig {
     pub scenario: ScenarioConfig,
     /// `[game]`: rationality, sampling, horizon, IBR and limits.
     pub game: GameConfig,
-    /// `[reward]`: the one-step reward's weights.
-    pub reward: RewardConfig,
+    /// `[reward]`: the one-step reward's weights (the game's own type, which documents
+    /// every key and its default).
+    pub reward: RewardParams,
     /// `[prior]`: the default policy.
     pub prior: PriorConfig,
     /// `[workspace]`: bounds and floor (also the bridge's geofence).
@@ -224,7 +225,7 @@ impl RunConfig {
             speed_max_mps: g.speed_max_mps,
             safety_distance_m: g.safety_distance_m,
             goal_tolerance_m: g.goal_tolerance_m,
-            reward: self.reward.params(),
+            reward: self.reward,
             prior: self.prior.params(),
             ibr: IbrParams {
                 iterations: g.ibr_iterations,
@@ -258,7 +259,7 @@ impl RunConfig {
 mod tests {
     use super::*;
     use crate::{BridgeBackend, MocapSource};
-    use brswarm_game::{IbrOrder, RewardParams};
+    use brswarm_game::IbrOrder;
     use proptest::prelude::*;
 
     fn sets(args: &[&str]) -> Vec<String> {
@@ -274,7 +275,6 @@ mod tests {
         let c = RunConfig::from_toml_str("", "empty").expect("the default config is valid");
         assert_eq!(c, RunConfig::default());
         assert_eq!(c.game_params(), GameParams::default());
-        assert_eq!(c.reward.params(), RewardParams::default());
         let s = c.scenario();
         let paper = Scenario::swap(6, 6.0, 0.3, 0.1, 20_000);
         assert_eq!(s, paper);

@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::{check, positive};
+
 /// How the agents' starts and goals are given (`scenario.kind`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -65,5 +68,30 @@ impl Default for ScenarioConfig {
             altitude_m: brswarm_game::scenario::DEFAULT_SWAP_ALTITUDE_M,
             agent_size_m: 0.125,
         }
+    }
+}
+
+impl ScenarioConfig {
+    /// Checks the section's own keys, naming the key, its value and why. The agent
+    /// count is checked with the `[agent.<i>]` tables (it depends on `kind`).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        positive("scenario.diameter_m", self.diameter_m)?;
+        check("scenario.altitude_m", self.altitude_m, true, "must be finite")?;
+        positive("scenario.agent_size_m", self.agent_size_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::rejects;
+
+    #[test]
+    fn ranges_of_scenario_keys() {
+        rejects(&["scenario.diameter_m=0"], "scenario.diameter_m");
+        rejects(&["scenario.diameter_m=-6"], "scenario.diameter_m");
+        rejects(&["scenario.agent_size_m=0"], "scenario.agent_size_m");
+        rejects(&["scenario.altitude_m=inf"], "scenario.altitude_m");
+        assert!(RunConfig::from_toml_str("[scenario]\ndiameter_m = 4\nagent_size_m = 0.1\n", "ok").is_ok());
     }
 }

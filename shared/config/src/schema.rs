@@ -351,23 +351,14 @@ fn check_table(
                 pattern.extend([seg, "<i>"]);
                 for (index, entry) in inner.iter_mut() {
                     path.push(index.clone());
-                    let entry_key = path.join(".");
                     if parse_index(index).is_none() {
                         return Err(ConfigError::invalid(
-                            entry_key,
+                            path.join("."),
                             format!("{index:?}"),
                             format!("[{key}.<i>] tables are keyed by the agent index from 0 (0, 1, 2, …)"),
                         ));
                     }
-                    let Value::Table(entry) = entry else {
-                        return Err(ConfigError::WrongType {
-                            value: show(entry),
-                            expected: "a table".into(),
-                            origin: origin(&entry_key),
-                            key: entry_key,
-                        });
-                    };
-                    check_table(entry, pattern, path, origin)?;
+                    check_entry(entry, pattern, path, origin)?;
                     path.pop();
                 }
                 pattern.truncate(pattern.len() - 2);
@@ -379,16 +370,7 @@ fn check_table(
                 pattern.extend([seg, "<n>"]);
                 for (n, item) in items.iter_mut().enumerate() {
                     path.push(n.to_string());
-                    let item_key = path.join(".");
-                    let Value::Table(item) = item else {
-                        return Err(ConfigError::WrongType {
-                            value: show(item),
-                            expected: "a table".into(),
-                            origin: origin(&item_key),
-                            key: item_key,
-                        });
-                    };
-                    check_table(item, pattern, path, origin)?;
+                    check_entry(item, pattern, path, origin)?;
                     path.pop();
                 }
                 pattern.truncate(pattern.len() - 2);
@@ -417,6 +399,26 @@ fn check_table(
         }
     }
     Ok(())
+}
+
+/// Checks one entry of an `[agent.<i>]` table or of the `[[obstacles]]` array, at
+/// `path`: a table whose keys are those under `pattern`.
+fn check_entry(
+    entry: &mut Value,
+    pattern: &mut Vec<&'static str>,
+    path: &mut Vec<String>,
+    origin: &dyn Fn(&str) -> String,
+) -> Result<(), ConfigError> {
+    let Value::Table(entry) = entry else {
+        let key = path.join(".");
+        return Err(ConfigError::WrongType {
+            value: show(entry),
+            expected: "a table".into(),
+            origin: origin(&key),
+            key,
+        });
+    };
+    check_table(entry, pattern, path, origin)
 }
 
 fn check_leaf(value: &mut Value, kind: KeyKind, key: &str, origin: &dyn Fn(&str) -> String) -> Result<(), ConfigError> {

@@ -4,6 +4,9 @@ use brswarm_game::Aabb;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::ConfigError;
+use crate::check::{check, corners};
+
 /// `[workspace]`: bounds for the agents' boxes and the floor.
 ///
 /// # Example
@@ -50,8 +53,49 @@ impl WorkspaceConfig {
         }
     }
 
+    /// Checks the section's keys, naming the key, its value and why: both corners or
+    /// neither, finite, `max_m` ≥ `min_m`; a finite floor height.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match (&self.min_m, &self.max_m) {
+            (Some(min), Some(max)) => corners("workspace.min_m", "workspace.max_m", min, max)?,
+            (Some(_), None) => {
+                return Err(ConfigError::Missing {
+                    key: "workspace.max_m".into(),
+                    why: "workspace.min_m is given: give both corners or neither".into(),
+                });
+            }
+            (None, Some(_)) => {
+                return Err(ConfigError::Missing {
+                    key: "workspace.min_m".into(),
+                    why: "workspace.max_m is given: give both corners or neither".into(),
+                });
+            }
+            (None, None) => {}
+        }
+        check("workspace.floor_z_m", self.floor_z_m, true, "must be finite")
+    }
+
     /// The floor height (m), if there is a floor.
     pub fn floor(&self) -> Option<f64> {
         self.has_floor.then_some(self.floor_z_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::RunConfig;
+    use crate::test_support::{err, names};
+
+    #[test]
+    fn both_corners_ordered_and_a_finite_floor() {
+        names(&err("[workspace]\nmin_m = [0, 0, 0]\n", &[]), "workspace.max_m");
+        names(&err("[workspace]\nmax_m = [0, 0, 0]\n", &[]), "workspace.min_m");
+        let e = err("[workspace]\nmin_m = [0, 0, 0]\nmax_m = [1, -1, 1]\n", &[]);
+        names(&e, "workspace.max_m");
+        assert!(e.to_string().contains("y: -1.0 < 0.0"), "{e}");
+        names(&err("[workspace]\nfloor_z_m = nan\n", &[]), "workspace.floor_z_m");
+        assert!(
+            RunConfig::from_toml_str("[workspace]\nmin_m = [-3.5, -3.5, 0]\nmax_m = [3.5, 3.5, 2]\n", "ok").is_ok()
+        );
     }
 }

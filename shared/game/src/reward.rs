@@ -5,7 +5,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::Scenario;
 
-/// Weights of the one-step reward (DESIGN §10). All penalties are per step.
+/// Weights of the one-step reward; every penalty is per step. In a run config they are
+/// the `[reward]` section, each field the key `reward.<field>`, every value finite and ≥ 0.
 ///
 /// # Example
 /// ```
@@ -13,21 +14,28 @@ use crate::Scenario;
 /// assert_eq!(r.goal_weight, 100.0);
 /// assert_eq!(r.collision_penalty, 1000.0);
 /// assert_eq!(r.collision_radius_m, 1.0);
+/// assert_eq!(r.obstacle_penalty, 1000.0);
+/// assert_eq!(r.bounds_penalty, 1000.0);
+/// assert_eq!(r.floor_penalty, 1000.0);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct RewardParams {
-    /// Goal term: −`goal_weight` · ‖p − g‖ per step (1/m). Default 100.
+    /// `reward.goal_weight`: goal term −w·‖p − g‖ per step (1/m). Default 100.0.
     pub goal_weight: f64,
-    /// Penalty per step per other agent whose predicted position is within
-    /// `collision_radius_m`. Default 1000.
+    /// `reward.collision_penalty`: penalty per step per other agent whose predicted
+    /// position is within `collision_radius_m`. Default 1000.0.
     pub collision_penalty: f64,
-    /// Radius of the (step-shaped) collision penalty, centre to centre (m). Default 1.0.
+    /// `reward.collision_radius_m`: radius of the step-shaped collision penalty, centre to
+    /// centre (m). Default 1.0 (not the safety distance `game.safety_distance_m`).
     pub collision_radius_m: f64,
-    /// Penalty per step inside an obstacle inflated by half the agent size. Default 1000.
+    /// `reward.obstacle_penalty`: penalty per step inside an obstacle inflated by half the
+    /// agent size. Default 1000.0.
     pub obstacle_penalty: f64,
-    /// Penalty per step outside the workspace bounds shrunk by half the agent size. Default 1000.
+    /// `reward.bounds_penalty`: penalty per step outside the workspace shrunk by half the
+    /// agent size. Default 1000.0.
     pub bounds_penalty: f64,
-    /// Penalty per step below the floor. Default 1000.
+    /// `reward.floor_penalty`: penalty per step below the floor. Default 1000.0.
     pub floor_penalty: f64,
 }
 
