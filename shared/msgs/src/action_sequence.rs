@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use serde_big_array::BigArray;
 
 use crate::MAX_HORIZON;
+use crate::zero_default::zero_default;
 
 /// Actions a_0..a_{H-1} of the single integrator: velocities, metres per second, world frame.
 ///
@@ -25,8 +26,4 @@ impl ActionSequence {
     pub const ZERO: Self = Self { actions: [[0.0; 3]; MAX_HORIZON] };
 }
 
-impl Default for ActionSequence {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
+zero_default!(ActionSequence);

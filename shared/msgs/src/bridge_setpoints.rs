@@ -57,17 +57,6 @@ impl BridgeSetpoints {
         sent: [false; MAX_AGENTS],
         clamps: [0; MAX_AGENTS],
     };
-
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
 }
 
-impl Default for BridgeSetpoints {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(BridgeSetpoints, topic::BRIDGE_SETPOINTS);
+impl_payload!(BridgeSetpoints, topic::BRIDGE_SETPOINTS; agents);

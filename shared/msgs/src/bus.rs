@@ -321,18 +321,34 @@ impl<S: Service> BusOn<S> {
     /// The event service `<topic>/to/<addressee>`.
     fn open_addressed_event<T: Payload>(&self, topic: Topic<T>, addressee: usize) -> Result<EventFactory<S>, BusError> {
         let service = topic.service_name();
-        let limits = topic.limits();
         let name = ServiceName::new(&format!("{service}/to/{addressee}"))
             .map_err(|source| BusError::ServiceName { service, source })?;
-        self.node
-            .service_builder(&name)
+        self.open_event(topic, &name, None)
+    }
+
+    /// Opens or creates the event service `name` of `topic` with the topic's limits;
+    /// with `dead_event`, the listeners get that event when a notifier's process dies.
+    fn open_event<T: Payload>(
+        &self,
+        topic: Topic<T>,
+        name: &ServiceName,
+        dead_event: Option<EventId>,
+    ) -> Result<EventFactory<S>, BusError> {
+        let service = topic.service_name();
+        let limits = topic.limits();
+        let builder = self
+            .node
+            .service_builder(name)
             .event()
             .max_notifiers(limits.max_publishers)
             .max_listeners(limits.max_subscribers)
             .max_nodes(limits.max_nodes)
-            .event_id_max_value(EVENT_ID_MAX)
-            .open_or_create()
-            .map_err(|source| BusError::OpenEvent { service, source })
+            .event_id_max_value(EVENT_ID_MAX);
+        let builder = match dead_event {
+            Some(event) => builder.notifier_dead_event(event),
+            None => builder,
+        };
+        builder.open_or_create().map_err(|source| BusError::OpenEvent { service, source })
     }
 
     fn open_services<T: Payload>(&self, topic: Topic<T>) -> Result<TopicServices<S, T>, BusError> {
@@ -352,17 +368,7 @@ impl<S: Service> BusOn<S> {
             .enable_safe_overflow(true)
             .open_or_create()
             .map_err(|source| BusError::OpenPubSub { service, source })?;
-        let event = self
-            .node
-            .service_builder(&name)
-            .event()
-            .max_notifiers(limits.max_publishers)
-            .max_listeners(limits.max_subscribers)
-            .max_nodes(limits.max_nodes)
-            .event_id_max_value(EVENT_ID_MAX)
-            .notifier_dead_event(NOTIFIER_DEAD_EVENT)
-            .open_or_create()
-            .map_err(|source| BusError::OpenEvent { service, source })?;
+        let event = self.open_event(topic, &name, Some(NOTIFIER_DEAD_EVENT))?;
         Ok((pubsub, event))
     }
 }

@@ -61,10 +61,4 @@ impl Control {
     }
 }
 
-impl Default for Control {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
 impl_payload!(Control, topic::CONTROL);

@@ -107,10 +107,4 @@ impl Health {
     }
 }
 
-impl Default for Health {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
 impl_payload!(Health, topic::HEALTH);

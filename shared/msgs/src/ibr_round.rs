@@ -73,22 +73,6 @@ impl IbrRound {
             self.respond_mask &= !(1 << agent);
         }
     }
-
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
-
-    /// `horizon` clamped to [`MAX_HORIZON`](crate::MAX_HORIZON) (safe to index with).
-    pub fn horizon_steps(&self) -> usize {
-        (self.horizon as usize).min(crate::MAX_HORIZON)
-    }
 }
 
-impl Default for IbrRound {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(IbrRound, topic::IBR_ROUND);
+impl_payload!(IbrRound, topic::IBR_ROUND; agents, horizon);

@@ -55,17 +55,6 @@ impl IbrStrategy {
         actions: ActionSequence::ZERO,
         trajectory: Trajectory::ZERO,
     };
-
-    /// `horizon` clamped to [`MAX_HORIZON`](crate::MAX_HORIZON) (safe to index with).
-    pub fn horizon_steps(&self) -> usize {
-        (self.horizon as usize).min(crate::MAX_HORIZON)
-    }
 }
 
-impl Default for IbrStrategy {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(IbrStrategy, topic::IBR_STRATEGY);
+impl_payload!(IbrStrategy, topic::IBR_STRATEGY; horizon);

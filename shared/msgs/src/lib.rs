@@ -82,6 +82,7 @@ mod topic_limits;
 mod trajectory;
 mod u8_enum;
 mod unknown_variant;
+mod zero_default;
 
 #[cfg(test)]
 mod test_support;

@@ -46,17 +46,6 @@ impl MocapState {
         valid: [false; MAX_AGENTS],
         stale: [false; MAX_AGENTS],
     };
-
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
 }
 
-impl Default for MocapState {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(MocapState, topic::MOCAP_STATE);
+impl_payload!(MocapState, topic::MOCAP_STATE; agents);

@@ -26,9 +26,14 @@ pub trait Payload:
     fn header_mut(&mut self) -> &mut Header;
 }
 
-/// Implements [`Payload`] for a type whose first field is `header: Header`.
+/// Implements [`Payload`] for a type whose first field is `header: Header`, and
+/// `Default` as its all-zero `ZERO` constant.
+///
+/// After a `;`, the clamped counts the type reads from its own fields: `agents` adds
+/// `agent_count()` (`n_agents` clamped to [`MAX_AGENTS`](crate::MAX_AGENTS)), `horizon`
+/// adds `horizon_steps()` (`horizon` clamped to [`MAX_HORIZON`](crate::MAX_HORIZON)).
 macro_rules! impl_payload {
-    ($ty:ty, $topic:expr) => {
+    ($ty:ty, $topic:expr $(; $($count:ident),+)?) => {
         impl $crate::Payload for $ty {
             const TOPIC: $crate::Topic<Self> = $topic;
 
@@ -38,6 +43,26 @@ macro_rules! impl_payload {
 
             fn header_mut(&mut self) -> &mut $crate::Header {
                 &mut self.header
+            }
+        }
+
+        $crate::zero_default::zero_default!($ty);
+
+        $($($crate::payload::impl_payload!(@count $ty, $count);)+)?
+    };
+    (@count $ty:ty, agents) => {
+        impl $ty {
+            /// `n_agents` clamped to [`MAX_AGENTS`](crate::MAX_AGENTS) (safe to index with).
+            pub fn agent_count(&self) -> usize {
+                (self.n_agents as usize).min($crate::MAX_AGENTS)
+            }
+        }
+    };
+    (@count $ty:ty, horizon) => {
+        impl $ty {
+            /// `horizon` clamped to [`MAX_HORIZON`](crate::MAX_HORIZON) (safe to index with).
+            pub fn horizon_steps(&self) -> usize {
+                (self.horizon as usize).min($crate::MAX_HORIZON)
             }
         }
     };

@@ -123,25 +123,9 @@ impl Plan {
     pub fn set_status(&mut self, agent: usize, status: AgentStatus) {
         self.status[agent] = status.into();
     }
-
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
-
-    /// `horizon` clamped to [`MAX_HORIZON`](crate::MAX_HORIZON) (safe to index with).
-    pub fn horizon_steps(&self) -> usize {
-        (self.horizon as usize).min(crate::MAX_HORIZON)
-    }
 }
 
-impl Default for Plan {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(Plan, topic::PLAN);
+impl_payload!(Plan, topic::PLAN; agents, horizon);
 
 #[cfg(test)]
 mod tests {

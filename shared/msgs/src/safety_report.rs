@@ -62,11 +62,6 @@ impl SafetyReport {
         landed_mono_ns: [0; MAX_AGENTS],
     };
 
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
-
     /// The decoded state of `agent` (`Flying` for an unused slot).
     ///
     /// # Panics
@@ -105,13 +100,7 @@ impl SafetyReport {
     }
 }
 
-impl Default for SafetyReport {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(SafetyReport, topic::BRIDGE_SAFETY);
+impl_payload!(SafetyReport, topic::BRIDGE_SAFETY; agents);
 
 #[cfg(test)]
 mod tests {

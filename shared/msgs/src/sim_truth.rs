@@ -39,17 +39,6 @@ impl SimTruth {
         velocity_m_s: [[0.0; 3]; MAX_AGENTS],
         valid: [false; MAX_AGENTS],
     };
-
-    /// `n_agents` clamped to [`MAX_AGENTS`] (safe to index with).
-    pub fn agent_count(&self) -> usize {
-        (self.n_agents as usize).min(MAX_AGENTS)
-    }
 }
 
-impl Default for SimTruth {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
-
-impl_payload!(SimTruth, topic::SIM_TRUTH);
+impl_payload!(SimTruth, topic::SIM_TRUTH; agents);

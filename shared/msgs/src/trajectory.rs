@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use serde_big_array::BigArray;
 
 use crate::MAX_HORIZON;
+use crate::zero_default::zero_default;
 
 /// Positions over the planning horizon, metres, world frame.
 ///
@@ -26,8 +27,4 @@ impl Trajectory {
     pub const ZERO: Self = Self { points: [[0.0; 3]; MAX_HORIZON] };
 }
 
-impl Default for Trajectory {
-    fn default() -> Self {
-        Self::ZERO
-    }
-}
+zero_default!(Trajectory);

@@ -28,7 +28,7 @@
 //! assert_eq!(value["position_m"][1], -2.0);
 //! ```
 
-use postcard_schema::schema::owned::{OwnedDataModelType, OwnedDataModelVariant, OwnedNamedType};
+use postcard_schema::schema::owned::{OwnedDataModelType, OwnedDataModelVariant, OwnedNamedType, OwnedNamedValue};
 use serde_json::{Map, Number, Value};
 
 use crate::DecodeError;
@@ -108,6 +108,26 @@ impl<'a> Cursor<'a> {
         core::str::from_utf8(bytes).map_err(|_| DecodeError::InvalidUtf8 { offset: start, type_name: ty.name.clone() })
     }
 
+    /// The elements of a tuple (or tuple struct, tuple variant) at `depth`, as an array.
+    fn elements(&mut self, elements: &[OwnedNamedType], depth: usize) -> Result<Value, DecodeError> {
+        let mut items = Vec::with_capacity(elements.len());
+        for element in elements {
+            items.push(self.value(element, depth + 1)?);
+        }
+        Ok(Value::Array(items))
+    }
+
+    /// The named fields of a struct (or struct variant) at `depth`, as an object in
+    /// field order.
+    fn fields(&mut self, fields: &[OwnedNamedValue], depth: usize) -> Result<Value, DecodeError> {
+        let mut map = Map::new();
+        for field in fields {
+            let v = self.value(&field.ty, depth + 1)?;
+            map.insert(field.name.clone(), v);
+        }
+        Ok(Value::Object(map))
+    }
+
     fn value(&mut self, ty: &OwnedNamedType, depth: usize) -> Result<Value, DecodeError> {
         if depth > MAX_DEPTH {
             return Err(DecodeError::TooDeep { offset: self.pos, max_depth: MAX_DEPTH });
@@ -174,11 +194,7 @@ impl<'a> Cursor<'a> {
                 Value::Array(items)
             }
             OwnedDataModelType::Tuple(elements) | OwnedDataModelType::TupleStruct(elements) => {
-                let mut items = Vec::with_capacity(elements.len());
-                for element in elements {
-                    items.push(self.value(element, depth + 1)?);
-                }
-                Value::Array(items)
+                self.elements(elements, depth)?
             }
             OwnedDataModelType::Map { key, val } => {
                 let len = self.length(ty)?;
@@ -201,14 +217,7 @@ impl<'a> Cursor<'a> {
                 }
                 Value::Object(map)
             }
-            OwnedDataModelType::Struct(fields) => {
-                let mut map = Map::new();
-                for field in fields {
-                    let v = self.value(&field.ty, depth + 1)?;
-                    map.insert(field.name.clone(), v);
-                }
-                Value::Object(map)
-            }
+            OwnedDataModelType::Struct(fields) => self.fields(fields, depth)?,
             OwnedDataModelType::Enum(variants) => {
                 let index_at = self.pos;
                 let index = self.varint(32, ty)? as usize;
@@ -223,21 +232,8 @@ impl<'a> Cursor<'a> {
                 let inner = match &variant.ty {
                     OwnedDataModelVariant::UnitVariant => return Ok(Value::String(variant.name.clone())),
                     OwnedDataModelVariant::NewtypeVariant(inner) => self.value(inner, depth + 1)?,
-                    OwnedDataModelVariant::TupleVariant(elements) => {
-                        let mut items = Vec::with_capacity(elements.len());
-                        for element in elements {
-                            items.push(self.value(element, depth + 1)?);
-                        }
-                        Value::Array(items)
-                    }
-                    OwnedDataModelVariant::StructVariant(fields) => {
-                        let mut map = Map::new();
-                        for field in fields {
-                            let v = self.value(&field.ty, depth + 1)?;
-                            map.insert(field.name.clone(), v);
-                        }
-                        Value::Object(map)
-                    }
+                    OwnedDataModelVariant::TupleVariant(elements) => self.elements(elements, depth)?,
+                    OwnedDataModelVariant::StructVariant(fields) => self.fields(fields, depth)?,
                 };
                 let mut map = Map::new();
                 map.insert(variant.name.clone(), inner);

@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use ros2_client::dds::rustdds::DomainParticipantBuilder;
+use ros2_client::dds::rustdds::{DomainParticipantBuilder, Topic};
 use ros2_client::{
     Context, MessageTypeName, Name, Node, NodeName, NodeOptions, Publisher, QosProfile, ServiceTypeName, Subscription,
 };
@@ -76,6 +76,11 @@ impl Ros2Node {
         &mut self.node
     }
 
+    /// The DDS topic `name` (absolute ROS name) of type `type_name`.
+    fn topic(&mut self, name: &str, type_name: MessageTypeName, qos: &QosProfile) -> Result<Topic, Ros2Error> {
+        self.node.create_topic(&ros_name(name)?, type_name, qos).map_err(|e| create_err(format!("topic {name}"), e))
+    }
+
     /// A publisher of `M` on topic `name` (absolute ROS name, e.g. `/cf1/cmd_full_state`).
     pub fn publisher<M: Serialize>(
         &mut self,
@@ -83,10 +88,7 @@ impl Ros2Node {
         type_name: MessageTypeName,
         qos: QosProfile,
     ) -> Result<Publisher<M>, Ros2Error> {
-        let topic = self
-            .node
-            .create_topic(&ros_name(name)?, type_name, &qos)
-            .map_err(|e| create_err(format!("topic {name}"), e))?;
+        let topic = self.topic(name, type_name, &qos)?;
         self.node.create_publisher(&topic, Some(qos)).map_err(|e| create_err(format!("publisher {name}"), e))
     }
 
@@ -97,10 +99,7 @@ impl Ros2Node {
         type_name: MessageTypeName,
         qos: QosProfile,
     ) -> Result<Subscription<M>, Ros2Error> {
-        let topic = self
-            .node
-            .create_topic(&ros_name(name)?, type_name, &qos)
-            .map_err(|e| create_err(format!("topic {name}"), e))?;
+        let topic = self.topic(name, type_name, &qos)?;
         self.node.create_subscription(&topic, Some(qos)).map_err(|e| create_err(format!("subscription {name}"), e))
     }
 
