@@ -166,25 +166,29 @@ mod tests {
         for v in ["-0.1", "nan", "inf"] {
             rejects(&[&format!("game.beta={v}")], "game.beta");
         }
-        rejects(&["game.samples=0"], "game.samples");
-        rejects(&["game.samples=5000000000"], "game.samples");
-        rejects(&["game.sampling=sobol"], "game.sampling");
-        rejects(&["game.horizon=0"], "game.horizon");
+        for (set, key) in [
+            ("game.samples=0", "game.samples"),
+            ("game.samples=5000000000", "game.samples"),
+            ("game.sampling=sobol", "game.sampling"),
+            ("game.horizon=0", "game.horizon"),
+            ("game.dt_s=-0.2", "game.dt_s"),
+            ("game.steps=0", "game.steps"),
+            ("game.ibr_iterations=0", "game.ibr_iterations"),
+            ("game.ibr_damping=1", "game.ibr_damping"),
+            ("game.ibr_damping=-0.1", "game.ibr_damping"),
+            ("game.speed_min_mps=-1", "game.speed_min_mps"),
+            ("game.speed_max_mps=-1", "game.speed_max_mps"),
+            ("game.safety_distance_m=0", "game.safety_distance_m"),
+            ("game.goal_tolerance_m=0", "game.goal_tolerance_m"),
+            ("game.convergence_tol_m=-1", "game.convergence_tol_m"),
+        ] {
+            rejects(&[set], key);
+        }
         let e = rejects(&["game.horizon=65"], "game.horizon");
         assert!(e.to_string().contains("1..=64"), "{e}");
         rejects(&["game.horizon=64", "game.dt_s=0"], "game.dt_s");
-        rejects(&["game.dt_s=-0.2"], "game.dt_s");
-        rejects(&["game.steps=0"], "game.steps");
-        rejects(&["game.ibr_iterations=0"], "game.ibr_iterations");
-        rejects(&["game.ibr_damping=1"], "game.ibr_damping");
-        rejects(&["game.ibr_damping=-0.1"], "game.ibr_damping");
-        rejects(&["game.speed_min_mps=-1"], "game.speed_min_mps");
-        rejects(&["game.speed_max_mps=-1"], "game.speed_max_mps");
         let e = rejects(&["game.speed_min_mps=2"], "game.speed_min_mps");
         assert!(e.to_string().contains("game.speed_max_mps = 1"), "{e}");
-        rejects(&["game.safety_distance_m=0"], "game.safety_distance_m");
-        rejects(&["game.goal_tolerance_m=0"], "game.goal_tolerance_m");
-        rejects(&["game.convergence_tol_m=-1"], "game.convergence_tol_m");
         rejects(&["game.seed=-1"], "game.seed"); // wrong type: a count
         assert!(RunConfig::from_toml_str("[game]\nibr_damping = 0.5\n", "ok").is_ok());
     }

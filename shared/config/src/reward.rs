@@ -34,12 +34,19 @@ mod tests {
 
     #[test]
     fn every_weight_is_finite_and_non_negative() {
-        rejects(&["reward.collision_radius_m=-1"], "reward.collision_radius_m");
-        rejects(&["reward.goal_weight=nan"], "reward.goal_weight");
-        for key in ["collision_penalty", "obstacle_penalty", "bounds_penalty", "floor_penalty"] {
-            let key = format!("reward.{key}");
-            rejects(&[&format!("{key}=-0.5")], &key);
+        let keys = [
+            "goal_weight",
+            "collision_penalty",
+            "collision_radius_m",
+            "obstacle_penalty",
+            "bounds_penalty",
+            "floor_penalty",
+        ];
+        for key in keys.map(|k| format!("reward.{k}")) {
+            for bad in ["-1", "nan", "inf"] {
+                rejects(&[&format!("{key}={bad}")], &key);
+            }
+            assert!(RunConfig::from_toml_str(&format!("{key} = 0"), "ok").is_ok(), "{key} = 0");
         }
-        assert!(RunConfig::from_toml_str("[reward]\ngoal_weight = 0\n", "ok").is_ok());
     }
 }

@@ -339,7 +339,7 @@ fn check_table(
         match child(pattern, name) {
             Node::Leaf(kind) => check_leaf(value, kind, &key, origin)?,
             Node::Table(seg) => {
-                let Value::Table(inner) = value else { return Err(wrong(value, "a table")) };
+                let inner = as_table(value, path, origin)?;
                 pattern.push(seg);
                 check_table(inner, pattern, path, origin)?;
                 pattern.pop();
@@ -358,7 +358,7 @@ fn check_table(
                             format!("[{key}.<i>] tables are keyed by the agent index from 0 (0, 1, 2, …)"),
                         ));
                     }
-                    check_entry(entry, pattern, path, origin)?;
+                    check_table(as_table(entry, path, origin)?, pattern, path, origin)?;
                     path.pop();
                 }
                 pattern.truncate(pattern.len() - 2);
@@ -370,7 +370,7 @@ fn check_table(
                 pattern.extend([seg, "<n>"]);
                 for (n, item) in items.iter_mut().enumerate() {
                     path.push(n.to_string());
-                    check_entry(item, pattern, path, origin)?;
+                    check_table(as_table(item, path, origin)?, pattern, path, origin)?;
                     path.pop();
                 }
                 pattern.truncate(pattern.len() - 2);
@@ -401,24 +401,19 @@ fn check_table(
     Ok(())
 }
 
-/// Checks one entry of an `[agent.<i>]` table or of the `[[obstacles]]` array, at
-/// `path`: a table whose keys are those under `pattern`.
-fn check_entry(
-    entry: &mut Value,
-    pattern: &mut Vec<&'static str>,
-    path: &mut Vec<String>,
+/// `value` as a table, else the error that the key at `path` takes one.
+fn as_table<'v>(
+    value: &'v mut Value,
+    path: &[String],
     origin: &dyn Fn(&str) -> String,
-) -> Result<(), ConfigError> {
-    let Value::Table(entry) = entry else {
-        let key = path.join(".");
-        return Err(ConfigError::WrongType {
-            value: show(entry),
-            expected: "a table".into(),
-            origin: origin(&key),
-            key,
-        });
-    };
-    check_table(entry, pattern, path, origin)
+) -> Result<&'v mut Table, ConfigError> {
+    match value {
+        Value::Table(table) => Ok(table),
+        other => {
+            let key = path.join(".");
+            Err(ConfigError::WrongType { value: show(other), expected: "a table".into(), origin: origin(&key), key })
+        }
+    }
 }
 
 fn check_leaf(value: &mut Value, kind: KeyKind, key: &str, origin: &dyn Fn(&str) -> String) -> Result<(), ConfigError> {

@@ -322,10 +322,10 @@ mod tests {
 
     #[test]
     fn plan_land_after_the_stale_plan_hold() {
+        assert!(RunConfig::from_toml_str("[safety]\nplan_land_s = 0.31\n", "ok").is_ok());
+        rejects(&["coordinator.cycle_hz=2"], "safety.plan_land_s");
         let e = rejects(&["safety.plan_land_s=0.2"], "safety.plan_land_s");
         assert!(e.to_string().contains("0.3 s at coordinator.cycle_hz = 10.0"), "{e}");
-        rejects(&["coordinator.cycle_hz=2"], "safety.plan_land_s");
-        assert!(RunConfig::from_toml_str("[safety]\nplan_land_s = 0.31\n", "ok").is_ok());
     }
 
     #[test]

@@ -330,6 +330,13 @@ mod tests {
         Game::new(Scenario::swap(n, 6.0, 1.0, beta, samples), GameParams::default()).expect("valid game")
     }
 
+    /// Every agent of `g` flying straight to its goal over `horizon` steps of 0.2 s at 1 m/s.
+    fn straight(g: &Game, horizon: usize) -> crate::Profile {
+        let starts: Vec<_> = g.scenario.agents.iter().map(|a| a.start).collect();
+        let goals: Vec<_> = g.scenario.agents.iter().map(|a| a.goal).collect();
+        crate::Profile::straight_to_goals(&starts, &goals, horizon, 0.2, 1.0)
+    }
+
     fn input<'a>(
         g: &Game,
         others: &'a [&'a [Vector3<f64>]],
@@ -384,13 +391,7 @@ mod tests {
     #[test]
     fn same_seed_same_result_for_any_thread_count() {
         let g = game(4, 0.1, 20_000);
-        let p = crate::Profile::straight_to_goals(
-            &g.scenario.agents.iter().map(|a| a.start).collect::<Vec<_>>(),
-            &g.scenario.agents.iter().map(|a| a.goal).collect::<Vec<_>>(),
-            10,
-            0.2,
-            1.0,
-        );
+        let p = straight(&g, 10);
         let others = p.others(0);
         let inp = input(&g, &others, 0.1, 20_000, 5);
         let serial = g.sampler().best_response_serial(&inp);
@@ -446,13 +447,7 @@ mod tests {
         for sampling in Sampling::ALL {
             for hold in [None, Some(1), Some(5)] {
                 let g = rich_game(hold, sampling);
-                let p = crate::Profile::straight_to_goals(
-                    &g.scenario.agents.iter().map(|a| a.start).collect::<Vec<_>>(),
-                    &g.scenario.agents.iter().map(|a| a.goal).collect::<Vec<_>>(),
-                    12,
-                    0.2,
-                    1.0,
-                );
+                let p = straight(&g, 12);
                 let others = p.others(1);
                 let inp = BestResponseInput {
                     start: g.scenario.agents[1].start,
@@ -512,13 +507,7 @@ mod tests {
         // accumulator, in index order: equal up to f32 weight rounding.
         for beta in [0.0, 0.05, 2.0] {
             let g = rich_game(None, Sampling::Iid);
-            let p = crate::Profile::straight_to_goals(
-                &g.scenario.agents.iter().map(|a| a.start).collect::<Vec<_>>(),
-                &g.scenario.agents.iter().map(|a| a.goal).collect::<Vec<_>>(),
-                12,
-                0.2,
-                1.0,
-            );
+            let p = straight(&g, 12);
             let others = p.others(2);
             let n = CHUNK_SAMPLES + 1000;
             let inp = BestResponseInput {

@@ -114,18 +114,25 @@ fn topics_map_one_to_one_to_service_names() {
 
 #[test]
 fn u8_enums_round_trip_and_reject_unknown_values() {
-    for &r in StopReason::ALL {
-        assert_eq!(StopReason::try_from(u8::from(r)), Ok(r));
+    /// Every variant survives `u8` and back; every other `u8` is refused.
+    fn round_trips<E>(all: &[E])
+    where
+        E: Copy + PartialEq + core::fmt::Debug + Into<u8> + TryFrom<u8, Error = UnknownVariant>,
+    {
+        let values: Vec<u8> = all.iter().map(|&v| v.into()).collect();
+        for (&v, &byte) in all.iter().zip(&values) {
+            assert_eq!(E::try_from(byte), Ok(v));
+        }
+        for byte in (0..=u8::MAX).filter(|b| !values.contains(b)) {
+            assert_eq!(E::try_from(byte).map_err(|e| e.value), Err(byte));
+        }
     }
-    for &r in AgentStatus::ALL {
-        assert_eq!(AgentStatus::try_from(u8::from(r)), Ok(r));
-    }
-    for &r in ProcessKind::ALL {
-        assert_eq!(ProcessKind::try_from(u8::from(r)), Ok(r));
-    }
-    for &r in Command::ALL {
-        assert_eq!(Command::try_from(u8::from(r)), Ok(r));
-    }
+    round_trips(StopReason::ALL);
+    round_trips(AgentStatus::ALL);
+    round_trips(ProcessKind::ALL);
+    round_trips(Command::ALL);
+    round_trips(SafetyState::ALL);
+    round_trips(SafetyReason::ALL);
     let err = StopReason::try_from(200).unwrap_err();
     assert_eq!(err.to_string(), "200 is not a valid StopReason (a u8 payload field)");
     assert!(Control::ZERO.command().is_err(), "a zeroed Control is no command");
