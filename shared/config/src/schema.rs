@@ -522,50 +522,28 @@ mod tests {
         assert_eq!(serde_keys, schema_keys);
     }
 
+    /// `names` are the spellings of `all` in order, and serde reads each back as the
+    /// variant of that name.
+    fn spelled<T: serde::de::DeserializeOwned>(names: &[&str], all: &[T], as_str: fn(&T) -> &'static str) {
+        assert_eq!(names, all.iter().map(as_str).collect::<Vec<_>>());
+        for name in names {
+            let v: T = Value::String(name.to_string()).try_into().expect(name);
+            assert_eq!(as_str(&v), *name);
+        }
+    }
+
     #[test]
     fn enum_names_match_the_types() {
-        use crate::{BridgeBackend, MocapSource, ScenarioKind, game::IBR_ORDERS};
-        assert_eq!(SCENARIO_KINDS, ScenarioKind::ALL.map(|k| k.as_str()));
-        assert_eq!(IBR_ORDER_NAMES, IBR_ORDERS.map(|k| k.as_str()));
-        assert_eq!(IBR_STREAM_NAMES, crate::game::IBR_STREAMS.map(|k| k.as_str()));
-        for name in IBR_STREAM_NAMES {
-            let v: brswarm_game::IbrStreams = Value::String(name.to_string()).try_into().expect("known policy");
-            assert_eq!(v.as_str(), *name);
-        }
-        assert_eq!(SAMPLING_NAMES, crate::game::SAMPLINGS.map(|k| k.as_str()));
-        for name in SAMPLING_NAMES {
-            let v: brswarm_game::Sampling = Value::String(name.to_string()).try_into().expect("known scheme");
-            assert_eq!(v.as_str(), *name);
-        }
-        assert_eq!(BRIDGE_BACKENDS, BridgeBackend::ALL.map(|k| k.as_str()));
-        assert_eq!(MOCAP_SOURCES, MocapSource::ALL.map(|k| k.as_str()));
-        assert_eq!(RESTART_POLICIES, crate::RestartPolicy::ALL.map(|k| k.as_str()));
-        for name in RESTART_POLICIES {
-            let v: crate::RestartPolicy = Value::String(name.to_string()).try_into().expect("known policy");
-            assert_eq!(v.as_str(), *name);
-        }
-        assert_eq!(NATNET_CONNECTIONS, crate::NatnetConnection::ALL.map(|k| k.as_str()));
-        for name in NATNET_CONNECTIONS {
-            let v: crate::NatnetConnection = Value::String(name.to_string()).try_into().expect("known mode");
-            assert_eq!(v.as_str(), *name);
-        }
-        // and serde spells them the same way
-        for name in IBR_ORDER_NAMES {
-            let v: brswarm_game::IbrOrder = Value::String(name.to_string()).try_into().expect("known order");
-            assert_eq!(v.as_str(), *name);
-        }
-        for name in MOCAP_SOURCES {
-            let v: MocapSource = Value::String(name.to_string()).try_into().expect("known source");
-            assert_eq!(v.as_str(), *name);
-        }
-        for name in BRIDGE_BACKENDS {
-            let v: BridgeBackend = Value::String(name.to_string()).try_into().expect("known backend");
-            assert_eq!(v.as_str(), *name);
-        }
-        for name in SCENARIO_KINDS {
-            let v: ScenarioKind = Value::String(name.to_string()).try_into().expect("known kind");
-            assert_eq!(v.as_str(), *name);
-        }
+        use crate::{BridgeBackend, MocapSource, NatnetConnection, RestartPolicy, ScenarioKind, game};
+        use brswarm_game::{IbrOrder, IbrStreams, Sampling};
+        spelled::<ScenarioKind>(SCENARIO_KINDS, &ScenarioKind::ALL, |k| k.as_str());
+        spelled::<IbrOrder>(IBR_ORDER_NAMES, &game::IBR_ORDERS, |k| k.as_str());
+        spelled::<IbrStreams>(IBR_STREAM_NAMES, &game::IBR_STREAMS, |k| k.as_str());
+        spelled::<Sampling>(SAMPLING_NAMES, &game::SAMPLINGS, |k| k.as_str());
+        spelled::<BridgeBackend>(BRIDGE_BACKENDS, &BridgeBackend::ALL, |k| k.as_str());
+        spelled::<MocapSource>(MOCAP_SOURCES, &MocapSource::ALL, |k| k.as_str());
+        spelled::<RestartPolicy>(RESTART_POLICIES, &RestartPolicy::ALL, |k| k.as_str());
+        spelled::<NatnetConnection>(NATNET_CONNECTIONS, &NatnetConnection::ALL, |k| k.as_str());
     }
 
     #[test]
