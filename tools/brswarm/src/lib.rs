@@ -11,6 +11,7 @@ pub mod chaos;
 pub mod experiment;
 pub mod experiment_cli;
 pub mod fly;
+pub mod format;
 pub mod launch;
 pub mod plot;
 pub mod sim;

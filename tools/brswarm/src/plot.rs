@@ -30,7 +30,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 
-use crate::experiment::table::{plain, sci};
+use crate::format::{plain, sci};
 
 /// The bundled font (DejaVu Sans).
 static FONT_TTF: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");

@@ -24,12 +24,15 @@
 //! assert_eq!(samples_to_converge(&k, &[7.0, 6.5, 6.6, 6.30], 0.02), Some((3000, true)));
 //! ```
 
-use brswarm_game::{EpisodeResult, GameParams, Scenario};
+use brswarm_game::EpisodeResult;
 
-use super::report::{Context, ExperimentReport, Markdown, describe_params};
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
 use super::stats::{self, MeanStd};
+use super::swap::Swap;
 use super::sweep::Job;
-use super::table::{Table, num, sci};
+use super::table::Table;
+use crate::format::{num, sci};
 use crate::plot::{self, Chart, Point, Scale, Series};
 
 /// The experiment's name (file stem).
@@ -66,12 +69,8 @@ pub struct Settings {
     pub seeds: usize,
     /// Relative tolerance of the convergence rule. Default 0.02.
     pub tolerance: f64,
-    /// Swap circle diameter (m).
-    pub diameter_m: f64,
-    /// Swap circle altitude (m).
-    pub altitude_m: f64,
-    /// Game parameters.
-    pub params: GameParams,
+    /// The circle and the game parameters.
+    pub swap: Swap,
 }
 
 impl Settings {
@@ -83,9 +82,7 @@ impl Settings {
             samples: vec![100, 300, 1_000, 3_000, 10_000, 30_000, 100_000, 500_000],
             seeds: 50,
             tolerance: 0.02,
-            diameter_m: 6.0,
-            altitude_m: brswarm_game::scenario::DEFAULT_SWAP_ALTITUDE_M,
-            params: GameParams::default(),
+            swap: Swap::default(),
         }
     }
 
@@ -100,10 +97,7 @@ impl Settings {
         for &n in &self.agents {
             for &beta in &self.betas {
                 for &k in &self.samples {
-                    let scenario = Scenario::swap(n, self.diameter_m, self.altitude_m, beta, k);
-                    for seed in 1..=self.seeds as u64 {
-                        jobs.push(Job { scenario: scenario.clone(), params: self.params.clone(), seed });
-                    }
+                    jobs.extend(self.swap.jobs(&self.swap.scenario(n, beta, k), self.seeds));
                 }
             }
         }
@@ -341,66 +335,57 @@ fn episodes_csv(episodes: &[EpisodeRow]) -> Table {
     t
 }
 
-/// Runs the sweep, writes `convergence.{md,csv,png}`, `convergence-curves.csv` and
-/// `convergence-episodes.csv`, and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    ctx.create_out_dir()?;
-    let jobs = settings.jobs();
-    let sweep = ctx.sweep(NAME, &jobs)?;
-    let episodes: Vec<EpisodeRow> = jobs.iter().zip(&sweep.run.results).map(|(j, r)| EpisodeRow::of(j, r)).collect();
-    let curves = curves(&episodes, settings);
-    let table_markdown = table(&curves, settings).to_markdown();
-    let notes = checks(&curves, settings);
+impl Experiment for Settings {
+    setting_items!(swap paper);
 
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(&curves, settings).write_csv(&csv_path)?;
-    let curves_path = ctx.path(NAME, "-curves.csv");
-    curves_csv(&curves, settings).write_csv(&curves_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&episodes).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    plot::save_charts(&plot_path, &figures(&curves, settings), 2, (720, 540), None)?;
-
-    let mut md = Markdown::new("convergence: samples needed to converge against β (paper Fig. 3b)");
-    md.para(&format!(
-        "Setting `{}`: swap on a {} m circle at {} m altitude with {} agents; every agent with the same β ∈ {{{}}}; \
-         K ∈ {{{}}} samples per best response; seeds 1..={}. {}.",
-        ctx.setting,
-        settings.diameter_m,
-        settings.altitude_m,
-        settings.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
-        settings.betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
-        settings.samples.iter().map(|k| sci(*k as f64)).collect::<Vec<_>>().join(", "),
-        settings.seeds,
-        describe_params(&settings.params)
-    ))
-    .para(&format!(
-        "**Definition.** D(K) is the group's mean travelled distance, averaged over seeds (cells: mean ± sample std). \
-         The samples needed to converge are the smallest K of the grid from which D stays within {} % of D at the \
-         largest K (|D(K') − D(K_max)| ≤ {} · D(K_max) for every K' ≥ K). `≥ K_max` means only the largest K \
-         qualifies: a lower bound. The rule compares seed means, so it is only as sharp as the seed spread allows.",
-        settings.tolerance * 100.0,
-        settings.tolerance
-    ))
-    .raw(&table_markdown)
-    .heading("Checks (as measured)")
-    .bullets(&notes)
-    .para(&sweep.timing_line())
-    .image("samples to converge against β, and the D(K) curves", &plot_path);
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths: vec![curves_path, episodes_path],
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
+    /// The curves and their convergence points, the checks, the two-panel figure,
+    /// `convergence-curves.csv` and `convergence-episodes.csv`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<()>) -> anyhow::Result<Analysis> {
+        let episodes: Vec<EpisodeRow> = outcome.map(|_, j, r, _| EpisodeRow::of(j, r));
+        let curves = curves(&episodes, self);
+        Ok(Analysis {
+            title: "convergence: samples needed to converge against β (paper Fig. 3b)".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: swap on a {} m circle at {} m altitude with {} agents; every agent with the same \
+                     β ∈ {{{}}}; K ∈ {{{}}} samples per best response; seeds 1..={}. {}.",
+                    ctx.setting,
+                    self.swap.diameter_m,
+                    self.swap.altitude_m,
+                    self.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
+                    self.betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
+                    self.samples.iter().map(|k| sci(*k as f64)).collect::<Vec<_>>().join(", "),
+                    self.seeds,
+                    describe_params(&self.swap.params)
+                ),
+                format!(
+                    "**Definition.** D(K) is the group's mean travelled distance, averaged over seeds (cells: mean ± \
+                     sample std). The samples needed to converge are the smallest K of the grid from which D stays \
+                     within {} % of D at the largest K (|D(K') − D(K_max)| ≤ {} · D(K_max) for every K' ≥ K). \
+                     `≥ K_max` means only the largest K qualifies: a lower bound. The rule compares seed means, so \
+                     it is only as sharp as the seed spread allows.",
+                    self.tolerance * 100.0,
+                    self.tolerance
+                ),
+            ],
+            table_markdown: table(&curves, self).to_markdown(),
+            notes_heading: "Checks (as measured)".into(),
+            notes: checks(&curves, self),
+            timing_note: None,
+            csv: csv(&curves, self),
+            figure: Figure {
+                charts: figures(&curves, self).into(),
+                columns: 2,
+                panel_px: (720, 540),
+                title: None,
+                alt: "samples to converge against β, and the D(K) curves".into(),
+            },
+            extras: vec![
+                Extra::Csv { suffix: "-curves.csv", table: curves_csv(&curves, self) },
+                Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) },
+            ],
+        })
+    }
 }
 
 #[cfg(test)]

@@ -25,12 +25,15 @@
 //! assert_eq!(first.scenario.agents[1].beta, 0.05);
 //! ```
 
-use brswarm_game::{EpisodeResult, GameParams, Scenario};
+use brswarm_game::EpisodeResult;
 
-use super::report::{Context, ExperimentReport, Markdown, clearly_nonzero, describe_params};
-use super::stats::{self, MeanStd};
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
+use super::stats::{self, MeanStd, clearly_nonzero};
+use super::swap::Swap;
 use super::sweep::Job;
-use super::table::{Table, num, sci};
+use super::table::Table;
+use crate::format::{num, sci};
 use crate::plot::{self, Chart, MarkShape, Point, Series};
 
 /// The experiment's name (file stem).
@@ -49,12 +52,8 @@ pub struct Settings {
     pub samples: usize,
     /// Seeds 1..=seeds.
     pub seeds: usize,
-    /// Swap circle diameter (m).
-    pub diameter_m: f64,
-    /// Swap circle altitude (m).
-    pub altitude_m: f64,
-    /// Game parameters.
-    pub params: GameParams,
+    /// The circle and the game parameters.
+    pub swap: Swap,
 }
 
 impl Settings {
@@ -66,9 +65,7 @@ impl Settings {
             others_beta: 0.05,
             samples: 500_000,
             seeds: 50,
-            diameter_m: 6.0,
-            altitude_m: brswarm_game::scenario::DEFAULT_SWAP_ALTITUDE_M,
-            params: GameParams::default(),
+            swap: Swap::default(),
         }
     }
 
@@ -82,11 +79,9 @@ impl Settings {
         let mut jobs = Vec::new();
         for &n in &self.agents {
             for &ego in &self.ego_betas {
-                let mut scenario = Scenario::swap(n, self.diameter_m, self.altitude_m, self.others_beta, self.samples);
+                let mut scenario = self.swap.scenario(n, self.others_beta, self.samples);
                 scenario.agents[0].beta = ego;
-                for seed in 1..=self.seeds as u64 {
-                    jobs.push(Job { scenario: scenario.clone(), params: self.params.clone(), seed });
-                }
+                jobs.extend(self.swap.jobs(&scenario, self.seeds));
             }
         }
         jobs
@@ -161,13 +156,8 @@ pub struct Row {
 
 /// Groups episode rows by (agents, ego β) in first-seen order.
 pub fn aggregate(episodes: &[EpisodeRow]) -> Vec<Row> {
-    let mut keys: Vec<(usize, f64)> = Vec::new();
-    for e in episodes {
-        if !keys.contains(&(e.agents, e.ego_beta)) {
-            keys.push((e.agents, e.ego_beta));
-        }
-    }
-    keys.into_iter()
+    stats::distinct(episodes.iter().map(|e| (e.agents, e.ego_beta)))
+        .into_iter()
         .map(|(agents, ego_beta)| {
             let g: Vec<&EpisodeRow> =
                 episodes.iter().filter(|e| (e.agents, e.ego_beta) == (agents, ego_beta)).collect();
@@ -363,7 +353,7 @@ fn trajectory_figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult
     {
         betas.push(last);
     }
-    let r = settings.diameter_m / 2.0 + 0.5;
+    let r = settings.swap.diameter_m / 2.0 + 0.5;
     let mut charts = Vec::new();
     for beta in betas {
         let Some(idx) =
@@ -404,72 +394,62 @@ fn trajectory_figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult
     charts
 }
 
-/// Runs the sweep, writes `ego-beta.{md,csv,png}`, `ego-beta-episodes.csv` and
-/// `ego-beta-trajectories.png`, and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    ctx.create_out_dir()?;
-    let jobs = settings.jobs();
-    let sweep = ctx.sweep(NAME, &jobs)?;
-    let episodes: Vec<EpisodeRow> = jobs.iter().zip(&sweep.run.results).map(|(j, r)| EpisodeRow::of(j, r)).collect();
-    let rows = aggregate(&episodes);
-    let table_markdown = table(&rows).to_markdown();
-    let notes = checks(&rows, settings);
+impl Experiment for Settings {
+    setting_items!(swap paper);
 
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(&rows, settings).write_csv(&csv_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&episodes).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    plot::save_charts(&plot_path, &[figure(&rows, settings)], 1, (800, 560), None)?;
-    let mut extra_paths = vec![episodes_path];
-    let traj = trajectory_figure(settings, &jobs, &sweep.run.results);
-    if !traj.is_empty() {
-        let path = ctx.path(NAME, "-trajectories.png");
-        plot::save_charts(&path, &traj, 2, (520, 460), Some("seed 1 (ego in red, goals ×)"))?;
-        extra_paths.push(path);
+    /// The table by (agents, ego β), the R1 checks, the figure, `ego-beta-episodes.csv`
+    /// and `ego-beta-trajectories.png`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<()>) -> anyhow::Result<Analysis> {
+        let episodes: Vec<EpisodeRow> = outcome.map(|_, j, r, _| EpisodeRow::of(j, r));
+        let rows = aggregate(&episodes);
+        let mut extras = vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }];
+        let traj = trajectory_figure(self, &outcome.jobs, outcome.results());
+        if !traj.is_empty() {
+            let figure = Figure {
+                charts: traj,
+                columns: 2,
+                panel_px: (520, 460),
+                title: Some("seed 1 (ego in red, goals ×)".into()),
+                alt: "trajectories at the lowest and highest ego β".into(),
+            };
+            extras.push(Extra::Figure { suffix: "-trajectories.png", figure });
+        }
+        Ok(Analysis {
+            title: "ego-beta: the ego's rationality against a fixed crowd (R1, paper Fig. 2a)".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: swap on a {} m circle at {} m altitude, {} agents; others β = {}, ego (agent 0) \
+                     β ∈ {{{}}}; K = {} samples per best response; seeds 1..={}. {}.",
+                    ctx.setting,
+                    self.swap.diameter_m,
+                    self.swap.altitude_m,
+                    self.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" and "),
+                    sci(self.others_beta),
+                    self.ego_betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
+                    sci(self.samples as f64),
+                    self.seeds,
+                    describe_params(&self.swap.params)
+                ),
+                "Values are mean ± sample std over seeds; `ego − others` is paired per seed; `min sep` is the \
+                 smallest centre distance over all seeds; `collisions` counts (step, pair) below the safety \
+                 distance, summed over seeds; `reached` counts agent-episodes that ended at their goal."
+                    .into(),
+            ],
+            table_markdown: table(&rows).to_markdown(),
+            notes_heading: "Checks (R1, as measured)".into(),
+            notes: checks(&rows, self),
+            timing_note: None,
+            csv: csv(&rows, self),
+            figure: Figure {
+                charts: vec![figure(&rows, self)],
+                columns: 1,
+                panel_px: (800, 560),
+                title: None,
+                alt: "ego travelled distance (red) and others' mean (green) against ego β".into(),
+            },
+            extras,
+        })
     }
-
-    let mut md = Markdown::new("ego-beta: the ego's rationality against a fixed crowd (R1, paper Fig. 2a)");
-    md.para(&format!(
-        "Setting `{}`: swap on a {} m circle at {} m altitude, {} agents; others β = {}, ego (agent 0) β ∈ {{{}}}; \
-         K = {} samples per best response; seeds 1..={}. {}.",
-        ctx.setting,
-        settings.diameter_m,
-        settings.altitude_m,
-        settings.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(" and "),
-        sci(settings.others_beta),
-        settings.ego_betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
-        sci(settings.samples as f64),
-        settings.seeds,
-        describe_params(&settings.params)
-    ))
-    .para(
-        "Values are mean ± sample std over seeds; `ego − others` is paired per seed; `min sep` is the smallest \
-         centre distance over all seeds; `collisions` counts (step, pair) below the safety distance, summed over seeds; \
-         `reached` counts agent-episodes that ended at their goal.",
-    )
-    .raw(&table_markdown)
-    .heading("Checks (R1, as measured)")
-    .bullets(&notes)
-    .para(&sweep.timing_line())
-    .image("ego travelled distance (red) and others' mean (green) against ego β", &plot_path);
-    if extra_paths.len() > 1 {
-        md.image("trajectories at the lowest and highest ego β", &extra_paths[1]);
-    }
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths,
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
 }
 
 #[cfg(test)]

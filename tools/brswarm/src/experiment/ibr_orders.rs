@@ -50,11 +50,12 @@ use std::path::PathBuf;
 
 use brswarm_game::{EpisodeResult, IbrOrder};
 
-use super::report::{Context, ExperimentReport, Markdown, clearly_different, describe_params, load_note};
-use super::stats::{self, MeanStd};
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
+use super::stats::{self, MeanStd, clearly_different, ratio};
 use super::sweep::{Job, StepTiming, config_jobs, config_label};
-use super::table::{Table, fixed, num, percent, plain};
-use crate::bench::clock::{load_average, process_cpu_s};
+use super::table::Table;
+use crate::format::{fixed, num, percent, plain};
 use crate::plot::{self, Chart, Point, Series};
 
 /// The experiment's name (file stem).
@@ -266,20 +267,11 @@ pub struct Row {
     pub same_as_gauss_seidel: Option<(usize, usize)>,
 }
 
-fn ratio(num: f64, den: f64) -> f64 {
-    if den == 0.0 { f64::NAN } else { num / den }
-}
-
 /// One row per (config, variant), in order of first appearance in `episodes`; the
 /// wavefront rows carry their comparison with Gauss-Seidel.
 pub fn rows(episodes: &[EpisodeRow]) -> Vec<Row> {
-    let mut keys: Vec<(&str, &str)> = Vec::new();
-    for e in episodes {
-        if !keys.contains(&(e.config.as_str(), e.order.as_str())) {
-            keys.push((e.config.as_str(), e.order.as_str()));
-        }
-    }
-    keys.into_iter()
+    stats::distinct(episodes.iter().map(|e| (e.config.as_str(), e.order.as_str())))
+        .into_iter()
         .map(|(config, order)| {
             let g: Vec<&EpisodeRow> = episodes.iter().filter(|e| e.config == config && e.order == order).collect();
             let sum = |f: fn(&EpisodeRow) -> usize| g.iter().map(|e| f(e)).sum::<usize>() as f64;
@@ -421,13 +413,7 @@ fn figure(rows: &[Row], configs: &[String]) -> [Chart; 3] {
     for c in [&mut speed, &mut rounds, &mut its] {
         c.x_range = Some((0.5, configs.len() as f64 + 0.5));
     }
-    let mut orders: Vec<&str> = Vec::new();
-    for r in rows {
-        if !orders.contains(&r.order.as_str()) {
-            orders.push(&r.order);
-        }
-    }
-    for (i, &o) in orders.iter().enumerate() {
+    for (i, o) in stats::distinct(rows.iter().map(|r| r.order.as_str())).into_iter().enumerate() {
         let series = |f: fn(&Row) -> f64| {
             let pts = configs.iter().enumerate().filter_map(|(k, c)| {
                 rows.iter().find(|r| r.order == o && &r.config == c).map(|r| Point::new(k as f64 + 1.0, f(r)))
@@ -527,14 +513,15 @@ fn episodes_csv(episodes: &[EpisodeRow]) -> Table {
 
 /// Whether the executed states of the wavefront and Gauss-Seidel episodes of every
 /// (config, seed) are bit-identical: (identical, compared).
-fn states_identical(planned: &[(String, String, Job)], results: &[EpisodeResult]) -> (usize, usize) {
+fn states_identical(outcome: &Outcome<(String, String)>) -> (usize, usize) {
+    let (planned, results) = (outcome.labels.iter().zip(&outcome.jobs), outcome.results());
     let mut identical = 0;
     let mut compared = 0;
-    for (k, (c, o, j)) in planned.iter().enumerate() {
+    for (k, ((c, o), j)) in planned.clone().enumerate() {
         if o != WAVEFRONT {
             continue;
         }
-        let reference = planned.iter().position(|(c2, o2, j2)| c2 == c && o2 == GAUSS_SEIDEL && j2.seed == j.seed);
+        let reference = planned.clone().position(|((c2, o2), j2)| c2 == c && o2 == GAUSS_SEIDEL && j2.seed == j.seed);
         if let Some(g) = reference {
             compared += 1;
             if results[g].states == results[k].states {
@@ -545,108 +532,98 @@ fn states_identical(planned: &[(String, String, Job)], results: &[EpisodeResult]
     (identical, compared)
 }
 
-/// Runs the sweep (episodes one after the other, timed), writes
-/// `ibr-orders.{md,csv,png}` and `ibr-orders-episodes.csv`, and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    let planned = settings.jobs()?;
-    if planned.is_empty() {
-        anyhow::bail!("{NAME}: no configs, variants or seeds");
+impl Experiment for Settings {
+    setting_items!(full);
+    const TIMED: bool = true;
+    type Label = (String, String);
+
+    fn plan(&self) -> anyhow::Result<Vec<((String, String), Job)>> {
+        let planned: Vec<_> = self.jobs()?.into_iter().map(|(c, o, j)| ((c, o), j)).collect();
+        if planned.is_empty() {
+            anyhow::bail!("{NAME}: no configs, variants or seeds");
+        }
+        Ok(planned)
     }
-    ctx.create_out_dir()?;
-    let jobs: Vec<Job> = planned.iter().map(|(_, _, j)| j.clone()).collect();
-    let threads = ctx.run.thread_count()?;
-    let load_before = load_average();
-    let cpu_before = process_cpu_s();
-    let (sweep, steps) = ctx.sweep_timed(NAME, &jobs)?;
-    let cpu_s = cpu_before.zip(process_cpu_s()).map(|(a, b)| b - a);
-    let load = load_note(load_before, load_average(), cpu_s.map(|c| (c, sweep.run.wall_s)));
-    let episodes: Vec<EpisodeRow> = planned
-        .iter()
-        .zip(&sweep.run.results)
-        .zip(&steps)
-        .map(|(((c, o, j), r), s)| EpisodeRow::of(c, o, j, r, s))
-        .collect();
-    let rows = rows(&episodes);
-    let table_markdown = table(&rows).to_markdown();
-    let mut notes = checks(&rows);
-    let (identical, compared) = states_identical(&planned, &sweep.run.results);
-    notes.push(if identical == compared {
-        format!("Executed states of wavefront and Gauss-Seidel bit-identical in {identical}/{compared} episode pairs.")
-    } else {
-        format!(
-            "**BUG**: executed states of wavefront and Gauss-Seidel differ in {} of {compared} episode pairs.",
-            compared - identical
-        )
-    });
-    notes.push(format!(
-        "Wall-time figures: in process, on this machine, on a rayon pool of {threads} thread{}; they depend on the \
-         load (the other columns do not). {load}",
-        if threads == 1 { "" } else { "s" }
-    ));
 
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(&rows).write_csv(&csv_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&episodes).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    let configs: Vec<String> = settings.configs.iter().map(|p| config_label(p)).collect();
-    plot::save_charts(&plot_path, &figure(&rows, &configs), 3, (640, 480), None)?;
-
-    let mut md = Markdown::new("ibr-orders: Gauss-Seidel, wavefront and (damped) Jacobi");
-    md.para(&format!(
-        "Setting `{}`: configs {} (read from the files; scenario and game parts only, offline episodes), variants {}, \
-         seeds 1..={}{}. Parameters of the first config: {}.",
-        ctx.setting,
-        settings.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
-        settings
-            .variants
-            .iter()
-            .map(|v| format!("`{}` ({}, damping {})", v.label, v.order.as_str(), plain(v.damping)))
-            .collect::<Vec<_>>()
-            .join(", "),
-        settings.seeds,
-        settings.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
-        jobs.first().map(|j| describe_params(&j.params)).unwrap_or_default()
-    ))
-    .para(&format!(
-        "**Definitions.** Episodes play one after the other on a rayon pool of {threads} thread(s); every executed \
-         step is timed in process (IBR is nearly all of it). *IBR it/s*: Σ iterations / Σ step wall time over the \
-         seeds; *ms / cycle*: Σ step wall time / Σ cycles. *Rounds / it*: Σ rounds / Σ iterations (Gauss-Seidel: \
-         one per agent; Jacobi: 1; wavefront: fewer than the agents when some are out of each other's reach, \
-         {} m here). *Converged*: cycles whose IBR stopped converged, over all cycles. *Travelled / agent*, *min sep*, \
-         *at goal*: as in `ibr-streams`. *= Gauss-Seidel*: seeds where wavefront's travelled distance of every agent, \
-         smallest separation and iterations equal Gauss-Seidel's bit for bit.",
-        jobs.first()
-            .map(|j| {
-                let p = &j.params;
-                plain(brswarm_game::ibr_schedule::interaction_distance_m(
-                    p.speed_max_mps,
-                    p.horizon,
-                    p.dt_s,
-                    p.reward.collision_radius_m,
-                ))
-            })
-            .unwrap_or_default()
-    ))
-    .raw(&table_markdown)
-    .heading("Findings (as measured)")
-    .bullets(&notes)
-    .para(&sweep.timing_line())
-    .image("iterations per second, rounds per iteration and iterations per cycle per config", &plot_path);
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths: vec![episodes_path],
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
+    /// The table by (config, variant), the findings (the wavefront checks, the
+    /// machine's load and CPU time), the three-panel figure and `ibr-orders-episodes.csv`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<(String, String)>) -> anyhow::Result<Analysis> {
+        let threads = ctx.run.thread_count()?;
+        let episodes: Vec<EpisodeRow> = outcome.map(|(c, o), j, r, s| EpisodeRow::of(c, o, j, r, s));
+        let rows = rows(&episodes);
+        let mut notes = checks(&rows);
+        let (identical, compared) = states_identical(outcome);
+        notes.push(if identical == compared {
+            format!(
+                "Executed states of wavefront and Gauss-Seidel bit-identical in {identical}/{compared} episode pairs."
+            )
+        } else {
+            format!(
+                "**BUG**: executed states of wavefront and Gauss-Seidel differ in {} of {compared} episode pairs.",
+                compared - identical
+            )
+        });
+        notes.push(format!(
+            "Wall-time figures: in process, on this machine, on a rayon pool of {threads} thread{}; they depend on \
+             the load (the other columns do not). {}",
+            if threads == 1 { "" } else { "s" },
+            outcome.load_note(true)
+        ));
+        let configs: Vec<String> = self.configs.iter().map(|p| config_label(p)).collect();
+        let first = outcome.jobs.first().map(|j| &j.params);
+        Ok(Analysis {
+            title: "ibr-orders: Gauss-Seidel, wavefront and (damped) Jacobi".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: configs {} (read from the files; scenario and game parts only, offline \
+                     episodes), variants {}, seeds 1..={}{}. Parameters of the first config: {}.",
+                    ctx.setting,
+                    self.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
+                    self.variants
+                        .iter()
+                        .map(|v| format!("`{}` ({}, damping {})", v.label, v.order.as_str(), plain(v.damping)))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    self.seeds,
+                    self.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
+                    first.map(describe_params).unwrap_or_default()
+                ),
+                format!(
+                    "**Definitions.** Episodes play one after the other on a rayon pool of {threads} thread(s); \
+                     every executed step is timed in process (IBR is nearly all of it). *IBR it/s*: Σ iterations / \
+                     Σ step wall time over the seeds; *ms / cycle*: Σ step wall time / Σ cycles. *Rounds / it*: Σ \
+                     rounds / Σ iterations (Gauss-Seidel: one per agent; Jacobi: 1; wavefront: fewer than the \
+                     agents when some are out of each other's reach, {} m here). *Converged*: cycles whose IBR \
+                     stopped converged, over all cycles. *Travelled / agent*, *min sep*, *at goal*: as in \
+                     `ibr-streams`. *= Gauss-Seidel*: seeds where wavefront's travelled distance of every agent, \
+                     smallest separation and iterations equal Gauss-Seidel's bit for bit.",
+                    first
+                        .map(|p| {
+                            plain(brswarm_game::ibr_schedule::interaction_distance_m(
+                                p.speed_max_mps,
+                                p.horizon,
+                                p.dt_s,
+                                p.reward.collision_radius_m,
+                            ))
+                        })
+                        .unwrap_or_default()
+                ),
+            ],
+            table_markdown: table(&rows).to_markdown(),
+            notes_heading: "Findings (as measured)".into(),
+            notes,
+            timing_note: None,
+            csv: csv(&rows),
+            figure: Figure {
+                charts: figure(&rows, &configs).into(),
+                columns: 3,
+                panel_px: (640, 480),
+                title: None,
+                alt: "iterations per second, rounds per iteration and iterations per cycle per config".into(),
+            },
+            extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
+        })
+    }
 }
 
 #[cfg(test)]

@@ -52,11 +52,14 @@ use std::path::PathBuf;
 
 use brswarm_game::{EpisodeResult, IbrStreams};
 
-use super::report::{Context, ExperimentReport, Markdown, clearly_different, describe_params, load_note};
-use super::stats::{self, MeanStd};
+use anyhow::Context as _;
+
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
+use super::stats::{self, MeanStd, clearly_different, ratio};
 use super::sweep::{Job, config_jobs, config_label};
-use super::table::{Table, fixed, num, percent, plain, sci};
-use crate::bench::clock::load_average;
+use super::table::Table;
+use crate::format::{fixed, num, percent, plain, sci};
 use crate::plot::{self, Chart, HLine, Point, Series};
 
 /// The experiment's name (file stem).
@@ -222,22 +225,13 @@ pub struct Row {
     pub collisions: usize,
 }
 
-fn ratio(num: usize, den: usize) -> f64 {
-    if den == 0 { f64::NAN } else { num as f64 / den as f64 }
-}
-
 /// One row per (config, streams), in order of first appearance in `episodes`.
 pub fn rows(episodes: &[EpisodeRow]) -> Vec<Row> {
-    let mut keys: Vec<(&str, IbrStreams)> = Vec::new();
-    for e in episodes {
-        if !keys.contains(&(e.config.as_str(), e.streams)) {
-            keys.push((e.config.as_str(), e.streams));
-        }
-    }
-    keys.into_iter()
+    stats::distinct(episodes.iter().map(|e| (e.config.as_str(), e.streams)))
+        .into_iter()
         .map(|(config, streams)| {
             let g: Vec<&EpisodeRow> = episodes.iter().filter(|e| e.config == config && e.streams == streams).collect();
-            let sum = |f: fn(&EpisodeRow) -> usize| g.iter().map(|e| f(e)).sum::<usize>();
+            let sum = |f: fn(&EpisodeRow) -> usize| g.iter().map(|e| f(e)).sum::<usize>() as f64;
             let seps: Vec<f64> = g.iter().map(|e| e.min_separation_m).collect();
             Row {
                 config: config.to_string(),
@@ -253,7 +247,7 @@ pub fn rows(episodes: &[EpisodeRow]) -> Vec<Row> {
                 min_separation_min_m: stats::min(seps.iter().copied()),
                 min_separation_m: MeanStd::of(&seps),
                 at_goal_fraction: ratio(sum(|e| e.reached), sum(|e| e.agents)),
-                collisions: sum(|e| e.collisions),
+                collisions: g.iter().map(|e| e.collisions).sum(),
             }
         })
         .collect()
@@ -305,13 +299,7 @@ fn find<'a>(rows: &'a [Row], config: &str, streams: IbrStreams) -> Option<&'a Ro
 /// and the issue's target (most cycles converge in the 6-agent swap).
 pub fn checks(rows: &[Row], iteration_limit: usize) -> Vec<String> {
     let mut notes = Vec::new();
-    let mut configs: Vec<&str> = Vec::new();
-    for r in rows {
-        if !configs.contains(&r.config.as_str()) {
-            configs.push(&r.config);
-        }
-    }
-    for c in configs {
+    for c in stats::distinct(rows.iter().map(|r| r.config.as_str())) {
         let (Some(per), Some(common)) = (find(rows, c, IbrStreams::PerIteration), find(rows, c, IbrStreams::Common))
         else {
             continue;
@@ -363,13 +351,7 @@ fn figure(rows: &[Row], iteration_limit: usize) -> [Chart; 2] {
         color: plot::REFERENCE_GREY,
         dashed: true,
     });
-    let mut policies: Vec<IbrStreams> = Vec::new();
-    for r in rows {
-        if !policies.contains(&r.streams) {
-            policies.push(r.streams);
-        }
-    }
-    for (i, &s) in policies.iter().enumerate() {
+    for (i, s) in stats::distinct(rows.iter().map(|r| r.streams)).into_iter().enumerate() {
         let g: Vec<&Row> = rows.iter().filter(|r| r.streams == s).collect();
         let series = |f: fn(&Row) -> f64| {
             Series::line(s.as_str(), plot::color(i)).with_points(g.iter().map(|r| Point::new(r.agents as f64, f(r))))
@@ -460,76 +442,70 @@ fn episodes_csv(episodes: &[EpisodeRow]) -> Table {
     t
 }
 
-/// Runs the sweep, writes `ibr-streams.{md,csv,png}` and `ibr-streams-episodes.csv`,
-/// and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    let planned = settings.jobs()?;
-    let Some((_, _, first)) = planned.first() else { anyhow::bail!("{NAME}: no configs or no seeds") };
-    let params = first.params.clone();
-    ctx.create_out_dir()?;
-    let jobs: Vec<Job> = planned.iter().map(|(_, _, j)| j.clone()).collect();
-    let load_before = load_average();
-    let sweep = ctx.sweep(NAME, &jobs)?;
-    let load = load_note(load_before, load_average(), None);
-    let episodes: Vec<EpisodeRow> =
-        planned.iter().zip(&sweep.run.results).map(|((c, s, j), r)| EpisodeRow::of(c, *s, j, r)).collect();
-    let rows = rows(&episodes);
-    let limit = params.ibr.iterations;
-    let table_markdown = table(&rows).to_markdown();
-    let notes = checks(&rows, limit);
+impl Experiment for Settings {
+    setting_items!(full);
+    type Label = (String, IbrStreams);
 
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(&rows).write_csv(&csv_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&episodes).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    plot::save_charts(&plot_path, &figure(&rows, limit), 2, (720, 540), None)?;
+    fn plan(&self) -> anyhow::Result<Vec<((String, IbrStreams), Job)>> {
+        let planned: Vec<_> = self.jobs()?.into_iter().map(|(c, s, j)| ((c, s), j)).collect();
+        if planned.is_empty() {
+            anyhow::bail!("{NAME}: no configs or no seeds");
+        }
+        Ok(planned)
+    }
 
-    let mut md = Markdown::new("ibr-streams: common random numbers against a fresh stream per IBR iteration");
-    md.para(&format!(
-        "Setting `{}`: configs {} (read from the files, agents and circle as there), K = {} samples per best \
-         response, `game.ibr_streams` ∈ {{{}}}, seeds 1..={}{}. {} (the parameters of the first config; the swaps \
-         share them).",
-        ctx.setting,
-        settings.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
-        sci(settings.samples as f64),
-        settings.streams.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", "),
-        settings.seeds,
-        settings.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
-        describe_params(&params)
-    ))
-    .para(&format!(
-        "**Definitions.** A cycle is one executed step and its IBR. *Converged cycles*: cycles whose IBR stopped \
-         because no trajectory point moved more than {} m in an iteration (the others stopped at the {limit}-iteration \
-         limit), over all cycles of all seeds. *Converged, en route*: `x of y`: x converged among the cycles planned \
-         while some agent was farther than {} m from its goal, which are y of all cycles. *Iterations / cycle*: Σ iterations / Σ cycles; */ converged cycle*: \
-         the same over converged cycles only. *Travelled / agent*: every episode's mean path length over agents, \
-         mean ± sample std over seeds. *Min sep*: every episode's smallest distance between any two agents at any \
-         step; the minimum over seeds and mean ± std over seeds. *Agents at goal*: agents within {} m of their goal \
-         at the end (and from then on), over agent-episodes.",
-        plain(params.ibr.convergence_tol_m),
-        plain(params.goal_tolerance_m),
-        plain(params.goal_tolerance_m)
-    ))
-    .raw(&table_markdown)
-    .heading("Findings (as measured)")
-    .bullets(&notes)
-    .para(&format!("{} {load}", sweep.timing_line()))
-    .image("converged fraction of cycles and iterations per cycle against agents", &plot_path);
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths: vec![episodes_path],
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
+    /// The table by (config, streams), the findings (with the machine's load), the
+    /// two-panel figure and `ibr-streams-episodes.csv`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<(String, IbrStreams)>) -> anyhow::Result<Analysis> {
+        let params = &outcome.jobs.first().context("no jobs")?.params;
+        let episodes: Vec<EpisodeRow> = outcome.map(|(c, s), j, r, _| EpisodeRow::of(c, *s, j, r));
+        let rows = rows(&episodes);
+        let limit = params.ibr.iterations;
+        Ok(Analysis {
+            title: "ibr-streams: common random numbers against a fresh stream per IBR iteration".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: configs {} (read from the files, agents and circle as there), K = {} samples per \
+                     best response, `game.ibr_streams` ∈ {{{}}}, seeds 1..={}{}. {} (the parameters of the first \
+                     config; the swaps share them).",
+                    ctx.setting,
+                    self.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
+                    sci(self.samples as f64),
+                    self.streams.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", "),
+                    self.seeds,
+                    self.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
+                    describe_params(params)
+                ),
+                format!(
+                    "**Definitions.** A cycle is one executed step and its IBR. *Converged cycles*: cycles whose IBR \
+                     stopped because no trajectory point moved more than {} m in an iteration (the others stopped at \
+                     the {limit}-iteration limit), over all cycles of all seeds. *Converged, en route*: `x of y`: x \
+                     converged among the cycles planned while some agent was farther than {} m from its goal, which \
+                     are y of all cycles. *Iterations / cycle*: Σ iterations / Σ cycles; */ converged cycle*: the \
+                     same over converged cycles only. *Travelled / agent*: every episode's mean path length over \
+                     agents, mean ± sample std over seeds. *Min sep*: every episode's smallest distance between any \
+                     two agents at any step; the minimum over seeds and mean ± std over seeds. *Agents at goal*: \
+                     agents within {} m of their goal at the end (and from then on), over agent-episodes.",
+                    plain(params.ibr.convergence_tol_m),
+                    plain(params.goal_tolerance_m),
+                    plain(params.goal_tolerance_m)
+                ),
+            ],
+            table_markdown: table(&rows).to_markdown(),
+            notes_heading: "Findings (as measured)".into(),
+            notes: checks(&rows, limit),
+            timing_note: Some(outcome.load_note(false)),
+            csv: csv(&rows),
+            figure: Figure {
+                charts: figure(&rows, limit).into(),
+                columns: 2,
+                panel_px: (720, 540),
+                title: None,
+                alt: "converged fraction of cycles and iterations per cycle against agents".into(),
+            },
+            extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
+        })
+    }
 }
 
 #[cfg(test)]

@@ -19,12 +19,15 @@
 //! assert_eq!(s.jobs().len(), 3 * 2);
 //! ```
 
-use brswarm_game::{EpisodeResult, GameParams, Scenario};
+use brswarm_game::EpisodeResult;
 
-use super::report::{Context, ExperimentReport, Markdown, describe_params};
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
 use super::stats::{self, MeanStd};
+use super::swap::Swap;
 use super::sweep::Job;
-use super::table::{Table, num, sci};
+use super::table::Table;
+use crate::format::{num, sci};
 use crate::plot::{self, Chart, HLine, Mark, MarkShape, Point, Series};
 
 /// The experiment's name (file stem).
@@ -45,12 +48,9 @@ pub struct Settings {
     pub snapshots: Vec<usize>,
     /// Steps of trajectory shown before each snapshot.
     pub tail_steps: usize,
-    /// Swap circle diameter (m).
-    pub diameter_m: f64,
-    /// Swap circle altitude (m).
-    pub altitude_m: f64,
-    /// Game parameters (the safety line is `params.safety_distance_m`).
-    pub params: GameParams,
+    /// The circle and the game parameters (the safety line is
+    /// `swap.params.safety_distance_m`).
+    pub swap: Swap,
 }
 
 impl Settings {
@@ -63,9 +63,7 @@ impl Settings {
             seeds: 50,
             snapshots: vec![20, 60, 80],
             tail_steps: 10,
-            diameter_m: 6.0,
-            altitude_m: brswarm_game::scenario::DEFAULT_SWAP_ALTITUDE_M,
-            params: GameParams::default(),
+            swap: Swap::default(),
         }
     }
 
@@ -78,10 +76,7 @@ impl Settings {
     pub fn jobs(&self) -> Vec<Job> {
         let mut jobs = Vec::new();
         for &n in &self.agents {
-            let scenario = Scenario::swap(n, self.diameter_m, self.altitude_m, self.beta, self.samples);
-            for seed in 1..=self.seeds as u64 {
-                jobs.push(Job { scenario: scenario.clone(), params: self.params.clone(), seed });
-            }
+            jobs.extend(self.swap.jobs(&self.swap.scenario(n, self.beta, self.samples), self.seeds));
         }
         jobs
     }
@@ -108,7 +103,7 @@ pub struct Row {
 
 /// The rows of every agent count; `results` in job order of `settings.jobs()`.
 pub fn rows(settings: &Settings, jobs: &[Job], results: &[EpisodeResult]) -> Vec<Row> {
-    let safety = settings.params.safety_distance_m;
+    let safety = settings.swap.params.safety_distance_m;
     settings
         .agents
         .iter()
@@ -195,8 +190,8 @@ fn figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult]) -> Vec<C
                 c.series.push(s);
             }
             c.hlines.push(HLine {
-                y: settings.params.safety_distance_m,
-                label: format!("safety {} m", settings.params.safety_distance_m),
+                y: settings.swap.params.safety_distance_m,
+                label: format!("safety {} m", settings.swap.params.safety_distance_m),
                 color: plot::REFERENCE_GREY,
                 dashed: true,
             });
@@ -210,7 +205,7 @@ fn figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult]) -> Vec<C
 
 /// Top views of seed 1 at the snapshot steps, last `tail_steps` of every trajectory.
 fn trajectory_figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult]) -> Vec<Chart> {
-    let r = settings.diameter_m / 2.0 + 0.5;
+    let r = settings.swap.diameter_m / 2.0 + 0.5;
     let mut charts = Vec::new();
     for &n in &settings.agents {
         let Some(idx) = jobs.iter().position(|j| j.scenario.len() == n && j.seed == 1) else { continue };
@@ -247,7 +242,7 @@ fn csv(settings: &Settings, jobs: &[Job], results: &[EpisodeResult]) -> Table {
                 t.push([
                     n.to_string(),
                     step.to_string(),
-                    num(step as f64 * settings.params.dt_s, 2),
+                    num(step as f64 * settings.swap.params.dt_s, 2),
                     i.to_string(),
                     num(*mean, 4),
                     num(*min, 4),
@@ -275,85 +270,77 @@ fn episodes_csv(jobs: &[Job], results: &[EpisodeResult]) -> Table {
     t
 }
 
-/// Runs the episodes, writes `min-distance.{md,csv,png}`, `min-distance-episodes.csv`
-/// and `min-distance-trajectories.png`, and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    ctx.create_out_dir()?;
-    let jobs = settings.jobs();
-    let sweep = ctx.sweep(NAME, &jobs)?;
-    let results = &sweep.run.results;
-    let safety = settings.params.safety_distance_m;
-    let rows = rows(settings, &jobs, results);
-    let table_markdown = table(&rows, safety).to_markdown();
-    let notes: Vec<String> = rows
-        .iter()
-        .map(|r| {
-            format!(
-                "{} agents: smallest distance {:.3} m over {} seed{}: {} {safety} m (R2: > {safety} m).",
-                r.agents,
-                r.min_distance_m,
-                r.episode_min.n,
-                if r.episode_min.n == 1 { "" } else { "s" },
-                if r.min_distance_m > safety { "stays above" } else { "falls below" }
-            )
+impl Experiment for Settings {
+    setting_items!(swap paper);
+
+    /// The table by agent count, the R2 checks, one panel per agent count,
+    /// `min-distance-episodes.csv` and `min-distance-trajectories.png`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<()>) -> anyhow::Result<Analysis> {
+        let (jobs, results) = (&outcome.jobs, outcome.results());
+        let safety = self.swap.params.safety_distance_m;
+        let rows = rows(self, jobs, results);
+        let notes: Vec<String> = rows
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} agents: smallest distance {:.3} m over {} seed{}: {} {safety} m (R2: > {safety} m).",
+                    r.agents,
+                    r.min_distance_m,
+                    r.episode_min.n,
+                    if r.episode_min.n == 1 { "" } else { "s" },
+                    if r.min_distance_m > safety { "stays above" } else { "falls below" }
+                )
+            })
+            .collect();
+        let panels = figure(self, jobs, results);
+        let mut extras = vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(jobs, results) }];
+        let traj = trajectory_figure(self, jobs, results);
+        if !traj.is_empty() {
+            let figure = Figure {
+                charts: traj,
+                columns: self.snapshots.len().max(1),
+                panel_px: (400, 400),
+                title: Some(format!("seed 1, top view: last {} steps, position •, goal ×", self.tail_steps)),
+                alt: "top-view snapshots at t = 20, 60, 80".into(),
+            };
+            extras.push(Extra::Figure { suffix: "-trajectories.png", figure });
+        }
+        Ok(Analysis {
+            title: "min-distance: every agent keeps a safe distance (R2, paper Figs. 4 and 5)".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: swaps of {} agents on a {} m circle at {} m altitude, every agent at β = {}, K = {} \
+                     samples per best response; seeds 1..={}. {}.",
+                    ctx.setting,
+                    self.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
+                    self.swap.diameter_m,
+                    self.swap.altitude_m,
+                    sci(self.beta),
+                    sci(self.samples as f64),
+                    self.seeds,
+                    describe_params(&self.swap.params)
+                ),
+                format!(
+                    "`min distance` is the smallest distance of any agent to its nearest other over every step and \
+                     seed; `episode min` is each episode's smallest separation, mean ± sample std over seeds; \
+                     `agent-steps < {safety} m` counts (seed, step, agent) whose nearest other is closer than the \
+                     safety distance; `collisions` counts (seed, step, pair). The figure shows each agent's per-step \
+                     distance averaged over seeds."
+                ),
+            ],
+            table_markdown: table(&rows, safety).to_markdown(),
+            notes_heading: "Checks (R2, as measured)".into(),
+            notes,
+            timing_note: None,
+            csv: csv(self, jobs, results),
+            figure: Figure {
+                columns: panels.len(),
+                charts: panels,
+                panel_px: (560, 420),
+                title: None,
+                alt: "per-step minimum distance of every agent, one panel per agent count".into(),
+            },
+            extras,
         })
-        .collect();
-
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(settings, &jobs, results).write_csv(&csv_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&jobs, results).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    let panels = figure(settings, &jobs, results);
-    plot::save_charts(&plot_path, &panels, panels.len(), (560, 420), None)?;
-    let mut extra_paths = vec![episodes_path];
-    let traj = trajectory_figure(settings, &jobs, results);
-    if !traj.is_empty() {
-        let path = ctx.path(NAME, "-trajectories.png");
-        let title = format!("seed 1, top view: last {} steps, position •, goal ×", settings.tail_steps);
-        plot::save_charts(&path, &traj, settings.snapshots.len().max(1), (400, 400), Some(&title))?;
-        extra_paths.push(path);
     }
-
-    let mut md = Markdown::new("min-distance: every agent keeps a safe distance (R2, paper Figs. 4 and 5)");
-    md.para(&format!(
-        "Setting `{}`: swaps of {} agents on a {} m circle at {} m altitude, every agent at β = {}, K = {} samples \
-         per best response; seeds 1..={}. {}.",
-        ctx.setting,
-        settings.agents.iter().map(|n| n.to_string()).collect::<Vec<_>>().join(", "),
-        settings.diameter_m,
-        settings.altitude_m,
-        sci(settings.beta),
-        sci(settings.samples as f64),
-        settings.seeds,
-        describe_params(&settings.params)
-    ))
-    .para(&format!(
-        "`min distance` is the smallest distance of any agent to its nearest other over every step and seed; \
-         `episode min` is each episode's smallest separation, mean ± sample std over seeds; `agent-steps < {safety} m` \
-         counts (seed, step, agent) whose nearest other is closer than the safety distance; `collisions` counts \
-         (seed, step, pair). The figure shows each agent's per-step distance averaged over seeds."
-    ))
-    .raw(&table_markdown)
-    .heading("Checks (R2, as measured)")
-    .bullets(&notes)
-    .para(&sweep.timing_line())
-    .image("per-step minimum distance of every agent, one panel per agent count", &plot_path);
-    if extra_paths.len() > 1 {
-        md.image("top-view snapshots at t = 20, 60, 80", &extra_paths[1]);
-    }
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths,
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
 }

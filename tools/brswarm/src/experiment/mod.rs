@@ -21,18 +21,21 @@
 //! (the figure's data), `<name>.png`, and `<name>-episodes.csv` (one row per episode).
 //! Results do not depend on the number of threads ([`sweep`]).
 //!
+//! Every experiment is an [`Experiment`]: its settings, jobs and analysis; the
+//! [`pipeline`] owns the output folder, the sweep and the files.
+//!
 //! # Example
 //! ```
-//! use brswarm::experiment::{Context, RunContext, samples_tradeoff};
+//! use brswarm::experiment::{Context, Experiment, RunContext, samples_tradeoff};
 //! // A tiny configuration: 2 agents, 50 samples, 3 steps, 1 seed.
 //! let mut s = samples_tradeoff::Settings::quick();
 //! s.agents = 2;
 //! s.samples = vec![50];
 //! s.seeds = 1;
-//! s.params.steps = 3;
+//! s.swap.params.steps = 3;
 //! let dir = tempfile::tempdir().unwrap();
 //! let ctx = Context { out_dir: dir.path().into(), run: RunContext::default(), setting: "doc".into() };
-//! let report = samples_tradeoff::run(&s, &ctx).unwrap();
+//! let report = s.run(&ctx).unwrap();
 //! assert!(report.table_markdown.contains("| 0.05"));
 //! assert!(report.csv_path.exists() && report.plot_path.exists() && report.markdown_path.exists());
 //! ```
@@ -42,14 +45,17 @@ pub mod ego_beta;
 pub mod ibr_orders;
 pub mod ibr_streams;
 pub mod min_distance;
+pub mod pipeline;
 pub mod report;
 pub mod samples_tradeoff;
 pub mod stats;
+pub mod swap;
 pub mod sweep;
 pub mod table;
 
 use std::path::PathBuf;
 
+pub use pipeline::Experiment;
 pub use report::{Context, ExperimentReport};
 pub use sweep::RunContext;
 
@@ -74,15 +80,36 @@ pub enum ExperimentName {
 impl ExperimentName {
     /// The command-line name, also the output file stem.
     pub fn as_str(&self) -> &'static str {
+        struct Name;
+        impl Visit for Name {
+            type Out = &'static str;
+            fn visit<E: Experiment>(self) -> &'static str {
+                E::NAME
+            }
+        }
+        self.visit(Name)
+    }
+
+    /// `v` called with this experiment's [`Experiment`] type: the one table from names
+    /// to experiments.
+    fn visit<V: Visit>(&self, v: V) -> V::Out {
         match self {
-            Self::EgoBeta => ego_beta::NAME,
-            Self::SamplesTradeoff => samples_tradeoff::NAME,
-            Self::Convergence => convergence::NAME,
-            Self::MinDistance => min_distance::NAME,
-            Self::IbrStreams => ibr_streams::NAME,
-            Self::IbrOrders => ibr_orders::NAME,
+            Self::EgoBeta => v.visit::<ego_beta::Settings>(),
+            Self::SamplesTradeoff => v.visit::<samples_tradeoff::Settings>(),
+            Self::Convergence => v.visit::<convergence::Settings>(),
+            Self::MinDistance => v.visit::<min_distance::Settings>(),
+            Self::IbrStreams => v.visit::<ibr_streams::Settings>(),
+            Self::IbrOrders => v.visit::<ibr_orders::Settings>(),
         }
     }
+}
+
+/// Something to do with an experiment type ([`ExperimentName::visit`]).
+trait Visit {
+    /// What it gives.
+    type Out;
+    /// Does it with experiment `E`.
+    fn visit<E: Experiment>(self) -> Self::Out;
 }
 
 /// How to run an experiment.
@@ -108,50 +135,22 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
     if opts.threads == Some(0) {
         anyhow::bail!("--threads must be at least 1");
     }
-    let full = matches!(name, ExperimentName::IbrStreams | ExperimentName::IbrOrders);
-    let ctx = Context {
-        out_dir: opts.out_dir.clone(),
-        run: RunContext { threads: opts.threads, progress: true },
-        setting: match (opts.quick, full) {
-            (true, _) => "quick",
-            (false, true) => "full",
-            (false, false) => "paper",
-        }
-        .into(),
-    };
-    let seeds = |default: usize| opts.seeds.unwrap_or(default);
-    match name {
-        ExperimentName::EgoBeta => {
-            let mut s = if opts.quick { ego_beta::Settings::quick() } else { ego_beta::Settings::paper() };
-            s.seeds = seeds(s.seeds);
-            ego_beta::run(&s, &ctx)
-        }
-        ExperimentName::SamplesTradeoff => {
-            let mut s =
-                if opts.quick { samples_tradeoff::Settings::quick() } else { samples_tradeoff::Settings::paper() };
-            s.seeds = seeds(s.seeds);
-            samples_tradeoff::run(&s, &ctx)
-        }
-        ExperimentName::Convergence => {
-            let mut s = if opts.quick { convergence::Settings::quick() } else { convergence::Settings::paper() };
-            s.seeds = seeds(s.seeds);
-            convergence::run(&s, &ctx)
-        }
-        ExperimentName::MinDistance => {
-            let mut s = if opts.quick { min_distance::Settings::quick() } else { min_distance::Settings::paper() };
-            s.seeds = seeds(s.seeds);
-            min_distance::run(&s, &ctx)
-        }
-        ExperimentName::IbrStreams => {
-            let mut s = if opts.quick { ibr_streams::Settings::quick() } else { ibr_streams::Settings::full() };
-            s.seeds = seeds(s.seeds);
-            ibr_streams::run(&s, &ctx)
-        }
-        ExperimentName::IbrOrders => {
-            let mut s = if opts.quick { ibr_orders::Settings::quick() } else { ibr_orders::Settings::full() };
-            s.seeds = seeds(s.seeds);
-            ibr_orders::run(&s, &ctx)
-        }
+    name.visit(Runner(opts))
+}
+
+/// Runs an experiment at the setting of the options, with progress on.
+struct Runner<'a>(&'a ExperimentOptions);
+
+impl Visit for Runner<'_> {
+    type Out = anyhow::Result<ExperimentReport>;
+    fn visit<E: Experiment>(self) -> Self::Out {
+        let opts = self.0;
+        let ctx = Context {
+            out_dir: opts.out_dir.clone(),
+            run: RunContext { threads: opts.threads, progress: true },
+            setting: if opts.quick { "quick" } else { E::LONG_SETTING }.into(),
+        };
+        pipeline::setting::<E>(opts.quick, opts.seeds).run(&ctx)
     }
 }
 
@@ -159,11 +158,12 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
 mod tests {
     use super::*;
     use brswarm_game::GameParams;
+    use swap::Swap;
 
-    fn tiny_params() -> GameParams {
-        let mut p = GameParams { steps: 4, ..GameParams::default() };
-        p.ibr.iterations = 2;
-        p
+    fn tiny_swap() -> Swap {
+        let mut params = GameParams { steps: 4, ..GameParams::default() };
+        params.ibr.iterations = 2;
+        Swap { params, ..Swap::default() }
     }
 
     fn ctx(dir: &std::path::Path) -> Context {
@@ -193,10 +193,10 @@ mod tests {
             ego_betas: vec![0.01, 0.1],
             samples: 64,
             seeds: 2,
-            params: tiny_params(),
+            swap: tiny_swap(),
             ..ego_beta::Settings::quick()
         };
-        let r = ego_beta::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_eq!(r.episodes, 8);
         assert_files(&r, 2);
         let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
@@ -212,10 +212,10 @@ mod tests {
             agents: 2,
             samples: vec![16, 64],
             seeds: 2,
-            params: tiny_params(),
+            swap: tiny_swap(),
             ..samples_tradeoff::Settings::quick()
         };
-        let r = samples_tradeoff::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_eq!(r.episodes, 2 * 2 * 2);
         assert_files(&r, 1);
         assert_eq!(r.notes.len(), 3, "{:?}", r.notes);
@@ -229,10 +229,10 @@ mod tests {
             betas: vec![0.05],
             samples: vec![16, 64],
             seeds: 1,
-            params: tiny_params(),
+            swap: tiny_swap(),
             ..convergence::Settings::quick()
         };
-        let r = convergence::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_eq!(r.episodes, 4);
         assert_files(&r, 2);
         assert!(std::fs::read_to_string(&r.markdown_path).expect("md").contains("**Definition.**"));
@@ -247,10 +247,10 @@ mod tests {
             seeds: 1,
             snapshots: vec![2, 4],
             tail_steps: 2,
-            params: tiny_params(),
+            swap: tiny_swap(),
             ..min_distance::Settings::quick()
         };
-        let r = min_distance::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_files(&r, 2);
         // one CSV row per (agents, step, agent): (2 + 3) agents × 5 states
         let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
@@ -272,7 +272,7 @@ mod tests {
             steps: Some(3),
             ..ibr_streams::Settings::quick()
         };
-        let r = ibr_streams::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_eq!(r.episodes, 2 * 2);
         assert_files(&r, 1);
         let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
@@ -280,7 +280,7 @@ mod tests {
         assert!(csv.starts_with("config,agents,streams,seeds,converged_fraction"));
         assert!(r.table_markdown.contains("| swap4 "));
         // deterministic by seed
-        let again = ibr_streams::run(&s, &ctx(&dir.path().join("again"))).expect("runs");
+        let again = s.run(&ctx(&dir.path().join("again"))).expect("runs");
         assert_eq!(std::fs::read_to_string(&again.csv_path).expect("csv"), csv);
     }
 
@@ -294,7 +294,7 @@ mod tests {
             sets: vec!["game.samples=300".into()],
             ..ibr_orders::Settings::quick()
         };
-        let r = ibr_orders::run(&s, &ctx(dir.path())).expect("runs");
+        let r = s.run(&ctx(dir.path())).expect("runs");
         assert_eq!(r.episodes, 2 * 4);
         assert_files(&r, 1);
         assert_eq!(r.table_markdown.lines().count(), 2 + 2 * 4);
@@ -306,7 +306,7 @@ mod tests {
     fn a_missing_config_names_its_path() {
         let dir = tempfile::tempdir().expect("temp dir");
         let s = ibr_streams::Settings { configs: vec!["no/such.toml".into()], ..ibr_streams::Settings::quick() };
-        let err = ibr_streams::run(&s, &ctx(dir.path())).expect_err("no file");
+        let err = s.run(&ctx(dir.path())).expect_err("no file");
         assert!(format!("{err:#}").contains("no/such.toml"), "{err:#}");
     }
 

@@ -17,12 +17,15 @@
 //! assert_eq!(s.jobs().len(), 2 * 3 * 3);
 //! ```
 
-use brswarm_game::{EpisodeResult, GameParams, Scenario};
+use brswarm_game::EpisodeResult;
 
-use super::report::{Context, ExperimentReport, Markdown, clearly_nonzero, describe_params};
-use super::stats::{self, MeanStd};
+use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
+use super::report::{Context, describe_params};
+use super::stats::{self, MeanStd, clearly_nonzero};
+use super::swap::Swap;
 use super::sweep::Job;
-use super::table::{Table, num, sci};
+use super::table::Table;
+use crate::format::{num, sci};
 use crate::plot::{self, Chart, Point, Scale, Series};
 
 /// The experiment's name (file stem).
@@ -39,12 +42,8 @@ pub struct Settings {
     pub samples: Vec<usize>,
     /// Seeds 1..=seeds.
     pub seeds: usize,
-    /// Swap circle diameter (m).
-    pub diameter_m: f64,
-    /// Swap circle altitude (m).
-    pub altitude_m: f64,
-    /// Game parameters.
-    pub params: GameParams,
+    /// The circle and the game parameters.
+    pub swap: Swap,
 }
 
 impl Settings {
@@ -55,9 +54,7 @@ impl Settings {
             betas: vec![0.01, 0.05, 0.1],
             samples: vec![100, 1_000, 10_000, 100_000, 500_000],
             seeds: 50,
-            diameter_m: 6.0,
-            altitude_m: brswarm_game::scenario::DEFAULT_SWAP_ALTITUDE_M,
-            params: GameParams::default(),
+            swap: Swap::default(),
         }
     }
 
@@ -71,10 +68,7 @@ impl Settings {
         let mut jobs = Vec::new();
         for &beta in &self.betas {
             for &k in &self.samples {
-                let scenario = Scenario::swap(self.agents, self.diameter_m, self.altitude_m, beta, k);
-                for seed in 1..=self.seeds as u64 {
-                    jobs.push(Job { scenario: scenario.clone(), params: self.params.clone(), seed });
-                }
+                jobs.extend(self.swap.jobs(&self.swap.scenario(self.agents, beta, k), self.seeds));
             }
         }
         jobs
@@ -140,13 +134,8 @@ pub struct Row {
 
 /// Groups episode rows by (β, K) in first-seen order.
 pub fn aggregate(episodes: &[EpisodeRow]) -> Vec<Row> {
-    let mut keys: Vec<(f64, usize)> = Vec::new();
-    for e in episodes {
-        if !keys.contains(&(e.beta, e.samples)) {
-            keys.push((e.beta, e.samples));
-        }
-    }
-    keys.into_iter()
+    stats::distinct(episodes.iter().map(|e| (e.beta, e.samples)))
+        .into_iter()
         .map(|(beta, samples)| {
             let g: Vec<&EpisodeRow> = episodes.iter().filter(|e| (e.beta, e.samples) == (beta, samples)).collect();
             Row {
@@ -312,60 +301,48 @@ fn csv(rows: &[Row], settings: &Settings) -> Table {
     t
 }
 
-/// Runs the sweep, writes `samples-tradeoff.{md,csv,png}` and
-/// `samples-tradeoff-episodes.csv`, and returns the report.
-pub fn run(settings: &Settings, ctx: &Context) -> anyhow::Result<ExperimentReport> {
-    ctx.create_out_dir()?;
-    let jobs = settings.jobs();
-    let sweep = ctx.sweep(NAME, &jobs)?;
-    let episodes: Vec<EpisodeRow> = jobs.iter().zip(&sweep.run.results).map(|(j, r)| EpisodeRow::of(j, r)).collect();
-    let rows = aggregate(&episodes);
-    let table_markdown = format!("{}\n{}", table(&rows).to_markdown(), comparison(&episodes, settings).to_markdown());
-    let notes = checks(&episodes, settings);
+impl Experiment for Settings {
+    setting_items!(swap paper);
 
-    let csv_path = ctx.path(NAME, ".csv");
-    csv(&rows, settings).write_csv(&csv_path)?;
-    let episodes_path = ctx.path(NAME, "-episodes.csv");
-    episodes_csv(&episodes).write_csv(&episodes_path)?;
-    let plot_path = ctx.path(NAME, ".png");
-    plot::save_charts(&plot_path, &[figure(&rows, settings)], 1, (800, 560), None)?;
-
-    let mut md = Markdown::new("samples-tradeoff: performance against computation (R3, paper Fig. 3a)");
-    md.para(&format!(
-        "Setting `{}`: {}-agent swap on a {} m circle at {} m altitude, every agent with the same β ∈ {{{}}} and \
-         K ∈ {{{}}} samples per best response; seeds 1..={}. {}.",
-        ctx.setting,
-        settings.agents,
-        settings.diameter_m,
-        settings.altitude_m,
-        settings.betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
-        settings.samples.iter().map(|k| sci(*k as f64)).collect::<Vec<_>>().join(", "),
-        settings.seeds,
-        describe_params(&settings.params)
-    ))
-    .para(
-        "`group travelled` is the agents' mean travelled distance per episode, then mean ± sample std over seeds. \
-         The second table compares the βs per K; the difference is paired per seed.",
-    )
-    .raw(&table_markdown)
-    .heading("Checks (R3, as measured)")
-    .bullets(&notes)
-    .para(&sweep.timing_line())
-    .image("group travelled distance against samples, one line per β", &plot_path);
-    let markdown_path = ctx.path(NAME, ".md");
-    md.write(&markdown_path)?;
-    Ok(ExperimentReport {
-        name: NAME.into(),
-        table_markdown,
-        notes,
-        markdown_path,
-        csv_path,
-        plot_path,
-        extra_paths: vec![episodes_path],
-        episodes: jobs.len(),
-        wall_s: sweep.run.wall_s,
-        estimated_wall_s: sweep.estimate_s,
-    })
+    /// The tables by (β, K) and by K, the R3 checks, the figure and
+    /// `samples-tradeoff-episodes.csv`.
+    fn analyse(&self, ctx: &Context, outcome: &Outcome<()>) -> anyhow::Result<Analysis> {
+        let episodes: Vec<EpisodeRow> = outcome.map(|_, j, r, _| EpisodeRow::of(j, r));
+        let rows = aggregate(&episodes);
+        Ok(Analysis {
+            title: "samples-tradeoff: performance against computation (R3, paper Fig. 3a)".into(),
+            intro: vec![
+                format!(
+                    "Setting `{}`: {}-agent swap on a {} m circle at {} m altitude, every agent with the same β ∈ \
+                     {{{}}} and K ∈ {{{}}} samples per best response; seeds 1..={}. {}.",
+                    ctx.setting,
+                    self.agents,
+                    self.swap.diameter_m,
+                    self.swap.altitude_m,
+                    self.betas.iter().map(|b| sci(*b)).collect::<Vec<_>>().join(", "),
+                    self.samples.iter().map(|k| sci(*k as f64)).collect::<Vec<_>>().join(", "),
+                    self.seeds,
+                    describe_params(&self.swap.params)
+                ),
+                "`group travelled` is the agents' mean travelled distance per episode, then mean ± sample std over \
+                 seeds. The second table compares the βs per K; the difference is paired per seed."
+                    .into(),
+            ],
+            table_markdown: format!("{}\n{}", table(&rows).to_markdown(), comparison(&episodes, self).to_markdown()),
+            notes_heading: "Checks (R3, as measured)".into(),
+            notes: checks(&episodes, self),
+            timing_note: None,
+            csv: csv(&rows, self),
+            figure: Figure {
+                charts: vec![figure(&rows, self)],
+                columns: 1,
+                panel_px: (800, 560),
+                title: None,
+                alt: "group travelled distance against samples, one line per β".into(),
+            },
+            extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
+        })
+    }
 }
 
 #[cfg(test)]

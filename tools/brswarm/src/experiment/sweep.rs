@@ -30,6 +30,8 @@ use brswarm_game::{EpisodeResult, Game, GameParams, Profile, Scenario, StreamKey
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::format::format_duration;
+
 /// Per-best-response overhead in the cost model, in samples (drawing the order,
 /// preparing the others' trajectories, merging chunks).
 pub const OVERHEAD_SAMPLES: f64 = 64.0;
@@ -77,9 +79,12 @@ impl Job {
 pub fn config_jobs(path: &Path, sets: &[String], seeds: usize) -> anyhow::Result<Vec<Job>> {
     let config = brswarm_config::RunConfig::load(path, sets)
         .with_context(|| format!("loading {} (paths are relative to the working directory)", path.display()))?;
-    let scenario = config.scenario();
-    let params = config.game_params();
-    Ok((1..=seeds as u64).map(|seed| Job { scenario: scenario.clone(), params: params.clone(), seed }).collect())
+    Ok(seeded_jobs(&config.scenario(), &config.game_params(), seeds).collect())
+}
+
+/// The episodes of `scenario` under `params`, one per seed 1..=`seeds`.
+pub fn seeded_jobs<'a>(scenario: &'a Scenario, params: &'a GameParams, seeds: usize) -> impl Iterator<Item = Job> + 'a {
+    (1..=seeds as u64).map(|seed| Job { scenario: scenario.clone(), params: params.clone(), seed })
 }
 
 /// A config file's label in tables: its file stem (`configs/swap6.toml` → `swap6`).
@@ -328,32 +333,9 @@ impl Throughput {
     }
 }
 
-/// A duration for people: `42 s`, `3 min 05 s`, `2 h 07 min`, `3 d 4 h`.
-pub fn format_duration(seconds: f64) -> String {
-    if !seconds.is_finite() {
-        return "?".into();
-    }
-    let s = seconds.round() as u64;
-    match s {
-        0..60 => format!("{:.0} s", seconds.max(0.0)),
-        60..3600 => format!("{} min {:02} s", s / 60, s % 60),
-        3600..86400 => format!("{} h {:02} min", s / 3600, (s % 3600) / 60),
-        _ => format!("{} d {} h", s / 86400, (s % 86400) / 3600),
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn durations() {
-        assert_eq!(format_duration(4.4), "4 s");
-        assert_eq!(format_duration(185.0), "3 min 05 s");
-        assert_eq!(format_duration(2.0 * 3600.0 + 7.0 * 60.0), "2 h 07 min");
-        assert_eq!(format_duration(3.0 * 86400.0 + 4.0 * 3600.0), "3 d 4 h");
-        assert_eq!(format_duration(f64::NAN), "?");
-    }
 
     #[test]
     fn cost_scales_with_samples_agents_and_steps() {

@@ -85,62 +85,6 @@ pub fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n', '\r']) { format!("\"{}\"", s.replace('"', "\"\"")) } else { s.to_string() }
 }
 
-/// A number for CSV: `decimals` decimals, empty for NaN, `inf`/`-inf` for infinities.
-pub fn num(v: f64, decimals: usize) -> String {
-    if v.is_nan() {
-        String::new()
-    } else if v.is_infinite() {
-        v.to_string()
-    } else {
-        format!("{v:.decimals$}")
-    }
-}
-
-/// A number with `decimals` decimals for tables, `–` for NaN (`fixed(2.345, 2)` = `2.35`).
-pub fn fixed(v: f64, decimals: usize) -> String {
-    if v.is_nan() { "–".into() } else { format!("{v:.decimals$}") }
-}
-
-/// A fraction as a percentage with one decimal for tables (`percent(0.875)` = `87.5 %`),
-/// `–` for NaN.
-pub fn percent(f: f64) -> String {
-    if f.is_nan() { "–".into() } else { format!("{:.1} %", 100.0 * f) }
-}
-
-/// A plain number: up to 3 decimals, trailing zeros dropped (`10`, `2.5`, `0.125`).
-pub fn plain(v: f64) -> String {
-    let s = format!("{v:.3}");
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" || s.is_empty() { "0".into() } else { s.to_string() }
-}
-
-/// A compact number: `1e2`, `3e3`, `2.5e4`, `5e5` from 100 up (one decimal of mantissa
-/// at most); plain with up to 3 decimals below (`10`, `0.05`, `0.013`).
-///
-/// # Example
-/// ```
-/// use brswarm::experiment::table::sci;
-/// assert_eq!(sci(100.0), "1e2");
-/// assert_eq!(sci(500_000.0), "5e5");
-/// assert_eq!(sci(2500.0), "2.5e3");
-/// assert_eq!(sci(0.05), "0.05");
-/// ```
-pub fn sci(v: f64) -> String {
-    if !v.is_finite() {
-        return v.to_string();
-    }
-    if v.abs() < 100.0 {
-        return plain(v);
-    }
-    let mut e = v.abs().log10().floor() as i32;
-    let mut m = (v / 10f64.powi(e) * 10.0).round() / 10.0;
-    if m.abs() >= 10.0 {
-        m /= 10.0;
-        e += 1;
-    }
-    if (m - m.round()).abs() < 1e-9 { format!("{}e{e}", m.round() as i64) } else { format!("{m:.1}e{e}") }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,33 +123,5 @@ mod tests {
     #[should_panic(expected = "does not match header")]
     fn wrong_row_length_panics() {
         Table::new(["a", "b"]).push(["1"]);
-    }
-
-    #[test]
-    fn compact_numbers() {
-        assert_eq!(sci(1000.0), "1e3");
-        assert_eq!(sci(999.99), "1e3");
-        assert_eq!(sci(300.0), "3e2");
-        assert_eq!(sci(12_345.0), "1.2e4");
-        assert_eq!(sci(10.0), "10");
-        assert_eq!(sci(0.0), "0");
-        assert_eq!(sci(0.1), "0.1");
-        assert_eq!(sci(-2000.0), "-2e3");
-    }
-
-    #[test]
-    fn fixed_and_percent() {
-        assert_eq!(fixed(2.345_1, 2), "2.35");
-        assert_eq!(fixed(f64::NAN, 2), "–");
-        assert_eq!(percent(0.875), "87.5 %");
-        assert_eq!(percent(1.0), "100.0 %");
-        assert_eq!(percent(f64::NAN), "–");
-    }
-
-    #[test]
-    fn numbers() {
-        assert_eq!(num(1.23456, 3), "1.235");
-        assert_eq!(num(f64::NAN, 3), "");
-        assert_eq!(num(f64::INFINITY, 3), "inf");
     }
 }
