@@ -208,31 +208,18 @@ pub fn checks(curves: &[Curve], settings: &Settings) -> Vec<String> {
          to resolve them.",
         curves.len()
     ));
-    let mut beta_up = 0;
-    let mut beta_pairs = 0;
-    for &n in &settings.agents {
-        let g: Vec<&Curve> = curves.iter().filter(|c| c.agents == n).collect();
-        for w in g.windows(2) {
-            beta_pairs += 1;
-            if k(w[1]) >= k(w[0]) {
-                beta_up += 1;
-            }
-        }
-    }
+    // (neighbours whose convergence point does not fall, neighbours), within groups
+    let rising = |groups: Vec<Vec<&Curve>>| {
+        let pairs: Vec<(f64, f64)> = groups.iter().flat_map(|g| g.windows(2).map(|w| (k(w[0]), k(w[1])))).collect();
+        (pairs.iter().filter(|(a, b)| b >= a).count(), pairs.len())
+    };
+    let (beta_up, beta_pairs) =
+        rising(settings.agents.iter().map(|&n| curves.iter().filter(|c| c.agents == n).collect()).collect());
     notes.push(format!(
         "Larger β needs at least as many samples: {beta_up} of {beta_pairs} neighbouring β pairs (paper: generally yes)."
     ));
-    let mut agents_up = 0;
-    let mut agents_pairs = 0;
-    for &b in &settings.betas {
-        let g: Vec<&Curve> = curves.iter().filter(|c| c.beta == b).collect();
-        for w in g.windows(2) {
-            agents_pairs += 1;
-            if k(w[1]) >= k(w[0]) {
-                agents_up += 1;
-            }
-        }
-    }
+    let (agents_up, agents_pairs) =
+        rising(settings.betas.iter().map(|&b| curves.iter().filter(|c| c.beta == b).collect()).collect());
     notes.push(format!(
         "More agents need at least as many samples: {agents_up} of {agents_pairs} neighbouring agent-count pairs \
          (paper: yes)."
@@ -373,13 +360,12 @@ impl Experiment for Settings {
             notes: checks(&curves, self),
             timing_note: None,
             csv: csv(&curves, self),
-            figure: Figure {
-                charts: figures(&curves, self).into(),
-                columns: 2,
-                panel_px: (720, 540),
-                title: None,
-                alt: "samples to converge against β, and the D(K) curves".into(),
-            },
+            figure: Figure::new(
+                figures(&curves, self).into(),
+                2,
+                (720, 540),
+                "samples to converge against β, and the D(K) curves",
+            ),
             extras: vec![
                 Extra::Csv { suffix: "-curves.csv", table: curves_csv(&curves, self) },
                 Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) },

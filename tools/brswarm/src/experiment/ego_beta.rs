@@ -405,13 +405,8 @@ impl Experiment for Settings {
         let mut extras = vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }];
         let traj = trajectory_figure(self, &outcome.jobs, outcome.results());
         if !traj.is_empty() {
-            let figure = Figure {
-                charts: traj,
-                columns: 2,
-                panel_px: (520, 460),
-                title: Some("seed 1 (ego in red, goals ×)".into()),
-                alt: "trajectories at the lowest and highest ego β".into(),
-            };
+            let figure = Figure::new(traj, 2, (520, 460), "trajectories at the lowest and highest ego β")
+                .titled("seed 1 (ego in red, goals ×)");
             extras.push(Extra::Figure { suffix: "-trajectories.png", figure });
         }
         Ok(Analysis {
@@ -440,13 +435,12 @@ impl Experiment for Settings {
             notes: checks(&rows, self),
             timing_note: None,
             csv: csv(&rows, self),
-            figure: Figure {
-                charts: vec![figure(&rows, self)],
-                columns: 1,
-                panel_px: (800, 560),
-                title: None,
-                alt: "ego travelled distance (red) and others' mean (green) against ego β".into(),
-            },
+            figure: Figure::new(
+                vec![figure(&rows, self)],
+                1,
+                (800, 560),
+                "ego travelled distance (red) and others' mean (green) against ego β",
+            ),
             extras,
         })
     }

@@ -46,14 +46,13 @@
 //! assert_eq!(same_result(&[e("gauss-seidel", 6.0), e("wavefront", 6.1)], "swap6", "gauss-seidel", "wavefront"), (0, 1));
 //! ```
 
-use std::path::PathBuf;
-
 use brswarm_game::{EpisodeResult, IbrOrder};
 
+use super::config_runs::ConfigRuns;
 use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
 use super::report::{Context, describe_params};
 use super::stats::{self, MeanStd, clearly_different, ratio};
-use super::sweep::{Job, StepTiming, config_jobs, config_label};
+use super::sweep::{Job, StepTiming};
 use super::table::Table;
 use crate::format::{fixed, num, percent, plain};
 use crate::plot::{self, Chart, Point, Series};
@@ -92,16 +91,10 @@ impl Variant {
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
-    /// Run configs (TOML), relative to the working directory.
-    pub configs: Vec<PathBuf>,
+    /// The configs, seeds, steps and overrides.
+    pub runs: ConfigRuns,
     /// The variants compared.
     pub variants: Vec<Variant>,
-    /// Seeds 1..=seeds.
-    pub seeds: usize,
-    /// Executed steps per episode (`game.steps`); `None`: the config's.
-    pub steps: Option<usize>,
-    /// Further `KEY=VALUE` overrides for every config, applied last (tests).
-    pub sets: Vec<String>,
 }
 
 impl Settings {
@@ -109,48 +102,30 @@ impl Settings {
     /// wavefront, Jacobi with damping 0.5 and plain Jacobi; 5 seeds; the configs' steps.
     pub fn full() -> Self {
         Self {
-            configs: ["swap6", "swap10", "lab-6cf-swap", "lab-4cf-obstacles"]
-                .iter()
-                .map(|c| PathBuf::from(format!("configs/{c}.toml")))
-                .collect(),
+            runs: ConfigRuns::full(&["swap6", "swap10", "lab-6cf-swap", "lab-4cf-obstacles"]),
             variants: vec![
                 Variant::plain(IbrOrder::GaussSeidel),
                 Variant::plain(IbrOrder::Wavefront),
                 Variant { label: "jacobi-d0.5".into(), order: IbrOrder::Jacobi, damping: 0.5 },
                 Variant::plain(IbrOrder::Jacobi),
             ],
-            seeds: 5,
-            steps: None,
-            sets: Vec::new(),
         }
     }
 
     /// The quick setting: 2 seeds, 30 steps.
     pub fn quick() -> Self {
-        Self { seeds: 2, steps: Some(30), ..Self::full() }
+        let full = Self::full();
+        Self { runs: full.runs.quick(), ..full }
     }
 
     /// The overrides of `variant`, in the order they are applied.
     pub fn sets(&self, variant: &Variant) -> Vec<String> {
-        let mut sets = variant.sets();
-        if let Some(steps) = self.steps {
-            sets.push(format!("game.steps={steps}"));
-        }
-        sets.extend(self.sets.iter().cloned());
-        sets
+        self.runs.sets(variant.sets())
     }
 
     /// The episodes, ordered by config, variant, seed, each with its config and variant label.
     pub fn jobs(&self) -> anyhow::Result<Vec<(String, String, Job)>> {
-        let mut out = Vec::new();
-        for path in &self.configs {
-            for v in &self.variants {
-                for job in config_jobs(path, &self.sets(v), self.seeds)? {
-                    out.push((config_label(path), v.label.clone(), job));
-                }
-            }
-        }
-        Ok(out)
+        self.runs.jobs(&self.variants, Variant::sets, |v| v.label.clone())
     }
 }
 
@@ -533,7 +508,7 @@ fn states_identical(outcome: &Outcome<(String, String)>) -> (usize, usize) {
 }
 
 impl Experiment for Settings {
-    setting_items!(full);
+    setting_items!(full, runs.seeds);
     const TIMED: bool = true;
     type Label = (String, String);
 
@@ -569,7 +544,7 @@ impl Experiment for Settings {
             if threads == 1 { "" } else { "s" },
             outcome.load_note(true)
         ));
-        let configs: Vec<String> = self.configs.iter().map(|p| config_label(p)).collect();
+        let configs = self.runs.labels();
         let first = outcome.jobs.first().map(|j| &j.params);
         Ok(Analysis {
             title: "ibr-orders: Gauss-Seidel, wavefront and (damped) Jacobi".into(),
@@ -578,14 +553,14 @@ impl Experiment for Settings {
                     "Setting `{}`: configs {} (read from the files; scenario and game parts only, offline \
                      episodes), variants {}, seeds 1..={}{}. Parameters of the first config: {}.",
                     ctx.setting,
-                    self.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
+                    self.runs.list(),
                     self.variants
                         .iter()
                         .map(|v| format!("`{}` ({}, damping {})", v.label, v.order.as_str(), plain(v.damping)))
                         .collect::<Vec<_>>()
                         .join(", "),
-                    self.seeds,
-                    self.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
+                    self.runs.seeds,
+                    self.runs.steps_note(),
                     first.map(describe_params).unwrap_or_default()
                 ),
                 format!(
@@ -614,13 +589,12 @@ impl Experiment for Settings {
             notes,
             timing_note: None,
             csv: csv(&rows),
-            figure: Figure {
-                charts: figure(&rows, &configs).into(),
-                columns: 3,
-                panel_px: (640, 480),
-                title: None,
-                alt: "iterations per second, rounds per iteration and iterations per cycle per config".into(),
-            },
+            figure: Figure::new(
+                figure(&rows, &configs).into(),
+                3,
+                (640, 480),
+                "iterations per second, rounds per iteration and iterations per cycle per config",
+            ),
             extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
         })
     }
@@ -735,7 +709,7 @@ mod tests {
     #[test]
     fn settings_override_order_damping_and_steps() {
         let s = Settings::quick();
-        assert_eq!((s.seeds, s.configs.len(), s.variants.len()), (2, 4, 4));
+        assert_eq!((s.runs.seeds, s.runs.configs.len(), s.variants.len()), (2, 4, 4));
         assert_eq!(s.sets(&s.variants[2]), ["game.ibr_order=jacobi", "game.ibr_damping=0.5", "game.steps=30"]);
         assert_eq!(
             Settings::full().sets(&Variant::plain(IbrOrder::Wavefront)),

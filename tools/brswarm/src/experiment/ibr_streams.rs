@@ -48,16 +48,15 @@
 //! assert_eq!(r[0].travelled_m.mean, 6.5);
 //! ```
 
-use std::path::PathBuf;
-
 use brswarm_game::{EpisodeResult, IbrStreams};
 
 use anyhow::Context as _;
 
+use super::config_runs::ConfigRuns;
 use super::pipeline::{Analysis, Experiment, Extra, Figure, Outcome, setting_items};
 use super::report::{Context, describe_params};
 use super::stats::{self, MeanStd, clearly_different, ratio};
-use super::sweep::{Job, config_jobs, config_label};
+use super::sweep::Job;
 use super::table::Table;
 use crate::format::{fixed, num, percent, plain, sci};
 use crate::plot::{self, Chart, HLine, Point, Series};
@@ -68,63 +67,44 @@ pub const NAME: &str = "ibr-streams";
 /// What to run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
-    /// Run configs (TOML), one group of rows each, relative to the working directory.
-    pub configs: Vec<PathBuf>,
+    /// The configs, seeds, steps and overrides.
+    pub runs: ConfigRuns,
     /// The stream policies compared.
     pub streams: Vec<IbrStreams>,
     /// Samples K per best response (`game.samples`).
     pub samples: usize,
-    /// Seeds 1..=seeds.
-    pub seeds: usize,
-    /// Executed steps per episode (`game.steps`); `None`: the config's.
-    pub steps: Option<usize>,
-    /// Further `KEY=VALUE` overrides for every config, applied last (tests).
-    pub sets: Vec<String>,
 }
 
 impl Settings {
     /// The full setting: swap4, 6, 8, 10 at K = 2e4, 5 seeds, the configs' 80 steps.
     pub fn full() -> Self {
         Self {
-            configs: ["swap4", "swap6", "swap8", "swap10"]
-                .iter()
-                .map(|c| PathBuf::from(format!("configs/{c}.toml")))
-                .collect(),
+            runs: ConfigRuns::full(&["swap4", "swap6", "swap8", "swap10"]),
             streams: vec![IbrStreams::PerIteration, IbrStreams::Common],
             samples: 20_000,
-            seeds: 5,
-            steps: None,
-            sets: Vec::new(),
         }
     }
 
     /// The quick setting: 2 seeds, 30 steps.
     pub fn quick() -> Self {
-        Self { seeds: 2, steps: Some(30), ..Self::full() }
+        let full = Self::full();
+        Self { runs: full.runs.quick(), ..full }
     }
 
     /// The overrides of one stream policy, in the order they are applied.
     pub fn sets(&self, streams: IbrStreams) -> Vec<String> {
-        let mut sets = vec![format!("game.samples={}", self.samples), format!("game.ibr_streams={}", streams.as_str())];
-        if let Some(steps) = self.steps {
-            sets.push(format!("game.steps={steps}"));
-        }
-        sets.extend(self.sets.iter().cloned());
-        sets
+        self.runs.sets(self.policy_sets(streams))
+    }
+
+    /// The overrides of one stream policy alone: the samples and the policy.
+    fn policy_sets(&self, streams: IbrStreams) -> Vec<String> {
+        vec![format!("game.samples={}", self.samples), format!("game.ibr_streams={}", streams.as_str())]
     }
 
     /// The episodes, ordered by config, streams, seed, each with its config label and
     /// stream policy.
     pub fn jobs(&self) -> anyhow::Result<Vec<(String, IbrStreams, Job)>> {
-        let mut out = Vec::new();
-        for path in &self.configs {
-            for &streams in &self.streams {
-                for job in config_jobs(path, &self.sets(streams), self.seeds)? {
-                    out.push((config_label(path), streams, job));
-                }
-            }
-        }
-        Ok(out)
+        self.runs.jobs(&self.streams, |&s| self.policy_sets(s), |&s| s)
     }
 }
 
@@ -443,7 +423,7 @@ fn episodes_csv(episodes: &[EpisodeRow]) -> Table {
 }
 
 impl Experiment for Settings {
-    setting_items!(full);
+    setting_items!(full, runs.seeds);
     type Label = (String, IbrStreams);
 
     fn plan(&self) -> anyhow::Result<Vec<((String, IbrStreams), Job)>> {
@@ -469,11 +449,11 @@ impl Experiment for Settings {
                      best response, `game.ibr_streams` ∈ {{{}}}, seeds 1..={}{}. {} (the parameters of the first \
                      config; the swaps share them).",
                     ctx.setting,
-                    self.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", "),
+                    self.runs.list(),
                     sci(self.samples as f64),
                     self.streams.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", "),
-                    self.seeds,
-                    self.steps.map(|s| format!(", {s} steps")).unwrap_or_default(),
+                    self.runs.seeds,
+                    self.runs.steps_note(),
                     describe_params(params)
                 ),
                 format!(
@@ -496,13 +476,12 @@ impl Experiment for Settings {
             notes: checks(&rows, limit),
             timing_note: Some(outcome.load_note(false)),
             csv: csv(&rows),
-            figure: Figure {
-                charts: figure(&rows, limit).into(),
-                columns: 2,
-                panel_px: (720, 540),
-                title: None,
-                alt: "converged fraction of cycles and iterations per cycle against agents".into(),
-            },
+            figure: Figure::new(
+                figure(&rows, limit).into(),
+                2,
+                (720, 540),
+                "converged fraction of cycles and iterations per cycle against agents",
+            ),
             extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
         })
     }
@@ -649,7 +628,7 @@ mod tests {
     #[test]
     fn settings_override_streams_samples_and_steps() {
         let s = Settings::quick();
-        assert_eq!((s.seeds, s.samples, s.configs.len()), (2, 20_000, 4));
+        assert_eq!((s.runs.seeds, s.samples, s.runs.configs.len()), (2, 20_000, 4));
         assert_eq!(s.sets(IbrStreams::Common), ["game.samples=20000", "game.ibr_streams=common", "game.steps=30"]);
         assert_eq!(
             Settings::full().sets(IbrStreams::PerIteration),

@@ -293,16 +293,13 @@ impl Experiment for Settings {
             })
             .collect();
         let panels = figure(self, jobs, results);
+        let columns = panels.len();
         let mut extras = vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(jobs, results) }];
         let traj = trajectory_figure(self, jobs, results);
         if !traj.is_empty() {
-            let figure = Figure {
-                charts: traj,
-                columns: self.snapshots.len().max(1),
-                panel_px: (400, 400),
-                title: Some(format!("seed 1, top view: last {} steps, position •, goal ×", self.tail_steps)),
-                alt: "top-view snapshots at t = 20, 60, 80".into(),
-            };
+            let figure =
+                Figure::new(traj, self.snapshots.len().max(1), (400, 400), "top-view snapshots at t = 20, 60, 80")
+                    .titled(format!("seed 1, top view: last {} steps, position •, goal ×", self.tail_steps));
             extras.push(Extra::Figure { suffix: "-trajectories.png", figure });
         }
         Ok(Analysis {
@@ -333,13 +330,12 @@ impl Experiment for Settings {
             notes,
             timing_note: None,
             csv: csv(self, jobs, results),
-            figure: Figure {
-                columns: panels.len(),
-                charts: panels,
-                panel_px: (560, 420),
-                title: None,
-                alt: "per-step minimum distance of every agent, one panel per agent count".into(),
-            },
+            figure: Figure::new(
+                panels,
+                columns,
+                (560, 420),
+                "per-step minimum distance of every agent, one panel per agent count",
+            ),
             extras,
         })
     }

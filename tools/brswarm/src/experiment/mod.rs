@@ -40,6 +40,7 @@
 //! assert!(report.csv_path.exists() && report.plot_path.exists() && report.markdown_path.exists());
 //! ```
 
+pub mod config_runs;
 pub mod convergence;
 pub mod ego_beta;
 pub mod ibr_orders;
@@ -158,6 +159,7 @@ impl Visit for Runner<'_> {
 mod tests {
     use super::*;
     use brswarm_game::GameParams;
+    use config_runs::ConfigRuns;
     use swap::Swap;
 
     fn tiny_swap() -> Swap {
@@ -266,10 +268,8 @@ mod tests {
     fn tiny_ibr_streams_end_to_end() {
         let dir = tempfile::tempdir().expect("temp dir");
         let s = ibr_streams::Settings {
-            configs: vec![repo_config("swap4")],
+            runs: ConfigRuns { configs: vec![repo_config("swap4")], seeds: 2, steps: Some(3), sets: Vec::new() },
             samples: 300,
-            seeds: 2,
-            steps: Some(3),
             ..ibr_streams::Settings::quick()
         };
         let r = s.run(&ctx(dir.path())).expect("runs");
@@ -288,10 +288,12 @@ mod tests {
     fn tiny_ibr_orders_end_to_end() {
         let dir = tempfile::tempdir().expect("temp dir");
         let s = ibr_orders::Settings {
-            configs: vec![repo_config("swap4"), repo_config("lab-4cf-obstacles")],
-            seeds: 1,
-            steps: Some(3),
-            sets: vec!["game.samples=300".into()],
+            runs: ConfigRuns {
+                configs: vec![repo_config("swap4"), repo_config("lab-4cf-obstacles")],
+                seeds: 1,
+                steps: Some(3),
+                sets: vec!["game.samples=300".into()],
+            },
             ..ibr_orders::Settings::quick()
         };
         let r = s.run(&ctx(dir.path())).expect("runs");
@@ -305,7 +307,8 @@ mod tests {
     #[test]
     fn a_missing_config_names_its_path() {
         let dir = tempfile::tempdir().expect("temp dir");
-        let s = ibr_streams::Settings { configs: vec!["no/such.toml".into()], ..ibr_streams::Settings::quick() };
+        let mut s = ibr_streams::Settings::quick();
+        s.runs.configs = vec!["no/such.toml".into()];
         let err = s.run(&ctx(dir.path())).expect_err("no file");
         assert!(format!("{err:#}").contains("no/such.toml"), "{err:#}");
     }

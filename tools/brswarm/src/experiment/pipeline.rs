@@ -61,18 +61,19 @@ pub trait Experiment: Sized {
 /// The [`Experiment`] items every experiment spells alike, inside its `impl`: `NAME` (the
 /// module's constant), `LONG_SETTING` (`paper` or `full`), [`Experiment::setting`]
 /// (`Self::quick()` or `Self::paper()` / `Self::full()`) and [`Experiment::seeds_mut`]
-/// (the `seeds` field). `setting_items!(swap paper)` adds, for the swap experiments, no
-/// labels and `Self::jobs()` as the plan.
+/// (`setting_items!(full, runs.seeds)`: the field `self.runs.seeds`).
+/// `setting_items!(swap paper)` is `setting_items!(paper, seeds)` with, for the swap
+/// experiments, no labels and `Self::jobs()` as the plan.
 macro_rules! setting_items {
     (swap $long:ident) => {
-        $crate::experiment::pipeline::setting_items!($long);
+        $crate::experiment::pipeline::setting_items!($long, seeds);
         type Label = ();
 
         fn plan(&self) -> anyhow::Result<Vec<((), Job)>> {
             Ok(self.jobs().into_iter().map(|j| ((), j)).collect())
         }
     };
-    ($long:ident) => {
+    ($long:ident, $($seeds:ident).+) => {
         const NAME: &'static str = NAME;
         const LONG_SETTING: &'static str = stringify!($long);
 
@@ -81,7 +82,7 @@ macro_rules! setting_items {
         }
 
         fn seeds_mut(&mut self) -> &mut usize {
-            &mut self.seeds
+            &mut self.$($seeds).+
         }
     };
 }
@@ -134,6 +135,13 @@ impl<L> Outcome<L> {
 }
 
 /// A figure file: panels on a grid.
+///
+/// # Example
+/// ```
+/// use brswarm::experiment::pipeline::Figure;
+/// let f = Figure::new(Vec::new(), 2, (640, 480), "two panels").titled("seed 1");
+/// assert_eq!((f.columns, f.title.as_deref()), (2, Some("seed 1")));
+/// ```
 #[derive(Debug, Clone)]
 pub struct Figure {
     /// The panels, row by row.
@@ -146,6 +154,19 @@ pub struct Figure {
     pub title: Option<String>,
     /// The image's alternative text in the document.
     pub alt: String,
+}
+
+impl Figure {
+    /// `charts` on `columns` columns of `panel_px` panels, without a title; `alt` is the
+    /// image's text in the document.
+    pub fn new(charts: Vec<Chart>, columns: usize, panel_px: (u32, u32), alt: impl Into<String>) -> Self {
+        Self { charts, columns, panel_px, title: None, alt: alt.into() }
+    }
+
+    /// With `title` over the whole figure.
+    pub fn titled(self, title: impl Into<String>) -> Self {
+        Self { title: Some(title.into()), ..self }
+    }
 }
 
 /// A further file of the experiment, `<out_dir>/<name><suffix>`.

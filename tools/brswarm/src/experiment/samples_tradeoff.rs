@@ -333,13 +333,12 @@ impl Experiment for Settings {
             notes: checks(&episodes, self),
             timing_note: None,
             csv: csv(&rows, self),
-            figure: Figure {
-                charts: vec![figure(&rows, self)],
-                columns: 1,
-                panel_px: (800, 560),
-                title: None,
-                alt: "group travelled distance against samples, one line per β".into(),
-            },
+            figure: Figure::new(
+                vec![figure(&rows, self)],
+                1,
+                (800, 560),
+                "group travelled distance against samples, one line per β",
+            ),
             extras: vec![Extra::Csv { suffix: "-episodes.csv", table: episodes_csv(&episodes) }],
         })
     }
