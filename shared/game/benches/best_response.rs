@@ -4,9 +4,11 @@
 //! pair-steps for 4 and 10 agents. `cargo bench -p brswarm-game`.
 //! The figures against the targets are printed by `brswarm bench`.
 
-use brswarm_game::{BestResponseInput, Game, GameParams, Kernel, Profile, Sampling, Scenario, StreamKey};
+use brswarm_game::{Game, GameParams, Kernel, Sampling, Scenario};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
+
+mod probe;
 
 fn game(n: usize, samples: usize, sampling: Sampling) -> Game {
     let params = GameParams { horizon: 20, sampling, ..GameParams::default() };
@@ -23,18 +25,9 @@ fn bench(c: &mut Criterion) {
                 continue;
             }
             let game = game(n, samples, sampling);
-            let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
-            let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
-            let profile = Profile::straight_to_goals(&starts, &goals, 20, 0.2, 1.0);
+            let profile = probe::straight_profile(&game, 20);
             let others = profile.others(0);
-            let input = BestResponseInput {
-                start: starts[0],
-                goal: goals[0],
-                beta: 0.1,
-                samples,
-                others: &others,
-                key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
-            };
+            let input = probe::input(&game, &others, samples);
             let sample_steps = (samples * 20) as u64;
             for kernel in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
                 if kernel == Kernel::Scalar && (n != 6 || sampling != Sampling::Iid) {

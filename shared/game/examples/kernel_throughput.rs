@@ -1,26 +1,20 @@
 //! Quick best-response throughput on every available kernel:
 //! `cargo run --release -p brswarm-game --example kernel_throughput -- [AGENTS] [H] [SAMPLES]`.
 
-use brswarm_game::{BestResponseInput, Game, GameParams, Kernel, Profile, Scenario, StreamKey};
+use brswarm_game::{Game, GameParams, Kernel, Scenario};
 use std::time::Instant;
+
+#[path = "../benches/probe/mod.rs"]
+mod probe;
 
 fn main() {
     let arg = |i: usize, d: usize| std::env::args().nth(i).and_then(|s| s.parse().ok()).unwrap_or(d);
     let (n, h, samples) = (arg(1, 6), arg(2, 20), arg(3, 200_000));
     let params = GameParams { horizon: h, ..GameParams::default() };
     let game = Game::new(Scenario::swap(n, 6.0, 0.3, 0.1, samples), params).expect("valid game");
-    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
-    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
-    let profile = Profile::straight_to_goals(&starts, &goals, h, 0.2, 1.0);
+    let profile = probe::straight_profile(&game, h);
     let others = profile.others(0);
-    let input = BestResponseInput {
-        start: starts[0],
-        goal: goals[0],
-        beta: 0.1,
-        samples,
-        others: &others,
-        key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
-    };
+    let input = probe::input(&game, &others, samples);
     // `throughput A H N KERNEL REPS [par]`: only KERNEL, REPS times, on one thread (or the
     // whole pool with `par`), for CPU-time runs under `/usr/bin/time`
     if let Some(name) = std::env::args().nth(4) {

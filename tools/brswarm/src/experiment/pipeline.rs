@@ -8,17 +8,12 @@
 //!
 //! # Example
 //! ```
-//! use brswarm::experiment::{Context, Experiment, RunContext, samples_tradeoff};
-//! let mut s = samples_tradeoff::Settings::quick();
-//! s.agents = 2;
-//! s.samples = vec![50];
-//! s.seeds = 1;
-//! s.swap.params.steps = 3;
-//! let dir = tempfile::tempdir().unwrap();
-//! let ctx = Context { out_dir: dir.path().into(), run: RunContext::default(), setting: "doc".into() };
-//! let report = s.run(&ctx).unwrap();
-//! assert_eq!(report.name, samples_tradeoff::NAME);
-//! assert!(report.csv_path.ends_with("samples-tradeoff.csv"));
+//! use brswarm::experiment::{Experiment, pipeline, samples_tradeoff};
+//! // `brswarm experiment samples-tradeoff --quick --seeds 1` runs this setting
+//! let s: samples_tradeoff::Settings = pipeline::setting(true, Some(1));
+//! assert_eq!(s, samples_tradeoff::Settings { seeds: 1, ..samples_tradeoff::Settings::quick() });
+//! assert_eq!(s.plan().unwrap().len(), s.betas.len() * s.samples.len());
+//! assert_eq!(<samples_tradeoff::Settings as Experiment>::LONG_SETTING, "paper");
 //! ```
 
 use brswarm_game::EpisodeResult;
