@@ -88,8 +88,32 @@ impl ConfigRuns {
         self.configs.iter().map(|p| format!("`{}`", p.display())).collect::<Vec<_>>().join(", ")
     }
 
+    /// `jobs` of [`Self::jobs`] as an [`Experiment::plan`](super::Experiment::plan): each
+    /// job labelled by its config and variant; the error `empty` when there is none.
+    pub fn plan<L>(jobs: Vec<(String, L, Job)>, empty: &str) -> anyhow::Result<Vec<((String, L), Job)>> {
+        if jobs.is_empty() {
+            anyhow::bail!("{empty}");
+        }
+        Ok(jobs.into_iter().map(|(c, l, j)| ((c, l), j)).collect())
+    }
+
     /// `, N steps` when the steps are set, for the report's setting sentence.
     pub fn steps_note(&self) -> String {
         self.steps.map(|s| format!(", {s} steps")).unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_plan_labels_every_job_and_an_empty_one_is_an_error() {
+        let job =
+            Job { scenario: brswarm_game::Scenario::swap(2, 2.0, 0.3, 0.1, 10), params: Default::default(), seed: 3 };
+        let plan = ConfigRuns::plan(vec![("swap2".to_string(), 'a', job.clone())], "none").expect("one job");
+        assert_eq!(plan, [(("swap2".to_string(), 'a'), job)]);
+        let err = ConfigRuns::plan::<char>(Vec::new(), "ibr-x: no configs").expect_err("no jobs");
+        assert_eq!(err.to_string(), "ibr-x: no configs");
     }
 }

@@ -513,11 +513,7 @@ impl Experiment for Settings {
     type Label = (String, String);
 
     fn plan(&self) -> anyhow::Result<Vec<((String, String), Job)>> {
-        let planned: Vec<_> = self.jobs()?.into_iter().map(|(c, o, j)| ((c, o), j)).collect();
-        if planned.is_empty() {
-            anyhow::bail!("{NAME}: no configs, variants or seeds");
-        }
-        Ok(planned)
+        ConfigRuns::plan(self.jobs()?, &format!("{NAME}: no configs, variants or seeds"))
     }
 
     /// The table by (config, variant), the findings (the wavefront checks, the

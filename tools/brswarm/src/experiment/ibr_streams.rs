@@ -427,11 +427,7 @@ impl Experiment for Settings {
     type Label = (String, IbrStreams);
 
     fn plan(&self) -> anyhow::Result<Vec<((String, IbrStreams), Job)>> {
-        let planned: Vec<_> = self.jobs()?.into_iter().map(|(c, s, j)| ((c, s), j)).collect();
-        if planned.is_empty() {
-            anyhow::bail!("{NAME}: no configs or no seeds");
-        }
-        Ok(planned)
+        ConfigRuns::plan(self.jobs()?, &format!("{NAME}: no configs or no seeds"))
     }
 
     /// The table by (config, streams), the findings (with the machine's load), the
