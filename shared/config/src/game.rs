@@ -1,4 +1,4 @@
-//! `[game]`: the game's numeric parameters (DESIGN §2 and §10).
+//! `[game]`: the game's numeric parameters (`docs/architecture.md`, "What the system does" and "Defaults").
 
 use brswarm_game::{IbrOrder, IbrStreams, MAX_HORIZON, Sampling};
 use serde::{Deserialize, Serialize};

@@ -1,7 +1,7 @@
 //! # brswarm-config
 //!
 //! The run config of brswarm: a TOML file whose every key has a documented unit and
-//! default (DESIGN §10), `--set KEY=VALUE` overrides by dotted path (DESIGN §7.0), and
+//! default (`docs/architecture.md`, "Defaults"), `--set KEY=VALUE` overrides by dotted path (`docs/architecture.md`, "CLI"), and
 //! validation whose errors name the key, the value and why.
 //!
 //! Sections: `[scenario]` ([`ScenarioConfig`]), `[game]` ([`GameConfig`]), `[reward]`

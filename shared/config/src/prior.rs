@@ -1,4 +1,4 @@
-//! `[prior]`: the default policy q (DESIGN §10).
+//! `[prior]`: the default policy q (`docs/architecture.md`, "Defaults").
 
 use brswarm_game::PriorParams;
 use serde::{Deserialize, Serialize};
@@ -17,7 +17,7 @@ use crate::ConfigError;
 pub struct PriorConfig {
     /// `prior.hold`: steps each sampled velocity is held, ≥ 1; `1` = i.i.d. per step,
     /// values above the horizon mean the whole horizon. Default absent = the whole
-    /// horizon (constant-velocity plans, DESIGN §10).
+    /// horizon (constant-velocity plans, `docs/architecture.md`, "Defaults").
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hold: Option<usize>,
 }

@@ -15,7 +15,7 @@ use crate::{
 
 /// One run's configuration: the TOML file, after `--set` overrides.
 ///
-/// Every section has the defaults of DESIGN §10; an empty file is the default config
+/// Every section has the defaults of `docs/architecture.md`, "Defaults"; an empty file is the default config
 /// (a 6-agent swap at β = 0.1 with 20000 samples).
 ///
 /// # Example

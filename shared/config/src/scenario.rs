@@ -52,7 +52,7 @@ pub struct ScenarioConfig {
     pub agents: usize,
     /// `scenario.diameter_m`: diameter of the swap circle (m), > 0. Default 6.0 (paper).
     pub diameter_m: f64,
-    /// `scenario.altitude_m`: height of the swap circle (m). Default 0.3 (DESIGN §10).
+    /// `scenario.altitude_m`: height of the swap circle (m). Default 0.3 (`docs/architecture.md`, "Defaults").
     pub altitude_m: f64,
     /// `scenario.agent_size_m`: edge of an agent's cubic collision box (m), > 0; obstacles
     /// are inflated and the workspace shrunk by half of it. Default 0.125 (paper).

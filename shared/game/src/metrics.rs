@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Scenario;
 
-/// Per-agent outcome of an episode (the fields of the summary JSON, DESIGN §7.1).
+/// Per-agent outcome of an episode (the fields of the summary JSON, `docs/architecture.md`, "Summary JSON").
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentMetrics {
     /// Path length of the executed trajectory (m).

@@ -1,4 +1,4 @@
-//! Game parameters with the defaults of DESIGN §10.
+//! Game parameters with the defaults of `docs/architecture.md`, "Defaults".
 
 use serde::{Deserialize, Serialize};
 
@@ -9,7 +9,7 @@ pub const MAX_AGENTS: usize = 16;
 /// Largest planning horizon in steps (the stack's fixed message capacity).
 pub const MAX_HORIZON: usize = 64;
 
-/// All numeric parameters of a game. Every field has the default of DESIGN §10.
+/// All numeric parameters of a game. Every field has the default of `docs/architecture.md`, "Defaults".
 ///
 /// # Example
 /// ```

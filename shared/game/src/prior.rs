@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the uniform default policy q (DESIGN §10).
+/// Parameters of the uniform default policy q (`docs/architecture.md`, "Defaults").
 ///
 /// A sampled action sequence is made of `ceil(H / hold)` velocity *blocks*; each block
 /// has a speed drawn uniformly from `[speed_min_mps, speed_max_mps]` and a direction

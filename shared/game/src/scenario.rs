@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::{Aabb, AgentSpec};
 
-/// Default altitude of the start circle of a swap (m): DESIGN §10.
+/// Default altitude of the start circle of a swap (m): `docs/architecture.md`, "Defaults".
 pub const DEFAULT_SWAP_ALTITUDE_M: f64 = 0.3;
 
 /// Everything static about one game: the agents, the obstacles and the space.

@@ -1,6 +1,6 @@
 //! # brswarm-msgs
 //!
-//! The messages of the brswarm stack and the bus they travel on (DESIGN §3.1, §4):
+//! The messages of the brswarm stack and the bus they travel on (`docs/architecture.md`, "Processes and topics"):
 //!
 //! - **payloads**: `#[repr(C)]`, fixed capacity ([`MAX_AGENTS`], [`MAX_HORIZON`]),
 //!   [`ZeroCopySend`](iceoryx2::prelude::ZeroCopySend) for iceoryx2 shared memory, `Copy`, and

@@ -1,4 +1,4 @@
-//! iceoryx2 service names: the **contract** of DESIGN §4.
+//! iceoryx2 service names: the **contract** of `docs/architecture.md`, "Processes and topics".
 //!
 //! Each name is used twice: for the publish-subscribe service that carries the payload and
 //! for the paired event service (same name, messaging pattern *event*) that wakes the

@@ -1,6 +1,6 @@
 //! # brswarm-record
 //!
-//! The MCAP side of brswarm recordings (DESIGN §5), with no IPC in it:
+//! The MCAP side of brswarm recordings (`docs/recording.md`), with no IPC in it:
 //!
 //! - [`McapRecorder`]: raw channels ([`ChannelSpec`]: topic, schema name, postcard-schema
 //!   schema) of postcard payloads into a chunked, zstd-compressed MCAP file; run metadata

@@ -1,4 +1,4 @@
-//! The run summary JSON (DESIGN §7.1, a contract), written by `sim`, `launch` and `analyze`.
+//! The run summary JSON (`docs/architecture.md`, "Summary JSON", a contract), written by `sim`, `launch` and `analyze`.
 
 use std::path::Path;
 

@@ -1,6 +1,6 @@
-//! `brswarm analyze RUN.mcap`: the post-mortem of a recorded run (DESIGN §7).
+//! `brswarm analyze RUN.mcap`: the post-mortem of a recorded run (`docs/architecture.md`, "CLI").
 //!
-//! - the summary JSON of DESIGN §7.1 recomputed from the file: for a `launch` recording from
+//! - the summary JSON (`docs/architecture.md`, "Summary JSON") recomputed from the file: for a `launch` recording from
 //!   its `plan` channel ([`stack_summary`], exactly what `launch` printed), for a
 //!   `sim --mcap` recording from `sim/truth` and `plan` (what `sim` printed);
 //! - `--csv DIR`: per-step states, plans, strategies per iteration, timings ([`csv_export`]);
@@ -50,7 +50,7 @@ pub struct AnalyzeArgs {
     pub recover: bool,
 }
 
-/// The summary of a recorded run (DESIGN §7.1), equal to what `launch` / `sim` printed.
+/// The summary of a recorded run (`docs/architecture.md`, "Summary JSON"), equal to what `launch` / `sim` printed.
 pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
     match run.source {
         RunSource::Launch => {

@@ -278,7 +278,7 @@ fn episodes_csv(episodes: &[EpisodeRow]) -> Table {
     t
 }
 
-/// Checks against R1 (DESIGN §9), as measured.
+/// Checks against R1 (`docs/architecture.md`, "Results the defaults reproduce"), as measured.
 pub fn checks(rows: &[Row], settings: &Settings) -> Vec<String> {
     let mut notes = Vec::new();
     for &n in &settings.agents {

@@ -16,7 +16,7 @@
 //! Without `--quick` the setting follows the paper (K = 5e5 samples per best response,
 //! 50 runs) — days of CPU on 2 cores; the expected wall time is printed before the
 //! start. `--quick` runs in minutes. Parameters are otherwise `GameParams::default()`
-//! (DESIGN §10); seeds are 1..=S. Every experiment writes `<out_dir>/<name>.md`
+//! (`docs/architecture.md`, "Defaults"); seeds are 1..=S. Every experiment writes `<out_dir>/<name>.md`
 //! (settings, definitions, tables, checks against the paper, timing), `<name>.csv`
 //! (the figure's data), `<name>.png`, and `<name>-episodes.csv` (one row per episode).
 //! Results do not depend on the number of threads ([`sweep`]).

@@ -3,7 +3,7 @@
 //!
 //! A 6-agent swap (6 m circle, 0.3 m altitude), every agent with the same β and the
 //! same sample budget K. Reported per (β, K): the group's mean travelled distance,
-//! mean ± sample std over seeds. DESIGN §10's reference: at K = 1e2 a larger β
+//! mean ± sample std over seeds. The reference of `docs/architecture.md`, "Results the defaults reproduce": at K = 1e2 a larger β
 //! travels farther, at K = 1e5 less (the curves cross near K = 1e4).
 //!
 //! Paper setting: K ∈ {1e2, 1e3, 1e4, 1e5, 5e5}, β ∈ {0.01, 0.05, 0.1}, 50 runs.
@@ -191,7 +191,7 @@ pub fn comparison(episodes: &[EpisodeRow], settings: &Settings) -> Table {
     t
 }
 
-/// Checks against R3 (DESIGN §9), as measured.
+/// Checks against R3 (`docs/architecture.md`, "Results the defaults reproduce"), as measured.
 pub fn checks(episodes: &[EpisodeRow], settings: &Settings) -> Vec<String> {
     let (Some(&lo), Some(&hi)) = (settings.betas.first(), settings.betas.last()) else { return Vec::new() };
     if settings.betas.len() < 2 {
