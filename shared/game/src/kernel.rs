@@ -241,7 +241,8 @@ fn fold_lanes(
         Some(l) => (m_of(l), sample_velocities(inp, best[l])),
         None => (f64::NEG_INFINITY, vec![0.0; sums.len()]),
     };
-    WeightAccumulator::from_sums(m, t0, t1, t2, sum, best_lw, best_x, u64::from(n))
+    debug_assert_eq!(sum.len(), best_x.len());
+    WeightAccumulator { m, s0: t0, s1: t1, s2: t2, sum, best_lw, best: best_x, n: u64::from(n) }
 }
 
 /// Draws every velocity block of the lanes' samples `idx` into `vel` (m/s).

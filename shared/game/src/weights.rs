@@ -20,14 +20,22 @@
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct WeightAccumulator {
-    m: f64,
-    s0: f64,
-    s1: f64,
-    s2: f64,
-    sum: Vec<f64>,
-    best_lw: f64,
-    best: Vec<f32>,
-    n: u64,
+    /// The largest finite log-weight m so far (−∞ when none).
+    pub(crate) m: f64,
+    /// S0 = Σ e^{l−m}.
+    pub(crate) s0: f64,
+    /// S1 = Σ e^{l−m}·l.
+    pub(crate) s1: f64,
+    /// S2 = Σ e^{2(l−m)}.
+    pub(crate) s2: f64,
+    /// Σ e^{l−m}·x, one entry per dimension.
+    pub(crate) sum: Vec<f64>,
+    /// Log-weight of the best sample.
+    pub(crate) best_lw: f64,
+    /// The best sample (as long as `sum`).
+    pub(crate) best: Vec<f32>,
+    /// Samples pushed.
+    pub(crate) n: u64,
 }
 
 impl WeightAccumulator {
@@ -97,24 +105,6 @@ impl WeightAccumulator {
             self.best_lw = other.best_lw;
             self.best.copy_from_slice(&other.best);
         }
-    }
-
-    /// An accumulator from its sums (the kernel's per-chunk result): maximum log-weight
-    /// `m`, S0 = Σ e^{l−m}, S1 = Σ e^{l−m}·l, S2 = Σ e^{2(l−m)}, Σ e^{l−m}·x, the best
-    /// sample and the count.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn from_sums(
-        m: f64,
-        s0: f64,
-        s1: f64,
-        s2: f64,
-        sum: Vec<f64>,
-        best_lw: f64,
-        best: Vec<f32>,
-        n: u64,
-    ) -> Self {
-        debug_assert_eq!(sum.len(), best.len());
-        Self { m, s0, s1, s2, sum, best_lw, best, n }
     }
 
     /// Samples pushed, including those with non-finite log-weight.
