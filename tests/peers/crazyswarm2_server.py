@@ -28,80 +28,23 @@ when it arrives; the options only change the answer:
                       deletes its DDS participant (peers see its endpoints go) and exits 0.
 """
 import argparse
-import json
 import os
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
 
-LOOPBACK_URI = (
-    "<CycloneDDS><Domain id='any'><General><Interfaces>"
-    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General>"
-    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
-)
-if "CYCLONEDDS_URI" not in os.environ:
-    os.environ["CYCLONEDDS_URI"] = LOOPBACK_URI
-
-from cyclonedds.core import Policy, Qos  # noqa: E402
-from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import array, float32, float64, int32, int64, sequence, uint8, uint32  # noqa: E402
-from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.sub import DataReader  # noqa: E402
-from cyclonedds.topic import Topic  # noqa: E402
+# first: points Cyclone DDS at loopback before cyclonedds loads
+from peer_common import Duration, Header, JsonLog, Point, Pose, Vector3, add_common_args, idl_struct, stop_on_signals
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import array, float32, int64, sequence, uint8, uint32
+from cyclonedds.pub import DataWriter
+from cyclonedds.sub import DataReader
+from cyclonedds.topic import Topic
 
 
-# --- ROS 2 types, named as rosidl names them on DDS -------------------------------------
-@dataclass
-class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32 = 0
-    nanosec: uint32 = 0
-
-
-@dataclass
-class Duration(IdlStruct, typename="builtin_interfaces::msg::dds_::Duration_"):
-    sec: int32 = 0
-    nanosec: uint32 = 0
-
-
-@dataclass
-class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time = field(default_factory=Time)
-    frame_id: str = ""
-
-
-@dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-    w: float64 = 1.0
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point = field(default_factory=Point)
-    orientation: Quaternion = field(default_factory=Quaternion)
-
-
-@dataclass
-class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
+# --- ROS 2 types beyond peer_common's, named as rosidl names them on DDS ------------------
 @dataclass
 class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
     linear: Vector3 = field(default_factory=Vector3)
@@ -125,96 +68,45 @@ class TrajectoryPolynomialPiece(IdlStruct, typename="crazyflie_interfaces::msg::
     duration: Duration = field(default_factory=Duration)
 
 
-# rmw_cyclonedds_cpp puts a request header (client guid half + sequence number) before the
-# request and echoes it before the response.
-@dataclass
-class Takeoff_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::Takeoff_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    group_mask: uint8
-    height: float32
-    duration: Duration
+def service_types(package, name, fields):
+    """The request and (empty) response types of service `package/name`, the request with
+    `fields` (name -> IDL type, in wire order). rmw_cyclonedds_cpp puts a request header
+    (client guid half + sequence number) before the request and echoes it before the
+    response."""
+    header = {"guid": array[uint8, 8], "seq": int64}
+    prefix = f"{package}::srv::dds_::{name}"
+    request = idl_struct(f"{prefix}_Request_", {**header, **fields})
+    response = idl_struct(f"{prefix}_Response_", {**header, "structure_needs_at_least_one_member": uint8})
+    return request, response
 
 
-@dataclass
-class Land_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::Land_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    group_mask: uint8
-    height: float32
-    duration: Duration
+def crazyflie(name, **fields):
+    """A `crazyflie_interfaces` service: (request type, response type)."""
+    return service_types("crazyflie_interfaces", name, fields)
 
 
-@dataclass
-class GoTo_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::GoTo_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    group_mask: uint8
-    relative: bool
-    goal: Point
-    yaw: float32
-    duration: Duration
-
-
-@dataclass
-class NotifySetpointsStop_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::NotifySetpointsStop_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    group_mask: uint8
-    remain_valid_millisecs: uint32
-
-
-@dataclass
-class UploadTrajectory_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::UploadTrajectory_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    trajectory_id: uint8
-    piece_offset: uint32
-    pieces: sequence[TrajectoryPolynomialPiece]
-
-
-@dataclass
-class StartTrajectory_Request_(IdlStruct, typename="crazyflie_interfaces::srv::dds_::StartTrajectory_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    group_mask: uint8
-    trajectory_id: uint8
-    timescale: float32
-    reversed: bool
-    relative: bool
-
-
-@dataclass
-class Empty_Request_(IdlStruct, typename="std_srvs::srv::dds_::Empty_Request_"):
-    guid: array[uint8, 8]
-    seq: int64
-    structure_needs_at_least_one_member: uint8
-
-
-def response_type(package, name):
-    """The (empty) response type of service `package/name`, with the header."""
-
-    @dataclass
-    class Response(IdlStruct, typename=f"{package}::srv::dds_::{name}_Response_"):
-        guid: array[uint8, 8]
-        seq: int64
-        structure_needs_at_least_one_member: uint8
-
-    return Response
-
+TAKEOFF = crazyflie("Takeoff", group_mask=uint8, height=float32, duration=Duration)
+LAND = crazyflie("Land", group_mask=uint8, height=float32, duration=Duration)
+GO_TO = crazyflie("GoTo", group_mask=uint8, relative=bool, goal=Point, yaw=float32, duration=Duration)
+NOTIFY_SETPOINTS_STOP = crazyflie("NotifySetpointsStop", group_mask=uint8, remain_valid_millisecs=uint32)
+UPLOAD_TRAJECTORY = crazyflie(
+    "UploadTrajectory", trajectory_id=uint8, piece_offset=uint32, pieces=sequence[TrajectoryPolynomialPiece]
+)
+START_TRAJECTORY = crazyflie(
+    "StartTrajectory", group_mask=uint8, trajectory_id=uint8, timescale=float32, reversed=bool, relative=bool
+)
+EMPTY = service_types("std_srvs", "Empty", {"structure_needs_at_least_one_member": uint8})
 
 PER_ROBOT = [
-    ("takeoff", "Takeoff", Takeoff_Request_),
-    ("land", "Land", Land_Request_),
-    ("go_to", "GoTo", GoTo_Request_),
-    ("notify_setpoints_stop", "NotifySetpointsStop", NotifySetpointsStop_Request_),
-    ("upload_trajectory", "UploadTrajectory", UploadTrajectory_Request_),
-    ("start_trajectory", "StartTrajectory", StartTrajectory_Request_),
-    ("emergency", "Empty", Empty_Request_),
+    ("takeoff", TAKEOFF),
+    ("land", LAND),
+    ("go_to", GO_TO),
+    ("notify_setpoints_stop", NOTIFY_SETPOINTS_STOP),
+    ("upload_trajectory", UPLOAD_TRAJECTORY),
+    ("start_trajectory", START_TRAJECTORY),
+    ("emergency", EMPTY),
 ]
-ALL = [s for s in PER_ROBOT if s[0] != "upload_trajectory" and s[0] != "emergency"] + [
-    ("emergency", "Empty", Empty_Request_)
-]
+ALL = [s for s in PER_ROBOT if s[0] != "upload_trajectory" and s[0] != "emergency"] + [("emergency", EMPTY)]
 
 
 def to_plain(v):
@@ -228,9 +120,7 @@ def to_plain(v):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--robots", required=True)
-    ap.add_argument("--log", required=True)
-    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
-    ap.add_argument("--timeout", type=float, default=120.0)
+    add_common_args(ap, timeout_s=120.0, log_required=True)
     ap.add_argument("--delay", action="append", default=[], metavar="SERVICE=S")
     ap.add_argument("--drop", action="append", default=[], metavar="SERVICE")
     ap.add_argument("--refuse", action="append", default=[], metavar="SERVICE=N")
@@ -263,16 +153,10 @@ def main():
         return table.get(full.rsplit("/", 1)[-1])
     robots = [r for r in args.robots.split(",") if r]
 
-    stop = []
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
-    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
-
-    log = open(args.log, "w", buffering=1)
-    t0 = time.monotonic()
-
-    def emit(**kv):
-        kv["t"] = round(time.monotonic() - t0, 4)
-        log.write(json.dumps(kv) + "\n")
+    stop = stop_on_signals()
+    log = JsonLog(args.log, stamped=True)
+    t0 = log.t0
+    emit = log.emit
 
     dp = DomainParticipant(args.domain)
     xcdr1 = Policy.DataRepresentation(use_cdrv0_representation=True)
@@ -282,9 +166,8 @@ def main():
 
     services = []  # (ros name, reader, writer, response type)
 
-    def serve(ns, srv, tname, req_t):
-        pkg = "std_srvs" if tname == "Empty" else "crazyflie_interfaces"
-        resp_t = response_type(pkg, tname)
+    def serve(ns, srv, types_):
+        req_t, resp_t = types_
         rq = Topic(dp, f"rq/{ns}/{srv}Request", req_t, qos=svc_qos)
         rr = Topic(dp, f"rr/{ns}/{srv}Reply", resp_t, qos=svc_qos)
         services.append((f"/{ns}/{srv}", DataReader(dp, rq, qos=svc_qos), DataWriter(dp, rr, qos=svc_qos), resp_t))
@@ -293,10 +176,10 @@ def main():
     for r in robots:
         t = Topic(dp, f"rt/{r}/cmd_full_state", FullState, qos=topic_qos)
         full_state.append((r, DataReader(dp, t, qos=topic_qos)))
-        for srv, tname, req_t in PER_ROBOT:
-            serve(r, srv, tname, req_t)
-    for srv, tname, req_t in ALL:  # emergency last: the readiness check
-        serve("all", srv, tname, req_t)
+        for srv, types_ in PER_ROBOT:
+            serve(r, srv, types_)
+    for srv, types_ in ALL:  # emergency last: the readiness check
+        serve("all", srv, types_)
     emit(kind="ready", robots=robots, domain=args.domain)
     t_ready = time.monotonic()
     received = {}  # service name -> requests received

@@ -18,65 +18,20 @@ so far) and one when it stops (`"kind": "stopped"`, with the number of messages
 written). Talks on loopback only unless CYCLONEDDS_URI is set by the caller.
 """
 import argparse
-import json
 import math
-import os
-import signal
 import sys
 import time
 from dataclasses import dataclass, field
 
-LOOPBACK_URI = (
-    "<CycloneDDS><Domain id='any'><General><Interfaces>"
-    "<NetworkInterface address='127.0.0.1'/></Interfaces>"
-    "<AllowMulticast>false</AllowMulticast></General>"
-    "<Discovery><ParticipantIndex>auto</ParticipantIndex>"
-    "<MaxAutoParticipantIndex>40</MaxAutoParticipantIndex>"
-    "<Peers><Peer address='127.0.0.1'/></Peers></Discovery></Domain></CycloneDDS>"
-)
-if "CYCLONEDDS_URI" not in os.environ:
-    os.environ["CYCLONEDDS_URI"] = LOOPBACK_URI
-
-from cyclonedds.core import Policy, Qos  # noqa: E402
-from cyclonedds.domain import DomainParticipant  # noqa: E402
-from cyclonedds.idl import IdlStruct  # noqa: E402
-from cyclonedds.idl.types import float64, int32, sequence, uint32  # noqa: E402
-from cyclonedds.pub import DataWriter  # noqa: E402
-from cyclonedds.topic import Topic  # noqa: E402
-from cyclonedds.util import duration  # noqa: E402
-
-
-@dataclass
-class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
-    sec: int32 = 0
-    nanosec: uint32 = 0
-
-
-@dataclass
-class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
-    stamp: Time = field(default_factory=Time)
-    frame_id: str = ""
-
-
-@dataclass
-class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-
-
-@dataclass
-class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
-    x: float64 = 0.0
-    y: float64 = 0.0
-    z: float64 = 0.0
-    w: float64 = 1.0
-
-
-@dataclass
-class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
-    position: Point = field(default_factory=Point)
-    orientation: Quaternion = field(default_factory=Quaternion)
+# first: points Cyclone DDS at loopback before cyclonedds loads
+from peer_common import Header, JsonLog, Point, Pose, Quaternion, Time, add_common_args, stop_on_signals
+from cyclonedds.core import Policy, Qos
+from cyclonedds.domain import DomainParticipant
+from cyclonedds.idl import IdlStruct
+from cyclonedds.idl.types import sequence
+from cyclonedds.pub import DataWriter
+from cyclonedds.topic import Topic
+from cyclonedds.util import duration
 
 
 @dataclass
@@ -104,25 +59,18 @@ def parse_poses(text):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--poses", required=True)
-    ap.add_argument("--domain", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "0") or 0))
+    add_common_args(ap, timeout_s=60.0, log_required=False)
     ap.add_argument("--rate", type=float, default=100.0)
-    ap.add_argument("--timeout", type=float, default=60.0)
     ap.add_argument("--orientation", action="store_true", help="identity orientation instead of NaN")
     ap.add_argument("--stop-after", type=float, default=None,
                     help="stop publishing after S seconds, stay alive until SIGTERM/--timeout")
-    ap.add_argument("--log")
     args = ap.parse_args()
     if args.stop_after is not None and not (math.isfinite(args.stop_after) and args.stop_after >= 0):
         ap.error(f"--stop-after {args.stop_after}: must be a finite time >= 0 (s)")
     bodies = parse_poses(args.poses)
-    stop = []
-    signal.signal(signal.SIGTERM, lambda *_: stop.append(1))
-    signal.signal(signal.SIGINT, lambda *_: stop.append(1))
-    log = open(args.log, "w", buffering=1) if args.log else None
-
-    def emit(**kv):
-        if log:
-            log.write(json.dumps(kv) + "\n")
+    stop = stop_on_signals()
+    log = JsonLog(args.log, stamped=False)
+    emit = log.emit
 
     dp = DomainParticipant(args.domain)
     qos = Qos(
@@ -156,8 +104,7 @@ def main():
         written += 1
         time.sleep(max(0.0, t0 + written * period - time.monotonic()))
     emit(kind="stopped", written=written, nan_orientation=math.isnan(q.w), silent=silent)
-    if log:
-        log.close()
+    log.close()
     return 0
 
 
