@@ -2,21 +2,15 @@
 //! simulated world on a real iceoryx2 bus, for a few seconds of flight.
 //!
 //! ```text
-//! cargo run --release -p brswarm-coordinator --example round_overhead -- [AGENTS] [SAMPLES] [ORDER] [THREADS] [STEPS] [DAMPING]
+//! cargo run --release -p brswarm-e2e --example round_overhead -- [AGENTS] [SAMPLES] [ORDER] [THREADS] [STEPS] [DAMPING]
 //! ```
 //! e.g. `6 1 jacobi 1` (tiny best responses: the per-round overhead) or
 //! `6 20000 gauss-seidel 2` (swap6 at 20000 samples). Prints per-cycle IBR time,
 //! iterations, rounds and the time per round and per iteration.
 
-#[path = "../tests/support/mod.rs"]
-mod support;
-
-use std::sync::Arc;
-use std::sync::atomic::AtomicBool;
-
 use brswarm_coordinator::CoordinatorOptions;
+use brswarm_e2e::coordinator_stack::CoordinatorStack;
 use brswarm_planner::PlannerOptions;
-use support::*;
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -27,26 +21,15 @@ fn main() {
     let threads: usize = arg(4, "1").parse().expect("THREADS is a count");
     let steps: usize = arg(5, "10").parse().expect("STEPS is a count");
     let damping: f64 = arg(6, "0").parse().expect("DAMPING is a number in [0, 1)");
-    let run = TestRun::new("overhead");
     // With SAMPLES = 1 the best responses are noise and never converge: every cycle plays
     // all its iterations and the time per round is the stack's overhead.
-    let path = run.config(&format!(
+    let toml = format!(
         "[scenario]\nagents = {agents}\n[game]\nsamples = {samples}\nsteps = {steps}\nibr_order = \"{order}\"\nibr_damping = {damping:?}\n"
-    ));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
+    );
     let options = PlannerOptions { threads, ..PlannerOptions::default() };
-    let planners: Vec<_> = (0..agents).map(|i| spawn_planner(run.args(&path), i, options.clone())).collect();
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    world.join().expect("world");
-    send_stop(&run.id);
-    for p in planners {
-        p.join().expect("planner");
-    }
+    let mut stack = CoordinatorStack::new("overhead", &toml).planners(0..agents, options);
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    stack.finish();
     let cycles = &report.cycles[1..]; // cycle 0 warms up
     let mut per_round: Vec<f64> = cycles.iter().map(|c| c.elapsed_us as f64 / c.rounds.max(1) as f64).collect();
     let mut per_iteration: Vec<f64> = cycles.iter().map(|c| c.elapsed_us as f64 / c.iterations.max(1) as f64).collect();

@@ -1,25 +1,26 @@
-//! Helpers for the end-to-end tests: find the built binaries, run `brswarm` in a
-//! scratch folder, read summaries, look at live processes through `/proc`.
+//! Helpers for the end-to-end tests: run `brswarm` in a scratch folder, read summaries
+//! and recordings, and the in-process coordinator stack ([`coordinator_stack`]). The
+//! helpers every test crate shares (processes, runs, peers, waiting) are in
+//! `brswarm-test-kit`, re-exported here.
 //!
 //! The binaries must be built first (`cargo build --workspace --bins`, as the
 //! README's test command does); the tests use the ones in the same target profile
 //! folder as the test executable.
 
+pub mod coordinator_stack;
+mod mcap_check;
+
+pub use mcap_check::python_mcap_check;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
-use std::time::{Duration, Instant};
 
-/// The folder holding the built binaries (`target/<profile>`).
-pub fn bin_dir() -> PathBuf {
-    if let Some(d) = std::env::var_os("BRSWARM_BIN_DIR") {
-        return PathBuf::from(d);
-    }
-    let exe = std::env::current_exe().expect("the test executable has a path");
-    // target/<profile>/deps/<test> → target/<profile>
-    let dir = exe.parent().and_then(Path::parent).expect("test executable lives in target/<profile>/deps");
-    dir.to_path_buf()
-}
+pub use brswarm_test_kit::{
+    Crazyswarm2Peer, KillOnDrop, RunProcess, Scratch, TestRun, bin_dir, collect_until_done, install_signal_handler,
+    log_lines, peer_python, peer_script, poll_until, run_processes, service_command, wait_for, wait_line, wait_output,
+    workspace,
+};
 
 /// The `brswarm` binary; panics with the build command if it is missing.
 pub fn brswarm() -> PathBuf {
@@ -28,9 +29,16 @@ pub fn brswarm() -> PathBuf {
     p
 }
 
-/// The workspace root (for `configs/`).
-pub fn workspace() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("tests/ is inside the workspace").to_path_buf()
+/// `brswarm ARGS` from the workspace, waited for; panics with its output if it fails.
+pub fn brswarm_ok(args: &[&str]) -> Output {
+    let out = Command::new(brswarm()).args(args).current_dir(workspace()).output().expect("run brswarm");
+    assert!(
+        out.status.success(),
+        "brswarm {args:?} failed:\n{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
 
 /// Serialises the real-time tests: on a 2-core machine two stacks at once would
@@ -39,35 +47,6 @@ pub fn workspace() -> PathBuf {
 pub fn realtime_lock() -> MutexGuard<'static, ()> {
     static LOCK: Mutex<()> = Mutex::new(());
     LOCK.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-/// A scratch run folder with `launch.run_dir` pointing into it.
-pub struct Scratch {
-    /// The temporary folder (deleted on drop).
-    pub dir: tempfile::TempDir,
-}
-
-impl Scratch {
-    /// A new scratch folder.
-    pub fn new() -> Self {
-        Self { dir: tempfile::tempdir().expect("temp dir") }
-    }
-
-    /// The `--set` arguments that put runs into this folder.
-    pub fn run_dir_set(&self) -> String {
-        format!("launch.run_dir={}", self.dir.path().join("runs").display())
-    }
-
-    /// Path inside the folder.
-    pub fn path(&self, p: &str) -> PathBuf {
-        self.dir.path().join(p)
-    }
-}
-
-impl Default for Scratch {
-    fn default() -> Self {
-        Self::new()
-    }
 }
 
 /// `brswarm launch CONFIG` with `sets` and extra args, started (not waited for).
@@ -81,85 +60,10 @@ pub fn spawn_launch(config: &str, sets: &[String], extra: &[&str], run_id: &str)
     cmd.spawn().expect("starting brswarm launch")
 }
 
-/// Waits for `child` with a timeout; kills it and panics on timeout.
-pub fn wait_output(child: Child, timeout: Duration) -> Output {
-    let pid = child.id();
-    let (tx, rx) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        let _ = tx.send(child.wait_with_output());
-    });
-    match rx.recv_timeout(timeout) {
-        Ok(out) => out.expect("waiting for brswarm"),
-        Err(_) => {
-            // SAFETY: kill(2) on our own child.
-            unsafe { libc::kill(pid as i32, libc::SIGKILL) };
-            panic!("brswarm (pid {pid}) did not finish within {timeout:?}");
-        }
-    }
-}
-
 /// Reads a summary JSON.
 pub fn read_json(path: &Path) -> serde_json::Value {
     let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("reading {}: {e}", path.display()));
     serde_json::from_str(&text).unwrap_or_else(|e| panic!("parsing {}: {e}", path.display()))
-}
-
-/// A live process of a run found in `/proc`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RunProcess {
-    /// PID.
-    pub pid: u32,
-    /// Executable name (`brswarm-planner`, ...).
-    pub exe: String,
-    /// Full command line.
-    pub cmdline: Vec<String>,
-    /// `Cpus_allowed_list` from `/proc/<pid>/status` (the main thread).
-    pub cpus_allowed: String,
-    /// `Cpus_allowed_list` of every thread (`/proc/<pid>/task/*/status`).
-    pub thread_cpus: Vec<String>,
-}
-
-fn read_cpus_allowed(status_path: &Path) -> String {
-    let status = std::fs::read_to_string(status_path).unwrap_or_default();
-    status.lines().find_map(|l| l.strip_prefix("Cpus_allowed_list:")).map(|s| s.trim().to_string()).unwrap_or_default()
-}
-
-/// Every live process whose command line carries `--run-id <run_id>`.
-pub fn run_processes(run_id: &str) -> Vec<RunProcess> {
-    let mut out = Vec::new();
-    let Ok(entries) = std::fs::read_dir("/proc") else { return out };
-    for e in entries.flatten() {
-        let Ok(pid) = e.file_name().to_string_lossy().parse::<u32>() else { continue };
-        let Ok(raw) = std::fs::read(e.path().join("cmdline")) else { continue };
-        let cmdline: Vec<String> =
-            raw.split(|b| *b == 0).filter(|s| !s.is_empty()).map(|s| String::from_utf8_lossy(s).into_owned()).collect();
-        let has_id = cmdline.windows(2).any(|w| w[0] == "--run-id" && w[1] == run_id);
-        if !has_id || cmdline.get(1).is_some_and(|a| a == "launch") {
-            continue;
-        }
-        let exe = cmdline
-            .first()
-            .map(|c| Path::new(c).file_name().map_or(c.clone(), |f| f.to_string_lossy().into_owned()))
-            .unwrap_or_default();
-        let cpus_allowed = read_cpus_allowed(&e.path().join("status"));
-        let thread_cpus = std::fs::read_dir(e.path().join("task"))
-            .map(|tasks| tasks.flatten().map(|t| read_cpus_allowed(&t.path().join("status"))).collect())
-            .unwrap_or_default();
-        out.push(RunProcess { pid, exe, cmdline, cpus_allowed, thread_cpus });
-    }
-    out
-}
-
-/// Polls `f` every 50 ms until it returns `Some` or `timeout` passes.
-pub fn poll_until<T>(timeout: Duration, mut f: impl FnMut() -> Option<T>) -> Option<T> {
-    let t = Instant::now();
-    while t.elapsed() < timeout {
-        if let Some(v) = f() {
-            return Some(v);
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-    None
 }
 
 /// Channel topic → message count of a finalized MCAP file (read through its summary).
@@ -211,51 +115,9 @@ pub fn rewrite_strategies(input: &Path, output: &Path, f: impl Fn(f64) -> f64) {
     out.finish_file().expect("finish the copy");
 }
 
-/// The python of the venv with the peers' packages (`BRSWARM_PYTHON`, made by
-/// `.ci/run` from `tests/requirements.txt`), or `None` for a developer without it (the
-/// caller skips, printing why). Fails when `CI` is set but `BRSWARM_PYTHON` is not, or
-/// when `BRSWARM_PYTHON` cannot import `module`.
-pub fn peer_python(module: &str) -> Option<PathBuf> {
-    match std::env::var_os("BRSWARM_PYTHON") {
-        Some(p) => {
-            let ok = Command::new(&p).args(["-c", &format!("import {module}")]).status().is_ok_and(|s| s.success());
-            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import {module} (pip install -r tests/requirements.txt)");
-            Some(PathBuf::from(p))
-        }
-        None => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
-            );
-            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (a python venv with {module}; see tests/requirements.txt)");
-            None
-        }
-    }
-}
-
-/// A child process killed (SIGKILL) and reaped on drop.
-pub struct KillOnDrop(pub Child);
-
-impl KillOnDrop {
-    /// Sends SIGTERM and waits up to `timeout` for the process to exit.
-    pub fn terminate(&mut self, timeout: Duration) {
-        // SAFETY: kill(2) on our own child.
-        unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
-        let t = Instant::now();
-        while t.elapsed() < timeout {
-            if let Ok(Some(_)) = self.0.try_wait() {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-}
-
-impl Drop for KillOnDrop {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
+/// Whether positions `p` and `q` (m) are equal to 1e-9 m.
+pub fn at(p: [f64; 3], q: [f64; 3]) -> bool {
+    p.iter().zip(q).all(|(a, b)| (a - b).abs() < 1e-9)
 }
 
 /// The true heights (m) of every drone in the last `sim/truth` message of a recording.

@@ -9,13 +9,85 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use brswarm_e2e::{KillOnDrop, Scratch, brswarm, peer_python, realtime_lock, wait_output, workspace};
+use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, wait_output, workspace};
 use serde_json::Value;
 
 const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
 /// The lab-6cf-swap starts.
 const STARTS: [[f64; 3]; 6] =
     [[-1.0, -1.5, 0.5], [0.0, -1.5, 0.5], [1.0, -1.5, 0.5], [-1.0, 1.5, 0.5], [0.0, 1.5, 0.5], [1.0, 1.5, 0.5]];
+
+/// Checks one robot's wire sequence (its service calls by short name, runs of
+/// `full_state` collapsed into one) against the whole dry-run flight:
+///
+/// ```text
+/// takeoff [go_to]  go_to*  full_state  (notify_setpoints_stop go_to* full_state)*  notify_setpoints_stop land
+/// ```
+///
+/// The take-off, the `go_to` to its start when the drone sits away from it
+/// (`to_start`), the stream, and at the end `notify_setpoints_stop` and `land`. In
+/// between the bridge may hold a drone whose plans go stale (`notify_setpoints_stop` if
+/// it was streaming, then `go_to` the hold point; a hold's calls not yet sent when the
+/// stream resumes are dropped), before the stream starts too (then there is no
+/// `notify`). Returns the number of holds after the stream started, or what is wrong.
+fn flight_holds(seq: &[String], to_start: bool) -> Result<usize, String> {
+    let mut rest: Vec<&str> = seq.iter().map(String::as_str).collect();
+    fn expect(what: &str, rest: &mut Vec<&str>) -> Result<(), String> {
+        if rest.first() == Some(&what) {
+            rest.remove(0);
+            Ok(())
+        } else {
+            Err(format!("expected {what}, found {:?}", rest.first()))
+        }
+    }
+    expect("takeoff", &mut rest)?;
+    if to_start {
+        expect("go_to", &mut rest).map_err(|e| format!("{e} (it starts away from its start)"))?;
+    }
+    // the frame: the stream, then notify and land, nothing after
+    let n = rest.len();
+    if n < 3 || rest[n - 3..] != ["full_state", "notify_setpoints_stop", "land"] {
+        return Err("the flight does not end streaming, notify_setpoints_stop, land".into());
+    }
+    rest.truncate(n - 2);
+    while rest.first() == Some(&"go_to") {
+        rest.remove(0); // held before streaming
+    }
+    expect("full_state", &mut rest)?;
+    let mut holds = 0;
+    while !rest.is_empty() {
+        expect("notify_setpoints_stop", &mut rest).map_err(|e| format!("{e} after streaming"))?;
+        while rest.first() == Some(&"go_to") {
+            rest.remove(0);
+        }
+        expect("full_state", &mut rest).map_err(|e| format!("{e} after a hold"))?;
+        holds += 1;
+    }
+    Ok(holds)
+}
+
+#[test]
+fn the_flight_sequence_check_accepts_holds_and_rejects_anything_else() {
+    let seq = |s: &str| s.split(' ').map(String::from).collect::<Vec<_>>();
+    let end = "full_state notify_setpoints_stop land";
+    assert_eq!(flight_holds(&seq(&format!("takeoff go_to {end}")), true), Ok(0));
+    assert_eq!(flight_holds(&seq(&format!("takeoff {end}")), false), Ok(0));
+    let held = format!("takeoff go_to full_state notify_setpoints_stop go_to full_state notify_setpoints_stop {end}");
+    assert_eq!(flight_holds(&seq(&held), true), Ok(2));
+    assert_eq!(flight_holds(&seq(&format!("takeoff go_to go_to {end}")), false), Ok(0), "held before streaming");
+    for wrong in [
+        format!("takeoff {end}"),                               // no go_to to its start
+        format!("go_to takeoff {end}"),                         // not the take-off first
+        format!("takeoff go_to {end} go_to"),                   // a call after the landing
+        "takeoff go_to full_state land".to_string(),            // land without notify
+        format!("takeoff go_to full_state go_to {end}"),        // a hold without notify
+        format!("takeoff go_to full_state takeoff {end}"),      // a second take-off
+        format!("takeoff go_to full_state emergency {end}"),    // an emergency
+        "takeoff go_to notify_setpoints_stop land".to_string(), // nothing streamed
+    ] {
+        assert!(flight_holds(&seq(&wrong), true).is_err(), "{wrong}");
+    }
+}
 
 #[test]
 fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
@@ -36,22 +108,12 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
     let yaml_path = scratch.path("crazyflies.yaml");
     std::fs::write(&yaml_path, yaml).unwrap();
 
-    let domain = (150 + std::process::id() % 70).to_string();
-    let log = scratch.path("peer.jsonl");
-    let mut peer = KillOnDrop(
-        Command::new(python)
-            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
-            .args(["--robots", &ROBOTS.join(","), "--timeout", "150", "--domain", &domain])
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer"),
-    );
+    let domain = 150 + (std::process::id() % 70) as u16;
+    let mut peer = Crazyswarm2Peer::start(&python, &ROBOTS, domain, 150, &[]);
 
     let mut cmd = Command::new(brswarm());
     cmd.current_dir(workspace())
-        .env("ROS_DOMAIN_ID", &domain)
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .args(["launch", "configs/lab-6cf-swap.toml", "--set", "bridge.backend=crazyswarm2", "--dry-run"])
         .args(["--run-id", "e2e-cs2-dry-run"])
         .arg("--set")
@@ -70,13 +132,7 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
     assert!(out.status.success(), "launch failed\nstdout:\n{stdout}\nstderr:\n{stderr}\nbridge log:\n{bridge_log}");
     assert!(stdout.contains("dry run"), "{stdout}");
     std::thread::sleep(Duration::from_millis(300));
-    peer.terminate(Duration::from_secs(5));
-
-    let events: Vec<Value> = std::fs::read_to_string(&log)
-        .expect("peer log")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("peer log line is JSON"))
-        .collect();
+    let events = peer.stop();
     assert!(
         !events.iter().any(|e| e["kind"] == "service" && e["service"].as_str().unwrap().ends_with("/emergency")),
         "no emergency stop on a clean run"
@@ -105,19 +161,8 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
                 seq.push(k);
             }
         }
-        let mut expected = vec!["takeoff"];
-        if i == 0 {
-            expected.push("go_to");
-        }
-        expected.extend(["full_state", "notify_setpoints_stop", "land"]);
-        // Plans may go stale mid-run (hold = notify + go_to, then streaming again):
-        // accept those in the middle, but the frame must be exactly this.
-        assert_eq!(seq.first().map(String::as_str), Some("takeoff"), "{name}: {seq:?}");
-        assert_eq!(&seq[seq.len() - 3..], &["full_state", "notify_setpoints_stop", "land"], "{name}: {seq:?}");
-        if i == 0 {
-            assert_eq!(seq[1], "go_to", "{name} starts 0.3 m off its start: {seq:?}");
-        }
-        let _ = expected;
+        let holds = flight_holds(&seq, i == 0).unwrap_or_else(|e| panic!("{name}: {e}: {seq:?}"));
+        eprintln!("{name}: {} wire events, {holds} hold(s) mid-flight", seq.len());
 
         let svc = |s: &str| -> Vec<&Value> {
             let full = format!("/{name}/{s}");
@@ -193,21 +238,11 @@ fn plan_then_fly_uploads_and_starts_the_min_snap_trajectories() {
     assert!(rows[0].starts_with("duration,x^0,") && rows[0].ends_with(",yaw^7"), "{}", rows[0]);
     assert!(rows.len() >= 3 && rows[1].split(',').count() == 33, "{csv}");
 
-    let domain = (150 + (std::process::id() + 37) % 70).to_string();
-    let log = scratch.path("peer.jsonl");
-    let mut peer = KillOnDrop(
-        Command::new(python)
-            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
-            .args(["--robots", &ROBOTS.join(","), "--timeout", "120", "--domain", &domain])
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer"),
-    );
+    let domain = 150 + ((std::process::id() + 37) % 70) as u16;
+    let mut peer = Crazyswarm2Peer::start(&python, &ROBOTS, domain, 120, &[]);
     let mut fly = Command::new(brswarm());
     fly.current_dir(workspace())
-        .env("ROS_DOMAIN_ID", &domain)
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .args(["fly", "configs/lab-6cf-swap.toml", "--dry-run", "--trajectories"])
         .arg(&traj)
         .args(["--set", "bridge.dds_interface=127.0.0.1"])
@@ -216,9 +251,7 @@ fn plan_then_fly_uploads_and_starts_the_min_snap_trajectories() {
     let out = wait_output(fly.spawn().expect("brswarm fly"), Duration::from_secs(120));
     assert!(out.status.success(), "fly failed: {}", String::from_utf8_lossy(&out.stderr));
     std::thread::sleep(Duration::from_millis(300));
-    peer.terminate(Duration::from_secs(5));
-    let events: Vec<Value> =
-        std::fs::read_to_string(&log).expect("peer log").lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    let events = peer.stop();
     for name in ROBOTS {
         let seq: Vec<&Value> = events
             .iter()

@@ -208,21 +208,11 @@ fn a_second_ctrl_c_of_a_dry_run_calls_all_emergency_on_the_crazyswarm2_server() 
     let Some(python) = peer_python("cyclonedds") else { return };
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let domain = (100 + std::process::id() % 40).to_string();
-    let log = scratch.path("peer.jsonl");
-    let mut peer = KillOnDrop(
-        std::process::Command::new(python)
-            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
-            .args(["--robots", "cf1,cf2,cf3,cf4", "--timeout", "120", "--domain", &domain])
-            .arg("--log")
-            .arg(&log)
-            .stdin(std::process::Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer"),
-    );
+    let domain = 100 + (std::process::id() % 40) as u16;
+    let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2", "cf3", "cf4"], domain, 120, &[]);
     let run_id = "e2e-cs2-emergency";
     let mut cmd = std::process::Command::new(brswarm());
-    cmd.current_dir(workspace()).env("ROS_DOMAIN_ID", &domain).env("RUST_BACKTRACE", "0");
+    cmd.current_dir(workspace()).env("ROS_DOMAIN_ID", domain.to_string()).env("RUST_BACKTRACE", "0");
     cmd.args(["launch", "configs/swap4.toml", "--dry-run", "--run-id", run_id]);
     cmd.args(["--set", "bridge.backend=crazyswarm2", "--set", "bridge.dds_interface=127.0.0.1"]);
     for s in fault_swap(&scratch) {
@@ -232,7 +222,7 @@ fn a_second_ctrl_c_of_a_dry_run_calls_all_emergency_on_the_crazyswarm2_server() 
     let pid = child.id() as i32;
     // flying: the stand-in receives full states
     poll_until(Duration::from_secs(40), || {
-        std::fs::read_to_string(&log).ok().filter(|t| t.matches("\"full_state\"").count() > 50).map(|_| ())
+        std::fs::read_to_string(peer.log()).ok().filter(|t| t.matches("\"full_state\"").count() > 50).map(|_| ())
     })
     .expect("the dry run streams full states");
     // SAFETY: kill(2) on our own child.
@@ -242,14 +232,9 @@ fn a_second_ctrl_c_of_a_dry_run_calls_all_emergency_on_the_crazyswarm2_server() 
     let out = wait_output(child, Duration::from_secs(60));
     assert!(!out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
     std::thread::sleep(Duration::from_millis(300));
-    peer.terminate(Duration::from_secs(5));
-    let text = std::fs::read_to_string(&log).expect("peer log");
-    let emergency = text
-        .lines()
-        .filter_map(|l| serde_json::from_str::<serde_json::Value>(l).ok())
-        .filter(|e| e["kind"] == "service" && e["service"] == "/all/emergency")
-        .count();
-    assert!(emergency >= 1, "the stand-in got /all/emergency: {text}");
+    let events = peer.stop();
+    let emergency = events.iter().filter(|e| e["kind"] == "service" && e["service"] == "/all/emergency").count();
+    assert!(emergency >= 1, "the stand-in got /all/emergency: {events:?}");
     let s = read_json(&scratch.path("runs").join(run_id).join("summary.json"));
     for a in s["agents"].as_array().expect("agents") {
         assert_eq!(a["safety_state"], "emergency", "{a:#}");

@@ -6,14 +6,11 @@
 //!
 //! Needs `cargo build --workspace --bins` first (it starts `target/<profile>/brswarm-mocap`).
 
-mod common;
-
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::bin_dir;
+use brswarm_e2e::{KillOnDrop, TestRun, at, bin_dir, log_lines, service_command, wait_line};
 use brswarm_msgs::{Bus, Health, MocapState, ProcessKind, topic};
-use common::{Killed, at, log_lines, terminate, wait_line};
 
 /// A UDP port free right now on loopback.
 fn free_port() -> u16 {
@@ -29,12 +26,11 @@ struct Seen {
 
 #[test]
 fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence() {
-    let mocap_exe = bin_dir().join("brswarm-mocap");
-    assert!(mocap_exe.exists(), "{} is missing: run `cargo build --workspace --bins` first", mocap_exe.display());
-    let dir = tempfile::tempdir().expect("tmp");
+    let run = TestRun::new("e2e-natnet-standin");
+    let dir = &run.dir;
     let log = dir.path().join("standin.jsonl");
     let data_port = free_port();
-    let standin = Killed(
+    let standin = KillOnDrop(
         Command::new(env!("CARGO_BIN_EXE_natnet_standin"))
             .args(["--bodies", "cf1=0.5,-1,0.25;cf2=-0.75,1.5,1", "--rate", "100", "--command-port", "0"])
             .args(["--data-port", &data_port.to_string(), "--untrack", "cf2@1", "--stop-after", "2"])
@@ -50,19 +46,17 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
     assert_eq!(start["bodies"][1]["name"], "cf2", "{start}");
     assert_eq!(start["data_port"], data_port, "{start}");
 
-    let run_id = format!("e2e-natnet-standin-{}", std::process::id());
-    let bus = Bus::open(&run_id, "test-standin").expect("bus");
+    let bus = Bus::open(&run.id, "test-standin").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
-    let config = dir.path().join("run.toml");
-    std::fs::write(&config, "[scenario]\nagents = 2\ndiameter_m = 2.0\n").expect("config");
-    let mocap = Killed(
-        Command::new(&mocap_exe)
-            .args(["--run-id", &run_id, "--config"])
-            .arg(&config)
-            .args(["--set", "mocap.source=natnet", "--set", &format!("mocap.natnet_server={command_addr}")])
-            .args(["--set", "mocap.natnet_local=127.0.0.1"])
-            .stdin(Stdio::null())
+    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n");
+    let sets = [
+        "mocap.source=natnet".into(),
+        format!("mocap.natnet_server={command_addr}"),
+        "mocap.natnet_local=127.0.0.1".into(),
+    ];
+    let mocap = KillOnDrop(
+        service_command(&bin_dir().join("brswarm-mocap"), &run.id, &config, &sets)
             .stderr(std::fs::File::create(dir.path().join("mocap.log")).expect("log"))
             .spawn()
             .expect("start brswarm-mocap"),
@@ -124,8 +118,8 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
     assert!(late.is_empty(), "{} states after the stand-in went silent", late.len());
     assert!(seen.notes.iter().filter(|(t, _)| *t > silent_at + Duration::from_millis(200)).count() >= 3, "beats on");
 
-    assert!(terminate(mocap).success());
-    assert!(terminate(standin).success(), "the stand-in stops on SIGTERM");
+    assert!(mocap.stop().success());
+    assert!(standin.stop().success(), "the stand-in stops on SIGTERM");
     let lines = log_lines(&log);
     let stop = lines.iter().find(|l| l["event"] == "stop").unwrap_or_else(|| panic!("no stop line: {lines:?}"));
     assert_eq!(stop["why"], "signal", "{stop}");
@@ -137,5 +131,4 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
     assert_eq!(untrack["body"], "cf2");
     assert!(mocap_log().contains("from brswarm natnet_standin"), "the server's name is logged: {}", mocap_log());
     drop((states, health, bus));
-    let _ = Bus::remove_run_leftovers(&run_id);
 }

@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::{KillOnDrop, Scratch, brswarm, peer_python, realtime_lock, wait_output, workspace};
+use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, wait_line, wait_output, workspace};
 use serde_json::Value;
 
 /// Two drones 2 m apart at 0.5 m in the lab room.
@@ -53,39 +53,16 @@ fn line_csv(path: &Path, from: [f64; 3], to: [f64; 3], duration_s: f64) {
     std::fs::write(path, format!("{}\n{}\n", header.join(","), row.join(","))).expect("write csv");
 }
 
-fn start_peer(python: &Path, scratch: &Scratch, domain: &str) -> (KillOnDrop, std::path::PathBuf) {
-    let log = scratch.path("peer.jsonl");
-    let peer = KillOnDrop(
-        Command::new(python)
-            .arg(workspace().join("tests/peers/crazyswarm2_server.py"))
-            .args(["--robots", "cf1,cf2", "--timeout", "60", "--domain", domain])
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer"),
-    );
-    (peer, log)
-}
-
-fn events(log: &Path) -> Vec<Value> {
-    std::fs::read_to_string(log)
-        .unwrap_or_default()
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("peer log line is JSON"))
-        .collect()
-}
-
 fn services(events: &[Value]) -> Vec<String> {
     events.iter().filter(|e| e["kind"] == "service").map(|e| e["service"].as_str().unwrap().to_string()).collect()
 }
 
-fn fly_command(scratch: &Scratch, domain: &str) -> Command {
+fn fly_command(scratch: &Scratch, domain: u16) -> Command {
     let config = scratch.path("two.toml");
     std::fs::write(&config, CONFIG).unwrap();
     let mut fly = Command::new(brswarm());
     fly.current_dir(workspace())
-        .env("ROS_DOMAIN_ID", domain)
+        .env("ROS_DOMAIN_ID", domain.to_string())
         .arg("fly")
         .arg(&config)
         .args(["--dry-run", "--trajectories"])
@@ -97,14 +74,6 @@ fn fly_command(scratch: &Scratch, domain: &str) -> Command {
     fly
 }
 
-fn wait_ready(log: &Path) {
-    let t = Instant::now();
-    while !events(log).iter().any(|e| e["kind"] == "ready") {
-        assert!(t.elapsed() < Duration::from_secs(15), "the peer did not come up");
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
 #[test]
 fn fly_refuses_an_unsafe_plan_before_sending_anything() {
     let Some(python) = peer_python("cyclonedds") else { return };
@@ -114,10 +83,10 @@ fn fly_refuses_an_unsafe_plan_before_sending_anything() {
     // Head-on through the same point at the same time: 0 m apart at t = 2 s.
     line_csv(&scratch.path("traj/cf1.csv"), [-1.0, 0.0, 0.5], [1.0, 0.0, 0.5], 4.0);
     line_csv(&scratch.path("traj/cf2.csv"), [1.0, 0.0, 0.5], [-1.0, 0.0, 0.5], 4.0);
-    let domain = (150 + (std::process::id() + 11) % 70).to_string();
-    let (mut peer, log) = start_peer(&python, &scratch, &domain);
-    wait_ready(&log);
-    let out = wait_output(fly_command(&scratch, &domain).spawn().expect("brswarm fly"), Duration::from_secs(60));
+    let domain = 150 + ((std::process::id() + 11) % 70) as u16;
+    let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2"], domain, 60, &[]);
+    wait_line(peer.log(), "kind", "ready", Duration::from_secs(15));
+    let out = wait_output(fly_command(&scratch, domain).spawn().expect("brswarm fly"), Duration::from_secs(60));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "an unsafe plan was accepted: {stderr}");
     assert!(
@@ -127,8 +96,7 @@ fn fly_refuses_an_unsafe_plan_before_sending_anything() {
     assert!(stderr.contains("nothing sent"), "{stderr}");
     // Had anything been sent it would have arrived by now.
     std::thread::sleep(Duration::from_millis(500));
-    peer.terminate(Duration::from_secs(5));
-    let seen = events(&log);
+    let seen = peer.stop();
     let calls = services(&seen);
     assert!(calls.is_empty(), "the stand-in received service calls: {calls:?}");
     assert!(!seen.iter().any(|e| e["kind"] == "full_state"), "the stand-in received setpoints");
@@ -143,10 +111,10 @@ fn a_second_ctrl_c_mid_flight_reaches_all_emergency() {
     // A safe, slow plan: each drone 0.5 m along y in 8 s.
     line_csv(&scratch.path("traj/cf1.csv"), [-1.0, 0.0, 0.5], [-1.0, 0.5, 0.5], 8.0);
     line_csv(&scratch.path("traj/cf2.csv"), [1.0, 0.0, 0.5], [1.0, 0.5, 0.5], 8.0);
-    let domain = (150 + (std::process::id() + 23) % 70).to_string();
-    let (mut peer, log) = start_peer(&python, &scratch, &domain);
-    wait_ready(&log);
-    let mut child = fly_command(&scratch, &domain).spawn().expect("brswarm fly");
+    let domain = 150 + ((std::process::id() + 23) % 70) as u16;
+    let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2"], domain, 60, &[]);
+    wait_line(peer.log(), "kind", "ready", Duration::from_secs(15));
+    let mut child = fly_command(&scratch, domain).spawn().expect("brswarm fly");
     let pid = child.id() as i32;
     let stdout = child.stdout.take().expect("stdout");
     let (tx, rx) = std::sync::mpsc::channel();
@@ -185,8 +153,7 @@ fn a_second_ctrl_c_mid_flight_reaches_all_emergency() {
     assert!(!out.status.success(), "an emergency stop is an error exit: {lines:?} {stderr}");
     assert!(stderr.contains("emergency stop sent"), "{stderr}");
     std::thread::sleep(Duration::from_millis(300));
-    peer.terminate(Duration::from_secs(5));
-    let calls = services(&events(&log));
+    let calls = services(&peer.stop());
     let emergency = calls.iter().position(|c| c == "/all/emergency");
     assert!(emergency.is_some(), "/all/emergency never reached the stand-in: {calls:?}");
     // The first ctrl-c landed both (before the emergency); nothing after the start but that.

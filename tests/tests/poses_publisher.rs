@@ -6,43 +6,34 @@
 //! Needs `cargo build --workspace --bins` first and the python venv (`BRSWARM_PYTHON`;
 //! skipped loudly without it on a developer machine, failed under CI).
 
-mod common;
-
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::{bin_dir, workspace};
+use brswarm_e2e::{KillOnDrop, TestRun, at, bin_dir, log_lines, peer_python, peer_script, service_command, wait_line};
 use brswarm_msgs::{Bus, Health, ProcessKind, topic};
-use common::{Killed, at, log_lines, python, terminate, wait_line};
 
 #[test]
 fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
-    let Some(python) = python() else { return };
-    let mocap_exe = bin_dir().join("brswarm-mocap");
-    assert!(mocap_exe.exists(), "{} is missing: run `cargo build --workspace --bins` first", mocap_exe.display());
-    let dir = tempfile::tempdir().expect("tmp");
-    let run_id = format!("e2e-poses-stop-{}", std::process::id());
+    let Some(python) = peer_python("cyclonedds") else { return };
+    let run = TestRun::new("e2e-poses-stop");
+    let dir = &run.dir;
     let domain = 160 + std::process::id() % 40;
-    let bus = Bus::open(&run_id, "test-poses-stop").expect("bus");
+    let bus = Bus::open(&run.id, "test-poses-stop").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
-    let config = dir.path().join("run.toml");
-    std::fs::write(&config, "[scenario]\nagents = 2\ndiameter_m = 2.0\n").expect("config");
-    let mocap = Killed(
-        Command::new(&mocap_exe)
-            .args(["--run-id", &run_id, "--config"])
-            .arg(&config)
-            .args(["--set", "mocap.source=poses", "--set", &format!("mocap.ros_domain_id={domain}")])
+    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n");
+    let sets = ["mocap.source=poses".into(), format!("mocap.ros_domain_id={domain}")];
+    let mocap = KillOnDrop(
+        service_command(&bin_dir().join("brswarm-mocap"), &run.id, &config, &sets)
             .env("ROS_LOCALHOST_ONLY", "1")
-            .stdin(Stdio::null())
             .stderr(std::fs::File::create(dir.path().join("mocap.log")).expect("log"))
             .spawn()
             .expect("start brswarm-mocap"),
     );
     let log = dir.path().join("publisher.jsonl");
-    let mut publisher = Killed(
+    let mut publisher = KillOnDrop(
         Command::new(python)
-            .arg(workspace().join("tests/peers/poses_publisher.py"))
+            .arg(peer_script("poses_publisher.py"))
             .args(["--poses", "cf1=1.25,-0.5,0.75;cf2=-1,2,0.3", "--domain", &domain.to_string()])
             .args(["--rate", "100", "--stop-after", "4", "--timeout", "60", "--log"])
             .arg(&log)
@@ -89,8 +80,8 @@ fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
     assert!(beats.iter().filter(|t| **t > silent_at + Duration::from_millis(300)).count() >= 3, "mocap beats on");
     assert!(publisher.0.try_wait().expect("try_wait").is_none(), "the silent publisher is still alive");
 
-    assert!(terminate(publisher).success(), "the publisher stops on SIGTERM");
-    assert!(terminate(mocap).success());
+    assert!(publisher.stop().success(), "the publisher stops on SIGTERM");
+    assert!(mocap.stop().success());
     let lines = log_lines(&log);
     let stopped = lines.iter().find(|l| l["kind"] == "stopped").unwrap_or_else(|| panic!("{lines:?}"));
     assert_eq!(stopped["silent"], true, "{stopped}");
@@ -98,5 +89,4 @@ fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
     assert_eq!(silent["written"], stopped["written"], "nothing written after the stop: {lines:?}");
     assert!(silent["after_s"].as_f64().is_some_and(|s| (4.0..4.5).contains(&s)), "{silent}");
     drop((states, health, bus));
-    let _ = Bus::remove_run_leftovers(&run_id);
 }

@@ -1,7 +1,9 @@
-//! Recordings end to end: `brswarm sim --mcap` and `brswarm launch` files read by the
-//! official python `mcap` package (a reader we did not write) with Foxglove's protobuf
-//! schemas and JSON Schema validation, `brswarm analyze` recomputing the printed summary,
-//! `--resim` bit-identical, and a recorder killed by SIGKILL leaving a recoverable file.
+//! Recordings end to end: `brswarm sim --mcap` files read by the official python `mcap`
+//! package (a reader we did not write) with Foxglove's protobuf schemas and JSON Schema
+//! validation, `brswarm analyze` recomputing the printed summary, `--resim` bit-identical
+//! and able to fail, and a recorder killed by SIGKILL leaving a recoverable file. (The
+//! recording of a whole `brswarm launch` is checked the same way by `stack.rs`, on the
+//! swap it flies there.)
 
 use std::path::Path;
 use std::process::Command;
@@ -12,89 +14,12 @@ use brswarm_record::Recording;
 
 const RUN_TIMEOUT: Duration = Duration::from_secs(120);
 
-/// The venv python with `tests/requirements.txt` (set by `.ci/run`). Under CI a missing
-/// python is a failure; a developer without the venv gets a loud skip.
-fn python() -> Option<String> {
-    match std::env::var("BRSWARM_PYTHON") {
-        Ok(p) if !p.is_empty() => Some(p),
-        _ if std::env::var_os("CI").is_some() => {
-            panic!("BRSWARM_PYTHON is not set under CI: .ci/run must create the venv")
-        }
-        _ => {
-            eprintln!(
-                "SKIPPING the python mcap checks: BRSWARM_PYTHON is not set (run .ci/run or set it to a venv python with tests/requirements.txt)"
-            );
-            None
-        }
-    }
-}
-
-/// Runs `tests/peers/mcap_check.py` on `mcap` and checks its view of the file against ours:
-/// every schema and channel, and per channel the messages it counted, the summary's count,
-/// our `Recording`'s count and our recorder stats. Returns the report.
-fn python_check(mcap: &Path) -> Option<serde_json::Value> {
-    let py = python()?;
-    let out = Command::new(&py)
-        .arg(workspace().join("tests/peers/mcap_check.py"))
-        .arg(mcap)
-        .output()
-        .expect("run the python mcap check");
-    assert!(out.status.success(), "python mcap check failed: {}", String::from_utf8_lossy(&out.stderr));
-    let report: serde_json::Value = serde_json::from_slice(&out.stdout).expect("report JSON");
-    let ours = Recording::open(mcap).expect("our reader opens it");
-    let stats = ours.recorder_stats().expect("stats readable").expect("recorder stats written");
-    let channels = report["channels"].as_object().expect("channels");
-    assert_eq!(channels.len(), ours.channels().count(), "same channels: {channels:?}");
-    for c in ours.channels() {
-        let theirs = &channels[&c.topic];
-        assert_eq!(theirs["schema"], c.schema_name.as_str(), "{}", c.topic);
-        assert_eq!(theirs["message_encoding"], c.message_encoding.as_str(), "{}", c.topic);
-        assert_eq!(theirs["schema_encoding"], c.schema_encoding.as_str(), "{}", c.topic);
-        assert_eq!(theirs["count"], c.message_count, "{}: counted by python vs our summary", c.topic);
-        assert_eq!(theirs["summary_count"], c.message_count, "{}", c.topic);
-        let recorded = stats.channels.iter().find(|s| s.topic == c.topic).map_or(0, |s| s.messages);
-        assert_eq!(theirs["count"], recorded, "{}: python count vs recorder stats", c.topic);
-    }
-    for (topic, schema) in [
-        ("/scene/world", "foxglove.SceneUpdate"),
-        ("/scene/drones", "foxglove.SceneUpdate"),
-        ("/scene/plan", "foxglove.SceneUpdate"),
-        ("/scene/ibr", "foxglove.SceneUpdate"),
-        ("/tf", "foxglove.FrameTransforms"),
-    ] {
-        assert_eq!(channels[topic]["schema"], schema);
-        let n = channels[topic]["count"].as_u64().unwrap_or(0);
-        assert!(n > 0, "{topic} has messages");
-        assert_eq!(report["decoded"][topic], n, "every {topic} message decodes with Foxglove's schema");
-    }
-    assert!(report["scene_entities"]["/scene/ibr"].as_u64().unwrap_or(0) > 0, "predicted trajectories drawn");
-    assert!(report["transforms"].as_u64().unwrap_or(0) > 0);
-    assert_eq!(report["validated"]["/diagnostics"], channels["/diagnostics"]["count"], "every diagnostic validates");
-    let attachments = report["attachments"].as_array().expect("attachments");
-    assert!(attachments.iter().any(|a| a["name"] == "config.toml"), "{attachments:?}");
-    let metadata: Vec<&str> =
-        report["metadata"].as_array().expect("metadata").iter().filter_map(|m| m.as_str()).collect();
-    assert!(metadata.contains(&"brswarm.run") && metadata.contains(&"brswarm.config"), "{metadata:?}");
-    Some(report)
-}
-
-fn brswarm_cmd(args: &[&str]) -> std::process::Output {
-    let out = Command::new(brswarm()).args(args).current_dir(workspace()).output().expect("run brswarm");
-    assert!(
-        out.status.success(),
-        "brswarm {args:?} failed:\n{}\n{}",
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    out
-}
-
 #[test]
 fn sim_mcap_analyzes_to_the_sim_summary_resims_bit_identically_and_python_reads_it() {
     let scratch = Scratch::new();
     let (mcap, sim_json, an_json) = (scratch.path("sim.mcap"), scratch.path("sim.json"), scratch.path("an.json"));
     let s = |p: &Path| p.display().to_string();
-    brswarm_cmd(&[
+    brswarm_ok(&[
         "sim",
         "configs/swap4.toml",
         "--set",
@@ -111,7 +36,7 @@ fn sim_mcap_analyzes_to_the_sim_summary_resims_bit_identically_and_python_reads_
     ]);
     let plots = scratch.path("plots");
     let csv = scratch.path("csv");
-    let out = brswarm_cmd(&[
+    let out = brswarm_ok(&[
         "analyze",
         &s(&mcap),
         "--json",
@@ -147,7 +72,7 @@ fn sim_mcap_analyzes_to_the_sim_summary_resims_bit_identically_and_python_reads_
     assert_eq!(ours.message_count("ibr/strategy"), responses);
     assert_eq!(ours.message_count("ibr/round"), responses);
     assert_eq!(ours.message_count("plan"), 25);
-    python_check(&mcap);
+    python_mcap_check(&mcap);
 }
 
 #[test]
@@ -156,7 +81,7 @@ fn resim_detects_a_different_recorded_strategy() {
     let scratch = Scratch::new();
     let mcap = scratch.path("sim.mcap");
     let s = |p: &Path| p.display().to_string();
-    brswarm_cmd(&[
+    brswarm_ok(&[
         "sim",
         "configs/swap4.toml",
         "--set",
@@ -178,37 +103,6 @@ fn resim_detects_a_different_recorded_strategy() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(!out.status.success(), "a differing strategy fails the command: {stdout}");
     assert!(stdout.contains("DIFFERENT"), "{stdout}");
-}
-
-#[test]
-fn launch_recording_analyzes_to_the_launch_summary_and_python_reads_it() {
-    let _rt = realtime_lock();
-    let scratch = Scratch::new();
-    let run_id = "e2e-rec";
-    let sets = vec![
-        scratch.run_dir_set(),
-        "scenario.diameter_m=3.0".into(),
-        "game.samples=2000".into(),
-        "game.steps=40".into(),
-    ];
-    let out = wait_output(spawn_launch("configs/swap4.toml", &sets, &[], run_id), RUN_TIMEOUT);
-    assert!(out.status.success(), "launch failed: {}", String::from_utf8_lossy(&out.stderr));
-    let run_dir = scratch.path("runs").join(run_id);
-    let mcap = run_dir.join("run.mcap");
-    let an_json = scratch.path("an.json");
-    let plots = scratch.path("plots");
-    let s = |p: &Path| p.display().to_string();
-    let analyzed =
-        brswarm_cmd(&["analyze", &s(&mcap), "--json", &s(&an_json), "--plot", &s(&plots), "--resim", "5:0:1"]);
-    assert_eq!(read_json(&an_json), read_json(&run_dir.join("summary.json")), "analyze == launch summary");
-    assert!(String::from_utf8_lossy(&analyzed.stdout).contains("bit-identical"));
-    for f in ["trajectories.png", "min_distance.png", "cycle_time.png", "ibr.png"] {
-        assert!(plots.join(f).exists(), "{f} written");
-    }
-    if let Some(report) = python_check(&mcap) {
-        assert!(report["channels"]["health"]["count"].as_u64().unwrap_or(0) > 0);
-        assert!(report["channels"]["bridge/setpoints"]["count"].as_u64().unwrap_or(0) > 0);
-    }
 }
 
 #[test]
@@ -235,19 +129,15 @@ fn a_recorder_killed_by_sigkill_leaves_a_file_analyze_recovers() {
     let mcap = dir.join("run.cut.mcap");
     assert!(Recording::open(&mcap).is_err(), "the cut file has no summary");
     let s = |p: &Path| p.display().to_string();
-    let an = brswarm_cmd(&["analyze", &s(&mcap), "--recover"]);
+    let an = brswarm_ok(&["analyze", &s(&mcap), "--recover"]);
     let stdout = String::from_utf8_lossy(&an.stdout);
     assert!(stdout.contains("recovered"), "{stdout}");
     let recovered = mcap.with_file_name("run.cut.recovered.mcap");
     let r = Recording::open(&recovered).expect("the recovered file opens");
     assert!(r.message_count("plan") >= 10, "plans of ≥ 1 s survive: {}", r.message_count("plan"));
     assert!(r.message_count("mocap/state") >= 100);
-    if let Some(py) = python() {
-        let out = Command::new(py)
-            .arg(workspace().join("tests/peers/mcap_check.py"))
-            .arg(&recovered)
-            .output()
-            .expect("python");
+    if let Some(py) = peer_python("mcap") {
+        let out = Command::new(py).arg(peer_script("mcap_check.py")).arg(&recovered).output().expect("python");
         assert!(out.status.success(), "python reads the recovered file: {}", String::from_utf8_lossy(&out.stderr));
     }
 }

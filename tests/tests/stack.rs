@@ -62,6 +62,22 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     {
         assert!(counts.get(topic).copied().unwrap_or(0) > 0, "{topic} recorded: {counts:?}");
     }
+    // The recording reads back: `analyze` recomputes the launch summary, `--resim` is
+    // bit-identical, the plots are drawn, and the python reader agrees with ours.
+    let an_json = scratch.path("an.json");
+    let plots = scratch.path("plots");
+    let p = |p: &std::path::Path| p.display().to_string();
+    let analyzed =
+        brswarm_ok(&["analyze", &p(&mcap), "--json", &p(&an_json), "--plot", &p(&plots), "--resim", "5:0:1"]);
+    assert_eq!(read_json(&an_json), s, "analyze == launch summary");
+    assert!(String::from_utf8_lossy(&analyzed.stdout).contains("bit-identical"));
+    for f in ["trajectories.png", "min_distance.png", "cycle_time.png", "ibr.png"] {
+        assert!(plots.join(f).exists(), "{f} written");
+    }
+    if let Some(report) = python_mcap_check(&mcap) {
+        assert!(report["channels"]["health"]["count"].as_u64().unwrap_or(0) > 0);
+        assert!(report["channels"]["bridge/setpoints"]["count"].as_u64().unwrap_or(0) > 0);
+    }
 }
 
 #[test]

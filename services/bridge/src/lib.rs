@@ -35,6 +35,9 @@
 mod agent_mode;
 mod backend;
 mod bridge;
+// The backends' conformance suite (test code): built with the `conformance` feature, and
+// in the docs always, so that the links to it resolve.
+#[cfg(any(feature = "conformance", doc))]
 pub mod conformance;
 mod crazyflies_yaml;
 mod crazyswarm2_backend;

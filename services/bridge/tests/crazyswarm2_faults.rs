@@ -14,18 +14,19 @@
 //! - (f) a server that still subscribes but answers nothing is `lost` after two
 //!   unanswered calls in a row;
 //! - (g) the lander's take-over (`assume_airborne`) makes `land` reach a drone this
-//!   backend did not fly up.
+//!   backend did not fly up;
+//! - (h) the bridge service with no server at all exits with a clear error (no python
+//!   needed).
 //!
 //! Needs the python venv (`BRSWARM_PYTHON`); without it a developer's run skips loudly
 //! (`SKIPPED:`), under CI (`CI` set) it fails.
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use brswarm_bridge::{Backend, BackendError, Crazyswarm2Backend, Crazyswarm2Params, DronePhase, Setpoint};
 use brswarm_ros2::{CallPolicy, DdsOptions};
+use brswarm_test_kit::{Crazyswarm2Peer, TestRun, install_signal_handler, peer_python};
 use nalgebra::Vector3;
 use serde_json::Value;
 
@@ -34,85 +35,16 @@ const HZ: f64 = 50.0;
 /// Take-off height, m; the drones sit at 0.45 m so a take-off lasts its 1 s minimum.
 const HEIGHT_M: f64 = 0.5;
 
+/// How long the Crazyswarm2 stand-in runs at most, s.
+const PEER_TIMEOUT_S: u32 = 40;
+
 /// The tests measure rates and latencies: one at a time.
 static SERIAL: Mutex<()> = Mutex::new(());
-
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("BRSWARM_PYTHON") {
-        Some(p) => {
-            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
-            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
-            Some(PathBuf::from(p))
-        }
-        None => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
-            );
-            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
-            None
-        }
-    }
-}
 
 /// A domain of its own per test (`k` < 8), 20..=99: away from the other peer tests'
 /// 100..=220.
 fn domain(k: u16) -> u16 {
     20 + (std::process::id() % 10) as u16 * 8 + k
-}
-
-struct Peer {
-    child: Child,
-    log: PathBuf,
-    _dir: tempfile::TempDir,
-}
-
-impl Peer {
-    fn start(python: &Path, robots: &[&str], domain: u16, faults: &[&str]) -> Self {
-        let dir = tempfile::tempdir().unwrap();
-        let log = dir.path().join("peer.jsonl");
-        let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/crazyswarm2_server.py");
-        let child = Command::new(python)
-            .arg(script)
-            .args(["--robots", &robots.join(","), "--timeout", "40", "--domain", &domain.to_string()])
-            .args(faults)
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer");
-        Self { child, log, _dir: dir }
-    }
-
-    fn exited(&mut self) -> bool {
-        matches!(self.child.try_wait(), Ok(Some(_)))
-    }
-
-    /// SIGTERM (the peer flushes its log), then the log's events.
-    fn stop(&mut self) -> Vec<Value> {
-        // SAFETY: kill(2) on our own child.
-        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
-        let t = Instant::now();
-        while !self.exited() && t.elapsed() < Duration::from_secs(5) {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        self.events()
-    }
-
-    fn events(&self) -> Vec<Value> {
-        std::fs::read_to_string(&self.log)
-            .unwrap_or_default()
-            .lines()
-            .filter_map(|l| serde_json::from_str(l).ok())
-            .collect()
-    }
-}
-
-impl Drop for Peer {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
 }
 
 fn params(robots: &[&str], domain: u16, attempts: u32, timeout_ms: u64) -> Crazyswarm2Params {
@@ -141,7 +73,7 @@ struct Driver {
 }
 
 impl Driver {
-    fn connect(params: Crazyswarm2Params, peer: &Peer) -> Self {
+    fn connect(params: Crazyswarm2Params, peer: &Crazyswarm2Peer) -> Self {
         let backend = Crazyswarm2Backend::connect(params)
             .unwrap_or_else(|e| panic!("connect: {e}; peer log: {:?}", peer.events()));
         Self { backend, t0: Instant::now(), ticks: 0 }
@@ -204,6 +136,25 @@ impl Driver {
     }
 }
 
+/// One fault test's set-up, or `None` without the python venv (see [`peer_python`]):
+/// the lock of the timed tests, the stand-in for `robots` with `faults` on test `k`'s
+/// domain, and the backend connected to it with `attempts` per call of `timeout_ms` (ms)
+/// each. (Bind them in this order: the backend is dropped first, landing what flies.)
+fn start(
+    k: u16,
+    robots: &[&str],
+    faults: &[&str],
+    attempts: u32,
+    timeout_ms: u64,
+) -> Option<(MutexGuard<'static, ()>, Crazyswarm2Peer, Driver)> {
+    let python = peer_python("cyclonedds")?;
+    let serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let d = domain(k);
+    let peer = Crazyswarm2Peer::start(&python, robots, d, PEER_TIMEOUT_S, faults);
+    let drv = Driver::connect(params(robots, d, attempts, timeout_ms), &peer);
+    Some((serial, peer, drv))
+}
+
 fn services<'a>(ev: &'a [Value], name: &str) -> Vec<&'a Value> {
     ev.iter().filter(|e| e["kind"] == "service" && e["service"] == name).collect()
 }
@@ -212,15 +163,22 @@ fn t(e: &Value) -> f64 {
     e["t"].as_f64().unwrap()
 }
 
+/// Asserts that `robot` got one `notify_setpoints_stop`, then one `land`; the `land`.
+fn stopped_then_landed_once<'a>(ev: &'a [Value], robot: &str) -> Vec<&'a Value> {
+    let notify = services(ev, &format!("/{robot}/notify_setpoints_stop"));
+    let land = services(ev, &format!("/{robot}/land"));
+    assert!(notify.len() == 1 && land.len() == 1, "{robot}: {notify:?} {land:?}");
+    assert!(t(land[0]) > t(notify[0]), "{robot}: land before notify_setpoints_stop");
+    land
+}
+
 #[test]
 fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1", "cf2"];
-    let d = domain(0);
-    let mut peer =
-        Peer::start(&python, &robots, d, &["--delay", "/cf1/notify_setpoints_stop=2", "--delay", "/cf1/land=2"]);
-    let mut drv = Driver::connect(params(&robots, d, 5, 500), &peer);
+    let Some((_serial, mut peer, mut drv)) =
+        start(0, &["cf1", "cf2"], &["--delay", "/cf1/notify_setpoints_stop=2", "--delay", "/cf1/land=2"], 5, 500)
+    else {
+        return;
+    };
     drv.fly_all();
     let both = [true, true];
     for _ in 0..15 {
@@ -262,10 +220,7 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
     // Dropping the backend lands cf2, still flying, and waits for the answers.
     drop(drv);
     let ev = peer.stop();
-    let cf2_notify = services(&ev, "/cf2/notify_setpoints_stop");
-    let cf2_land = services(&ev, "/cf2/land");
-    assert!(cf2_notify.len() == 1 && cf2_land.len() == 1, "the drop lands cf2: {cf2_notify:?} {cf2_land:?}");
-    assert!(t(cf2_land[0]) > t(cf2_notify[0]));
+    stopped_then_landed_once(&ev, "cf2"); // by the drop
 
     let notify = services(&ev, "/cf1/notify_setpoints_stop");
     let land = services(&ev, "/cf1/land");
@@ -310,12 +265,9 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
 
 #[test]
 fn unanswered_notify_still_lands() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1"];
-    let d = domain(1);
-    let mut peer = Peer::start(&python, &robots, d, &["--drop", "notify_setpoints_stop"]);
-    let mut drv = Driver::connect(params(&robots, d, 3, 300), &peer);
+    let Some((_serial, mut peer, mut drv)) = start(1, &["cf1"], &["--drop", "notify_setpoints_stop"], 3, 300) else {
+        return;
+    };
     drv.fly_all();
     for _ in 0..10 {
         drv.tick(&[true]);
@@ -341,13 +293,12 @@ fn unanswered_notify_still_lands() {
 
 #[test]
 fn land_is_retried_and_its_failure_reported() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1", "cf2"];
-    let d = domain(2);
     // cf1's land answers from its 3rd request on; cf2's never.
-    let mut peer = Peer::start(&python, &robots, d, &["--refuse", "/cf1/land=2", "--drop", "/cf2/land"]);
-    let mut drv = Driver::connect(params(&robots, d, 4, 300), &peer);
+    let Some((_serial, mut peer, mut drv)) =
+        start(2, &["cf1", "cf2"], &["--refuse", "/cf1/land=2", "--drop", "/cf2/land"], 4, 300)
+    else {
+        return;
+    };
     drv.fly_all();
     drv.backend.land(0).unwrap();
     drv.backend.land(1).unwrap();
@@ -382,12 +333,7 @@ fn land_is_retried_and_its_failure_reported() {
 
 #[test]
 fn server_disappearing_mid_stream_sets_lost() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1"];
-    let d = domain(3);
-    let mut peer = Peer::start(&python, &robots, d, &["--exit-after", "4"]);
-    let mut drv = Driver::connect(params(&robots, d, 2, 300), &peer);
+    let Some((_serial, mut peer, mut drv)) = start(3, &["cf1"], &["--exit-after", "4"], 2, 300) else { return };
     drv.fly_all();
     assert!(drv.backend.link().lost.is_none());
     // Stream until the server is gone and the backend says so.
@@ -422,12 +368,7 @@ fn server_disappearing_mid_stream_sets_lost() {
 
 #[test]
 fn unanswered_takeoff_lands_the_drone() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1"];
-    let d = domain(4);
-    let mut peer = Peer::start(&python, &robots, d, &["--drop", "takeoff"]);
-    let mut drv = Driver::connect(params(&robots, d, 2, 300), &peer);
+    let Some((_serial, mut peer, mut drv)) = start(4, &["cf1"], &["--drop", "takeoff"], 2, 300) else { return };
     drv.backend.takeoff(0, HEIGHT_M).unwrap();
     let mut phases = vec![drv.backend.phase(0)];
     let landed = drv.tick_until(&[true], 6.0, |b| {
@@ -454,12 +395,11 @@ fn unanswered_takeoff_lands_the_drone() {
 
 #[test]
 fn a_server_that_answers_nothing_is_lost() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1"];
-    let d = domain(5);
-    let mut peer = Peer::start(&python, &robots, d, &["--drop", "notify_setpoints_stop", "--drop", "land"]);
-    let mut drv = Driver::connect(params(&robots, d, 2, 200), &peer);
+    let Some((_serial, mut peer, mut drv)) =
+        start(5, &["cf1"], &["--drop", "notify_setpoints_stop", "--drop", "land"], 2, 200)
+    else {
+        return;
+    };
     drv.fly_all();
     drv.tick(&[true]);
     let t = Instant::now();
@@ -481,12 +421,7 @@ fn a_server_that_answers_nothing_is_lost() {
 
 #[test]
 fn a_drone_taken_over_as_airborne_is_landed() {
-    let Some(python) = python() else { return };
-    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
-    let robots = ["cf1"];
-    let d = domain(6);
-    let mut peer = Peer::start(&python, &robots, d, &[]);
-    let mut drv = Driver::connect(params(&robots, d, 3, 300), &peer);
+    let Some((_serial, mut peer, mut drv)) = start(6, &["cf1"], &[], 3, 300) else { return };
     assert_eq!(drv.backend.phase(0), DronePhase::Landed);
     assert!(drv.backend.assume_airborne(0, Vector3::new(0.5, 0.0, f64::NAN)).is_err(), "NaN is an error");
     assert!(drv.backend.assume_airborne(3, Vector3::zeros()).is_err(), "unknown agent is an error");
@@ -497,11 +432,17 @@ fn a_drone_taken_over_as_airborne_is_landed() {
     assert!(landed, "{:?}", drv.backend.link());
     drop(drv);
     let ev = peer.stop();
-    let notify = services(&ev, "/cf1/notify_setpoints_stop");
-    let land = services(&ev, "/cf1/land");
-    assert!(notify.len() == 1 && land.len() == 1, "{notify:?} {land:?}");
-    assert!(t(land[0]) > t(notify[0]));
+    let land = stopped_then_landed_once(&ev, "cf1");
     // From 1.0 m at 0.25 m/s: (1.0 - 0.04) / 0.25 = 3.84 s.
     let dur = &land[0]["request"]["duration"];
     assert_eq!((dur["sec"].as_i64(), dur["nanosec"].as_i64().map(|n| n / 10_000_000)), (Some(3), Some(84)), "{dur}");
+}
+
+#[test]
+fn a_crazyswarm2_backend_without_a_server_exits_with_a_clear_error() {
+    install_signal_handler();
+    let run = TestRun::new("test-bridge-noserver");
+    let sets = ["bridge.backend=crazyswarm2", "bridge.server_timeout_s=1", "bridge.dds_interface=\"127.0.0.1\""];
+    let err = brswarm_bridge::run(&run.args(&run.write_config(""), &sets)).unwrap_err();
+    assert!(err.to_string().contains("/all/emergency did not appear"), "{err}");
 }

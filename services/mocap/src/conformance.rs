@@ -1,8 +1,17 @@
 //! One test suite for every mocap [`Source`].
 //!
 //! A source's tests implement [`SourceHarness`] (how to move the bodies of its world
-//! and let time pass) and call [`run_all`]. The `sim` source runs it through
-//! [`SimSourceHarness`]; the NatNet source will run it against a synthetic NatNet server.
+//! and let time pass) and call [`run_all`].
+//!
+//! Who runs it, in `services/mocap/tests/`: the `sim` source through
+//! [`SimSourceHarness`] (`conformance.rs`, with and without noise); the `natnet` source
+//! against a NatNet server built from the `natnet` crate's encoders over loopback UDP,
+//! bitstreams 4.1 and 3.1 (`natnet.rs`); the `poses` source against a `/poses` writer on
+//! loopback DDS (`poses.rs`). The `replay` source does not: it plays back what a run
+//! recorded, and is tested against recordings.
+//!
+//! Test code: built with the crate's `conformance` feature only (off by default; the
+//! crate's own tests turn it on through a dev-dependency on the crate itself).
 //!
 //! Every check panics with a message naming what failed (this is test code).
 //!

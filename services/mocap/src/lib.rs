@@ -46,6 +46,9 @@
 mod body_filter;
 mod body_map;
 mod byte_reader;
+// The sources' conformance suite (test code): built with the `conformance` feature, and
+// in the docs always, so that the links to it resolve.
+#[cfg(any(feature = "conformance", doc))]
 pub mod conformance;
 mod error;
 mod frame;

@@ -1,7 +1,8 @@
 //! The real `brswarm-mocap` process fed by peers we did not write: a PyPI `cyclonedds`
 //! publisher of `NamedPoseArray` on `rt/poses` (`tests/peers/poses_publisher.py`) and a
 //! NatNet server built from the `natnet` crate's encoders. The test reads the process's
-//! `mocap/state` on the iceoryx2 bus: names mapped to agents, positions, validity.
+//! `mocap/state` on the iceoryx2 bus: names mapped to agents, positions, validity. And a
+//! source that cannot start: the process exits with the reason.
 //!
 //! The cyclonedds test needs the python venv (`BRSWARM_PYTHON`, made by `.ci/run` from
 //! `tests/requirements.txt`). Without it a developer's run skips loudly; under CI (`CI`
@@ -9,60 +10,29 @@
 
 mod support;
 
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
 use brswarm_msgs::{Bus, Health, MocapState, ProcessKind, topic};
+use brswarm_test_kit::{KillOnDrop, TestRun, peer_python, peer_script, service_command};
 use natnet::Version;
 use support::natnet_peer::{Peer, PeerOptions, PeerRoute};
 
-/// The venv python, or None (skip) for a developer without it.
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("BRSWARM_PYTHON") {
-        Some(p) => {
-            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
-            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
-            Some(PathBuf::from(p))
-        }
-        None => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
-            );
-            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
-            None
-        }
-    }
-}
-
-/// A child process killed (and reaped) on drop.
-struct Killed(Child);
-
-impl Drop for Killed {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-/// The mocap service of run `run_id` with `sets` on three agents `cf1..cf3`.
-fn mocap(dir: &Path, run_id: &str, sets: &[String]) -> Killed {
-    let config = dir.join("run.toml");
-    std::fs::write(&config, "[scenario]\nagents = 3\ndiameter_m = 2.0\n").expect("config");
-    let mut cmd = Command::new(env!("CARGO_BIN_EXE_brswarm-mocap"));
-    cmd.args(["--run-id", run_id]).arg("--config").arg(&config);
-    for s in sets {
-        cmd.arg("--set").arg(s);
-    }
-    let log = std::fs::File::create(dir.join("mocap.log")).expect("log");
-    cmd.env("ROS_LOCALHOST_ONLY", "1").stdin(Stdio::null()).stderr(log);
-    Killed(cmd.spawn().expect("start brswarm-mocap"))
+/// The mocap service of `run` with `sets` on three agents `cf1..cf3`, its log in the
+/// run's folder.
+fn mocap(run: &TestRun, sets: &[String]) -> KillOnDrop {
+    let config = run.write_config("[scenario]\nagents = 3\ndiameter_m = 2.0\n");
+    let log = std::fs::File::create(run.path("mocap.log")).expect("log");
+    let exe = Path::new(env!("CARGO_BIN_EXE_brswarm-mocap"));
+    let mut cmd = service_command(exe, &run.id, &config, sets);
+    cmd.env("ROS_LOCALHOST_ONLY", "1").stderr(log);
+    KillOnDrop(cmd.spawn().expect("start brswarm-mocap"))
 }
 
 /// What the service logged (its source's notes).
-fn log_of(dir: &Path) -> String {
-    std::fs::read_to_string(dir.join("mocap.log")).unwrap_or_default()
+fn log_of(run: &TestRun) -> String {
+    std::fs::read_to_string(run.path("mocap.log")).unwrap_or_default()
 }
 
 /// Waits for a `mocap/state` for which `ok` holds and a mocap heartbeat after it; returns
@@ -92,37 +62,21 @@ fn wait_state(bus: &Bus, timeout: Duration, ok: impl Fn(&MocapState) -> bool) ->
     panic!("no matching mocap/state in {timeout:?}; last mocap health: {note:?}");
 }
 
-/// SIGTERM, then the exit status within 5 s (the process's or the publisher's).
-fn stop(mut child: Killed) -> std::process::ExitStatus {
-    // SAFETY: kill(2) on our own child's pid.
-    unsafe { libc::kill(child.0.id() as i32, libc::SIGTERM) };
-    let start = Instant::now();
-    while start.elapsed() < Duration::from_secs(5) {
-        if let Ok(Some(status)) = child.0.try_wait() {
-            return status;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    panic!("process {} did not stop on SIGTERM", child.0.id());
-}
-
 fn close(a: [f64; 3], b: [f64; 3]) -> bool {
     a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-9)
 }
 
 #[test]
 fn the_mocap_process_publishes_the_poses_of_a_cyclonedds_publisher() {
-    let Some(python) = python() else { return };
-    let dir = tempfile::tempdir().expect("tmp");
-    let run_id = format!("test-mocap-poses-{}", std::process::id());
+    let Some(python) = peer_python("cyclonedds") else { return };
+    let run = TestRun::new("test-mocap-poses");
     let domain = 110 + std::process::id() % 40;
-    let publisher_log = dir.path().join("publisher.jsonl");
-    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/poses_publisher.py");
+    let publisher_log = run.path("publisher.jsonl");
     // cf1 and cf3 tracked with NaN orientations (position only), a "wand" no agent has,
     // cf2 not in view.
-    let publisher = Killed(
+    let publisher = KillOnDrop(
         Command::new(python)
-            .arg(script)
+            .arg(peer_script("poses_publisher.py"))
             .args(["--poses", "cf1=1.25,-0.5,0.75;wand=0,0,1;cf3=-1,2,0.3"])
             .args(["--domain", &domain.to_string(), "--rate", "100", "--timeout", "60"])
             .arg("--log")
@@ -131,8 +85,8 @@ fn the_mocap_process_publishes_the_poses_of_a_cyclonedds_publisher() {
             .spawn()
             .expect("start the cyclonedds publisher"),
     );
-    let bus = Bus::open(&run_id, "test-poses").expect("bus");
-    let service = mocap(dir.path(), &run_id, &["mocap.source=poses".into(), format!("mocap.ros_domain_id={domain}")]);
+    let bus = Bus::open(&run.id, "test-poses").expect("bus");
+    let service = mocap(&run, &["mocap.source=poses".into(), format!("mocap.ros_domain_id={domain}")]);
 
     let (state, _) = wait_state(&bus, Duration::from_secs(30), |s| s.valid[0] && s.valid[2]);
     assert_eq!(state.n_agents, 3);
@@ -144,19 +98,18 @@ fn the_mocap_process_publishes_the_poses_of_a_cyclonedds_publisher() {
     let (state, note) = wait_state(&bus, Duration::from_secs(5), |s| s.valid[0] && s.valid[2]);
     assert!(state.velocity_m_s[0].iter().all(|v| v.abs() < 1e-6), "{:?}", state.velocity_m_s[0]);
     assert_eq!(note, "poses: tracked 2/3, stale 1, outliers 0");
-    assert!(stop(service).success());
-    let log = log_of(dir.path());
+    assert!(service.stop().success());
+    let log = log_of(&run);
     assert!(log.contains(&format!("/poses on ROS 2 domain {domain}")), "{log}");
     assert!(log.contains("3 bodies named"), "cf1, wand, cf3: {log}");
-    assert!(stop(publisher).success(), "the publisher stops on SIGTERM");
+    assert!(publisher.stop().success(), "the publisher stops on SIGTERM");
     let text = std::fs::read_to_string(&publisher_log).expect("publisher log");
     assert!(text.contains("\"nan_orientation\": true"), "it sent NaN orientations: {text}");
 }
 
 #[test]
 fn the_mocap_process_publishes_the_rigid_bodies_of_a_natnet_server() {
-    let dir = tempfile::tempdir().expect("tmp");
-    let run_id = format!("test-mocap-natnet-{}", std::process::id());
+    let run = TestRun::new("test-mocap-natnet");
     let group = std::net::Ipv4Addr::new(239, 255, 42, 201);
     let port = std::net::UdpSocket::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port();
     let mut options = PeerOptions::new(Version::V4_1, PeerRoute::Multicast { group, port });
@@ -164,10 +117,9 @@ fn the_mocap_process_publishes_the_rigid_bodies_of_a_natnet_server() {
     let peer = Peer::start(options);
     peer.place(0, Some([0.5, -1.0, 0.25]));
     peer.place(2, Some([-0.75, 1.5, 1.0]));
-    let bus = Bus::open(&run_id, "test-natnet").expect("bus");
+    let bus = Bus::open(&run.id, "test-natnet").expect("bus");
     let service = mocap(
-        dir.path(),
-        &run_id,
+        &run,
         &[
             "mocap.source=natnet".into(),
             format!("mocap.natnet_server={}", peer.addr),
@@ -181,8 +133,18 @@ fn the_mocap_process_publishes_the_rigid_bodies_of_a_natnet_server() {
     std::thread::sleep(Duration::from_millis(1500));
     let (_, note) = wait_state(&bus, Duration::from_secs(5), |s| s.valid[0]);
     assert!(note.starts_with("natnet: tracked 2/3, stale 1, outliers 0, bad "), "garbage is counted: {note}");
-    assert!(stop(service).success());
-    let log = log_of(dir.path());
+    assert!(service.stop().success());
+    let log = log_of(&run);
     assert!(log.contains(&format!("NatNet 4.1 from natnet-crate peer (multicast {group}:{port})")), "{log}");
     assert!(log.contains("(last: NatNet packet"), "the bad packet's error is logged: {log}");
+}
+
+#[test]
+fn a_mocap_source_that_cannot_start_exits_with_a_clear_error() {
+    let run = TestRun::new("test-mocap-badsource");
+    let sets = ["mocap.source=replay".into(), "mocap.replay_file=no/such/run.mcap".into()];
+    let mut service = mocap(&run, &sets);
+    assert!(!service.wait_exit(Duration::from_secs(10)).success());
+    let log = log_of(&run);
+    assert!(log.contains("cannot replay no/such/run.mcap"), "{log}");
 }

@@ -1,64 +1,41 @@
 //! The `brswarm-planner` binary as the launcher runs it: a real process on a real bus.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command as Process, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
 use brswarm_game::Profile;
 use brswarm_msgs::{Bus, Command, Control, IbrRound, ProcessKind, monotonic_ns, topic};
 use brswarm_planner::{Planner, PlannerOptions, affinity, profile_wire};
+use brswarm_test_kit::{KillOnDrop, TestRun, service_command};
 
+/// How long the planner may take to exit.
+const EXIT_WITHIN: Duration = Duration::from_secs(10);
+
+/// A run of three agents, agent 1 with β = 0.05, 4000 samples.
 struct Run {
-    id: String,
-    _dir: tempfile::TempDir,
+    run: TestRun,
     config: PathBuf,
 }
 
 impl Run {
     fn new(test: &str) -> Self {
-        static COUNTER: AtomicU32 = AtomicU32::new(0);
-        let id = format!("planner-bin-{test}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-        let dir = tempfile::tempdir().expect("temp dir");
-        let config = dir.path().join("run.toml");
-        std::fs::write(&config, "[scenario]\nagents = 3\n[game]\nsamples = 4000\n[agent.1]\nbeta = 0.05\n")
-            .expect("config");
-        Self { id, _dir: dir, config }
+        let run = TestRun::new(&format!("planner-bin-{test}"));
+        let config = run.write_config("[scenario]\nagents = 3\n[game]\nsamples = 4000\n[agent.1]\nbeta = 0.05\n");
+        Self { run, config }
     }
 
-    fn planner(&self, extra: &[&str]) -> PlannerChild {
-        let child = Process::new(env!("CARGO_BIN_EXE_brswarm-planner"))
-            .args(["--run-id", &self.id, "--config"])
-            .arg(&self.config)
+    /// The planner binary with `extra` arguments, its stderr piped; killed if a test fails
+    /// before it exits.
+    fn planner(&self, extra: &[&str]) -> KillOnDrop {
+        let exe = Path::new(env!("CARGO_BIN_EXE_brswarm-planner"));
+        let child = service_command(exe, &self.run.id, &self.config, &[])
             .args(extra)
             .stderr(Stdio::piped())
             .spawn()
             .expect("planner starts");
-        PlannerChild(child)
-    }
-}
-
-/// The planner child; killed if a test fails before it exits.
-struct PlannerChild(Child);
-
-impl Drop for PlannerChild {
-    fn drop(&mut self) {
-        if self.0.try_wait().ok().flatten().is_none() {
-            let _ = self.0.kill();
-            let _ = self.0.wait();
-        }
-    }
-}
-
-impl Drop for Run {
-    fn drop(&mut self) {
-        for _ in 0..50 {
-            if Bus::remove_run_leftovers(&self.id).unwrap_or(true) {
-                return;
-            }
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        KillOnDrop(child)
     }
 }
 
@@ -76,23 +53,12 @@ fn round_for(config: &Path, agent: usize, cycle: u64, iteration: u32) -> IbrRoun
     r
 }
 
-fn wait_exit(child: &mut Child) -> std::process::ExitStatus {
-    let began = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            return status;
-        }
-        assert!(began.elapsed() < Duration::from_secs(10), "planner did not exit");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
 /// Starts the test side of the bus and waits until the planner beats and subscribes.
 fn connect(
     run: &Run,
     agent: u32,
 ) -> (Bus, brswarm_msgs::Publisher<IbrRound>, brswarm_msgs::Subscriber<brswarm_msgs::IbrStrategy>) {
-    let bus = Bus::open(&run.id, "test-coordinator").expect("bus");
+    let bus = Bus::open(&run.run.id, "test-coordinator").expect("bus");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
     let strategies = bus.subscriber(topic::IBR_STRATEGY).expect("sub");
     let rounds = bus.addressed_publisher(topic::IBR_ROUND, 4).expect("pub");
@@ -142,11 +108,7 @@ fn the_binary_answers_bit_identically_and_exits_0_on_sigterm() {
     rounds.publish(&round_for(&run.config, 0, 13, 0)).expect("publish");
     assert!(strategies.wait(Duration::from_millis(300)).expect("wait").is_empty());
 
-    // SAFETY: kill(2) with SIGTERM on the child we started.
-    unsafe {
-        libc::kill(child.0.id() as i32, libc::SIGTERM);
-    }
-    assert!(wait_exit(&mut child.0).success());
+    assert!(child.terminate(EXIT_WITHIN).expect("the planner exits on SIGTERM").success());
 }
 
 #[test]
@@ -170,14 +132,14 @@ fn the_injected_delay_holds_the_reply_and_control_stop_ends_the_binary() {
 
     let control = bus.publisher(topic::CONTROL).expect("pub");
     control.publish(&Control::new(bus.header(0), 1, Command::Stop)).expect("stop");
-    assert!(wait_exit(&mut child.0).success());
+    assert!(child.wait_exit(EXIT_WITHIN).success());
 }
 
 #[test]
 fn a_bad_agent_is_refused_with_a_clear_error() {
     let run = Run::new("bad-agent");
     let mut child = run.planner(&["--agent", "9"]);
-    let status = wait_exit(&mut child.0);
+    let status = child.wait_exit(EXIT_WITHIN);
     assert!(!status.success());
     let mut err = String::new();
     std::io::Read::read_to_string(child.0.stderr.as_mut().expect("stderr"), &mut err).expect("stderr");

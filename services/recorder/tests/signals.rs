@@ -3,26 +3,31 @@
 
 mod common;
 
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::path::Path;
 use std::time::{Duration, Instant};
 
-use brswarm_msgs::{Bus, Health, ProcessKind, Subscriber, topic};
+use brswarm_msgs::{Bus, Health, Payload, ProcessKind, Publisher, Subscriber, topic};
 use brswarm_record::{RecordError, Recording, recover};
 use brswarm_recorder::READY_MESSAGE;
+use brswarm_test_kit::{KillOnDrop, service_command};
 use common::*;
 
-fn spawn(run: &TestRun, extra: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_brswarm-recorder"))
-        .arg("--run-id")
-        .arg(&run.id)
-        .arg("--config")
-        .arg(run.config())
+/// How long the recorder may take to exit.
+const EXIT_WITHIN: Duration = Duration::from_secs(20);
+
+/// The recorder binary of `run` with `extra` arguments, once it said (on `health`) that
+/// it is ready.
+fn start(run: &TestRun, health: &Subscriber<Health>, extra: &[&str]) -> KillOnDrop {
+    let exe = Path::new(env!("CARGO_BIN_EXE_brswarm-recorder"));
+    let child = service_command(exe, &run.id, &run.config(), &[])
         .arg("--output")
         .arg(run.output())
         .args(extra)
-        .stdin(Stdio::null())
         .spawn()
-        .expect("the recorder binary starts")
+        .expect("the recorder binary starts");
+    let child = KillOnDrop(child);
+    wait_beat(health, "ready", |h| h.message().starts_with(READY_MESSAGE));
+    child
 }
 
 /// Waits for a recorder heartbeat that satisfies `ok`.
@@ -37,15 +42,15 @@ fn wait_beat(health: &Subscriber<Health>, what: &str, ok: impl Fn(&Health) -> bo
     }
 }
 
-fn wait_exit(child: &mut Child) -> ExitStatus {
-    let start = Instant::now();
-    loop {
-        if let Some(status) = child.try_wait().expect("wait") {
-            return status;
+/// Publishes `make(0..100)` in bursts of 20 and waits until the recorder says it wrote them.
+fn publish_100<T: Payload>(publisher: &Publisher<T>, health: &Subscriber<Health>, make: impl Fn(u64) -> T) {
+    for i in 0..100 {
+        publisher.publish(&make(i)).expect("publish");
+        if i % 20 == 19 {
+            std::thread::sleep(Duration::from_millis(5));
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "the recorder did not exit");
-        std::thread::sleep(Duration::from_millis(10));
     }
+    wait_beat(health, "100 written", |h| h.header.cycle >= 100);
 }
 
 #[test]
@@ -54,18 +59,9 @@ fn sigterm_finalises_the_file_and_exits_zero() {
     let bus = Bus::open(&run.id, "tester").expect("bus");
     let health = bus.subscriber(topic::HEALTH).expect("health");
     let plans = bus.publisher(topic::PLAN).expect("plans");
-    let mut child = spawn(&run, &[]);
-    wait_beat(&health, "ready", |h| h.message().starts_with(READY_MESSAGE));
-    for i in 0..100 {
-        plans.publish(&plan(&run.id, i)).expect("publish");
-        if i % 20 == 19 {
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
-    wait_beat(&health, "100 written", |h| h.header.cycle >= 100);
-    // SAFETY: kill(2) on our own child's pid with a valid signal number.
-    assert_eq!(unsafe { libc::kill(child.id() as i32, libc::SIGTERM) }, 0);
-    let status = wait_exit(&mut child);
+    let mut child = start(&run, &health, &[]);
+    publish_100(&plans, &health, |i| plan(&run.id, i));
+    let status = child.terminate(EXIT_WITHIN).expect("the recorder exits on SIGTERM");
     assert!(status.success(), "exit status {status}");
 
     let recording = Recording::open(run.output()).expect("finalised");
@@ -81,18 +77,11 @@ fn after_sigkill_every_closed_chunk_is_recovered() {
     let bus = Bus::open(&run.id, "tester").expect("bus");
     let health = bus.subscriber(topic::HEALTH).expect("health");
     let rounds = bus.publisher(topic::IBR_ROUND).expect("rounds");
-    let mut child = spawn(&run, &["--flush-interval-ms", "100"]);
-    wait_beat(&health, "ready", |h| h.message().starts_with(READY_MESSAGE));
-    for i in 0..100 {
-        rounds.publish(&ibr_round(&run.id, i)).expect("publish"); // ≈ 5 MB: several chunks
-        if i % 20 == 19 {
-            std::thread::sleep(Duration::from_millis(5));
-        }
-    }
-    wait_beat(&health, "100 written", |h| h.header.cycle >= 100);
+    let mut child = start(&run, &health, &["--flush-interval-ms", "100"]);
+    publish_100(&rounds, &health, |i| ibr_round(&run.id, i)); // ≈ 5 MB: several chunks
     std::thread::sleep(Duration::from_millis(500)); // > flush interval + the writer's idle poll
-    child.kill().expect("SIGKILL");
-    let status = wait_exit(&mut child);
+    child.0.kill().expect("SIGKILL");
+    let status = child.wait_exit(EXIT_WITHIN);
     assert!(!status.success());
 
     assert!(matches!(Recording::open(run.output()), Err(RecordError::Unfinished { .. })));

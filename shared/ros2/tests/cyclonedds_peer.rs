@@ -6,8 +6,6 @@
 //! run skips loudly; under CI (`CI` set) or with `BRSWARM_PYTHON` set but unusable the
 //! test fails.
 
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use brswarm_ros2::{
@@ -15,78 +13,22 @@ use brswarm_ros2::{
     NotifySetpointsStopRequest, Point, Pose, Quaternion, Ros2Node, StartTrajectoryRequest, TakeoffRequest,
     TrajectoryPolynomialPiece, Twist, UploadTrajectoryRequest, Vector3, qos, type_names,
 };
+use brswarm_test_kit::{Crazyswarm2Peer, peer_python};
 
-/// The venv python, or None (skip) for a developer without it.
-fn python() -> Option<PathBuf> {
-    match std::env::var_os("BRSWARM_PYTHON") {
-        Some(p) => {
-            let ok = Command::new(&p).args(["-c", "import cyclonedds"]).status().is_ok_and(|s| s.success());
-            assert!(ok, "BRSWARM_PYTHON={p:?} cannot import cyclonedds (pip install -r tests/requirements.txt)");
-            Some(PathBuf::from(p))
-        }
-        None => {
-            assert!(
-                std::env::var_os("CI").is_none(),
-                "CI is set but BRSWARM_PYTHON is not: .ci/run must make the venv"
-            );
-            eprintln!("SKIPPED: BRSWARM_PYTHON is not set (python venv with cyclonedds; see tests/requirements.txt)");
-            None
-        }
-    }
-}
-
-fn peer_script() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/peers/crazyswarm2_server.py")
-}
-
-struct Peer(Child);
-impl Drop for Peer {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-fn stop(peer: &mut Peer) {
-    // SIGTERM: the peer flushes its log and exits.
-    unsafe { libc::kill(peer.0.id() as i32, libc::SIGTERM) };
-    let t = Instant::now();
-    while t.elapsed() < Duration::from_secs(5) {
-        if let Ok(Some(_)) = peer.0.try_wait() {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-fn events(log: &std::path::Path) -> Vec<serde_json::Value> {
-    std::fs::read_to_string(log)
-        .expect("peer log")
-        .lines()
-        .map(|l| serde_json::from_str(l).expect("peer log line is JSON"))
-        .collect()
+/// A node `/brswarm/<name>` on ROS domain `domain`, loopback only.
+fn loopback_node(domain: u16, name: &str) -> Ros2Node {
+    let options =
+        DdsOptions { domain_id: domain, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() };
+    Ros2Node::open("/brswarm", name, &options).unwrap()
 }
 
 #[test]
 fn cyclonedds_server_sees_our_full_state_and_service_calls() {
-    let Some(python) = python() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("peer.jsonl");
+    let Some(python) = peer_python("cyclonedds") else { return };
     let domain = 100 + (std::process::id() % 60) as u16;
-    let mut peer = Peer(
-        Command::new(python)
-            .arg(peer_script())
-            .args(["--robots", "cf1", "--timeout", "60", "--domain", &domain.to_string()])
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds peer"),
-    );
+    let mut peer = Crazyswarm2Peer::start(&python, &["cf1"], domain, 60, &[]);
 
-    let options =
-        DdsOptions { domain_id: domain, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() };
-    let mut node = Ros2Node::open("/brswarm", "peer_test", &options).unwrap();
+    let mut node = loopback_node(domain, "peer_test");
     let emergency = node.client::<EmptyRequest, EmptyResponse>("/all/emergency", &type_names::empty()).unwrap();
     let takeoff = node.client::<TakeoffRequest, EmptyResponse>("/cf1/takeoff", &type_names::takeoff()).unwrap();
     let land = node.client::<LandRequest, EmptyResponse>("/cf1/land", &type_names::land()).unwrap();
@@ -116,7 +58,7 @@ fn cyclonedds_server_sees_our_full_state_and_service_calls() {
             &TakeoffRequest { group_mask: 0, height: 0.3, duration: brswarm_ros2::Duration::from_secs_f64(2.5) },
             policy,
         )
-        .unwrap_or_else(|e| panic!("takeoff: {e}; peer log: {}", std::fs::read_to_string(&log).unwrap_or_default()));
+        .unwrap_or_else(|e| panic!("takeoff: {e}; peer log: {:?}", peer.events()));
 
     // Stream 60 setpoints at 50 Hz with known values.
     let t = Instant::now();
@@ -168,9 +110,7 @@ fn cyclonedds_server_sees_our_full_state_and_service_calls() {
     )
     .expect("land answered");
     std::thread::sleep(Duration::from_millis(300));
-    stop(&mut peer);
-
-    let ev = events(&log);
+    let ev = peer.stop();
     let services: Vec<&serde_json::Value> = ev.iter().filter(|e| e["kind"] == "service").collect();
     let first = |name: &str| {
         services.iter().find(|e| e["service"] == name).unwrap_or_else(|| panic!("peer never got {name}: {services:?}"))
@@ -218,24 +158,11 @@ fn cyclonedds_server_sees_our_full_state_and_service_calls() {
 /// `is_service_available` turns false once the server has gone.
 #[test]
 fn polled_calls_survive_late_and_lost_answers() {
-    let Some(python) = python() else { return };
-    let dir = tempfile::tempdir().unwrap();
-    let log = dir.path().join("peer.jsonl");
+    let Some(python) = peer_python("cyclonedds") else { return };
     let domain = 160 + (std::process::id() % 60) as u16;
-    let mut peer = Peer(
-        Command::new(python)
-            .arg(peer_script())
-            .args(["--robots", "cf1", "--timeout", "60", "--domain", &domain.to_string()])
-            .args(["--delay", "takeoff=0.7", "--refuse", "land=2", "--drop", "go_to", "--exit-after", "6"])
-            .arg("--log")
-            .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds peer"),
-    );
-    let options =
-        DdsOptions { domain_id: domain, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() };
-    let mut node = Ros2Node::open("/brswarm", "polled_test", &options).unwrap();
+    let faults = ["--delay", "takeoff=0.7", "--refuse", "land=2", "--drop", "go_to", "--exit-after", "6"];
+    let mut peer = Crazyswarm2Peer::start(&python, &["cf1"], domain, 60, &faults);
+    let mut node = loopback_node(domain, "polled_test");
     let emergency = node.client::<EmptyRequest, EmptyResponse>("/all/emergency", &type_names::empty()).unwrap();
     let takeoff = node.client::<TakeoffRequest, EmptyResponse>("/cf1/takeoff", &type_names::takeoff()).unwrap();
     let land = node.client::<LandRequest, EmptyResponse>("/cf1/land", &type_names::land()).unwrap();
@@ -301,8 +228,7 @@ fn polled_calls_survive_late_and_lost_answers() {
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(!emergency.is_service_available(&node), "/all/emergency still matched after the server left");
-    let _ = &mut peer;
-    let ev = events(&log);
+    let ev = peer.stop(); // (it has exited by itself, or does in a moment)
     let count = |s: &str| ev.iter().filter(|e| e["kind"] == "service" && e["service"] == s).count();
     assert_eq!(count("/cf1/land"), 3);
     assert_eq!(count("/cf1/go_to"), 4);

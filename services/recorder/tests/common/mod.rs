@@ -1,46 +1,43 @@
-//! Shared helpers: unique runs, a config file, sample payloads, waiting.
+//! Shared helpers: the recorder's run (its config and output), sample payloads, waiting.
 
 #![allow(dead_code)] // each test binary uses a different subset
 
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use brswarm_msgs::{
-    BridgeSetpoints, Bus, Header, IbrRound, IbrStrategy, MAX_AGENTS, MAX_HORIZON, MocapState, Plan, SimTruth,
-    run_id_hash,
+    BridgeSetpoints, Header, IbrRound, IbrStrategy, MAX_AGENTS, MAX_HORIZON, MocapState, Plan, SimTruth, run_id_hash,
 };
 
-/// A run id no other test uses; removes the run's iceoryx2 leftovers when dropped (declare
-/// it before the buses).
+/// A recorder run: a [`brswarm_test_kit::TestRun`] with a 4-agent config (seed 11) and
+/// the recording's path (declare it before the buses).
 pub struct TestRun {
-    pub id: String,
-    pub dir: tempfile::TempDir,
+    run: brswarm_test_kit::TestRun,
+    config: PathBuf,
 }
 
 impl TestRun {
     pub fn new(test: &str) -> Self {
-        static COUNTER: AtomicU32 = AtomicU32::new(0);
-        let id = format!("test-rec-{test}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-        let dir = tempfile::tempdir().expect("temp dir");
-        std::fs::write(dir.path().join("config.toml"), "[scenario]\nagents = 4\n[game]\nseed = 11\n").expect("config");
-        Self { id, dir }
+        let run = brswarm_test_kit::TestRun::new(&format!("test-rec-{test}"));
+        let config = run.write_config("[scenario]\nagents = 4\n[game]\nseed = 11\n");
+        Self { run, config }
     }
 
     pub fn config(&self) -> PathBuf {
-        self.dir.path().join("config.toml")
+        self.config.clone()
     }
 
     pub fn output(&self) -> PathBuf {
-        self.dir.path().join("runs").join(&self.id).join("run.mcap")
+        self.run.path("runs").join(&self.run.id).join("run.mcap")
     }
 }
 
-impl Drop for TestRun {
-    fn drop(&mut self) {
-        if let Err(e) = Bus::remove_run_leftovers(&self.id) {
-            eprintln!("leftovers of {} not removed: {e}", self.id);
-        }
+impl std::ops::Deref for TestRun {
+    type Target = brswarm_test_kit::TestRun;
+
+    /// The run (its `id` and `dir`).
+    fn deref(&self) -> &Self::Target {
+        &self.run
     }
 }
 
