@@ -14,7 +14,8 @@ use crate::{Frame, SourceError};
 /// [`Source::next_frame_due_ns`]. Bodies are identified by index into
 /// [`Source::body_names`] and mapped to agents by name.
 ///
-/// Contract (checked by [`conformance`](crate::conformance) for every source): frames
+/// Contract (checked by [`conformance`](crate::conformance) for the sim, natnet and poses
+/// sources, in `services/mocap/tests/`; not for replay, which plays a recording back): frames
 /// come at the source's rate with increasing numbers and capture times not after the
 /// poll time; tracked positions are the true ones within the source's noise; a body
 /// out of view is reported untracked (never a stale position marked tracked); nothing

@@ -1,40 +1,16 @@
 //! Each phase of the bridge's run loop on a real bus (iceoryx2) with simulated drones.
 
-use std::sync::atomic::{AtomicU32, Ordering};
-
 use brswarm_msgs::{Command, ProcessKind};
-use brswarm_service::ServiceArgs;
+use brswarm_test_kit::TestRun;
 
 use super::*;
 use crate::{BridgeParams, SimBackend};
 
-/// A run of its own (removed with its iceoryx2 leftovers) with a 2-agent sim config.
-struct TestRun {
-    id: String,
-    dir: tempfile::TempDir,
-}
-
-impl TestRun {
-    fn new(test: &str) -> Self {
-        static COUNTER: AtomicU32 = AtomicU32::new(0);
-        let id = format!("test-runloop-{test}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-        Self { id, dir: tempfile::tempdir().expect("temp dir") }
-    }
-}
-
-impl Drop for TestRun {
-    fn drop(&mut self) {
-        let _ = Bus::remove_run_leftovers(&self.id);
-    }
-}
-
 /// Runs `f` on a bridge loop over simulated drones in a fresh run, with its ports.
 fn with_loop(test: &str, f: impl FnOnce(&mut ServiceContext, &BridgePorts, RunLoop<SimBackend>)) {
-    let run = TestRun::new(test);
-    let config = run.dir.path().join("run.toml");
-    std::fs::write(&config, "[scenario]\nagents = 2\n").expect("config");
-    let args = ServiceArgs { run_id: run.id.clone(), config, set: vec![] };
-    let mut ctx = ServiceContext::start(ProcessKind::Bridge, "bridge", None, &args).expect("context");
+    let run = TestRun::new(&format!("bridge-loop-{test}"));
+    let config = run.write_config("[scenario]\nagents = 2\n");
+    let mut ctx = ServiceContext::start(ProcessKind::Bridge, "bridge", None, &run.args(&config, &[])).expect("context");
     let backend = SimBackend::from_config(&ctx.config).expect("sim backend");
     let params = BridgeParams::from_config(&ctx.config);
     let setpoint_hz = params.setpoint_hz;

@@ -1,36 +1,14 @@
 //! Each phase of the cycle on a real bus (iceoryx2), with no planner answering.
 
-use brswarm_msgs::{Bus, Command, Control, ProcessKind, SafetyReason, StopReason, topic};
-use brswarm_service::{ServiceArgs, ServiceContext};
-use std::sync::atomic::{AtomicU32, Ordering};
-
 use super::*;
+use brswarm_msgs::{Command, Control, ProcessKind, SafetyReason, StopReason, topic};
+use brswarm_service::ServiceContext;
+use brswarm_test_kit::TestRun;
 
-/// A run of its own (removed with its iceoryx2 leftovers) with a 2-agent config.
-struct TestRun {
-    id: String,
-    dir: tempfile::TempDir,
-}
-
-impl TestRun {
-    fn new(test: &str) -> Self {
-        static COUNTER: AtomicU32 = AtomicU32::new(0);
-        let id = format!("test-cycle-{test}-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-        Self { id, dir: tempfile::tempdir().expect("temp dir") }
-    }
-
-    fn context(&self) -> ServiceContext {
-        let config = self.dir.path().join("run.toml");
-        std::fs::write(&config, "[scenario]\nagents = 2\n[game]\nsamples = 200\n").expect("config");
-        let args = ServiceArgs { run_id: self.id.clone(), config, set: vec![] };
-        ServiceContext::start(ProcessKind::Coordinator, "coordinator", None, &args).expect("context")
-    }
-}
-
-impl Drop for TestRun {
-    fn drop(&mut self) {
-        let _ = Bus::remove_run_leftovers(&self.id);
-    }
+/// A coordinator's context in `run`, with a 2-agent config.
+fn context(run: &TestRun) -> ServiceContext {
+    let config = run.write_config("[scenario]\nagents = 2\n[game]\nsamples = 200\n");
+    ServiceContext::start(ProcessKind::Coordinator, "coordinator", None, &run.args(&config, &[])).expect("context")
 }
 
 fn ports(bus: &Bus, n: usize) -> Ports {
@@ -46,8 +24,8 @@ fn ports(bus: &Bus, n: usize) -> Ports {
 /// Runs `f` on a coordinator's cycle loop over a fresh run, with a `plan` and an
 /// `ibr/round` reader on the same bus.
 fn with_loop(test: &str, f: impl FnOnce(&mut CycleLoop<'_>, &mut RunState, &Subscriber<Plan>, &Subscriber<IbrRound>)) {
-    let run = TestRun::new(test);
-    let mut ctx = run.context();
+    let run = TestRun::new(&format!("coord-cycle-{test}"));
+    let mut ctx = context(&run);
     let game = ctx.config.game().expect("game");
     let ports = ports(&ctx.bus, 2);
     let plans = ctx.bus.subscriber(topic::PLAN).expect("plan reader");

@@ -1,15 +1,12 @@
-//! The coordinator against planner threads and a simulated world on a real iceoryx2 bus.
+//! The coordinator against planner threads and a simulated world on a real iceoryx2 bus
+//! ([`CoordinatorStack`]): IBR orders, faulty planners, stop, start-up, rejoin.
 
-mod support;
-
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use brswarm_coordinator::{CoordinatorError, CoordinatorOptions, FailReason, RunEnd, StartupNeeds};
+use brswarm_e2e::coordinator_stack::{CoordinatorStack, Ending, StackEnd, spawn_planner, spawn_scripted_planner};
 use brswarm_msgs::{AgentStatus, StopReason};
 use brswarm_planner::PlannerOptions;
-use support::*;
 
 const THREE_AGENTS: &str = "
 [scenario]
@@ -29,20 +26,11 @@ fn config(order: &str) -> String {
 
 #[test]
 fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
-    let run = TestRun::new("gs");
-    let path = run.config(&config("gauss-seidel"));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
-    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    let answered: u64 = planners.into_iter().map(|p| p.join().expect("planner").answered).sum();
-    stop.store(true, Ordering::Relaxed);
+    let mut stack =
+        CoordinatorStack::new("coord-gs", &config("gauss-seidel")).planners(0..3, PlannerOptions::default());
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    let end = stack.finish();
+    let (log, answered) = (end.world, end.answered.values().sum::<u64>());
 
     assert!(matches!(report.end, RunEnd::GoalsReached | RunEnd::FlightTimeOver), "{:?}", report.end);
     assert!(report.failed.is_empty(), "{:?}", report.failed);
@@ -80,21 +68,10 @@ fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
 
 #[test]
 fn jacobi_asks_everyone_in_one_round_per_iteration() {
-    let run = TestRun::new("jacobi");
-    let path = run.config(&config("jacobi").replace("steps = 20", "steps = 5"));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
-    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    for p in planners {
-        p.join().expect("planner");
-    }
+    let toml = config("jacobi").replace("steps = 20", "steps = 5");
+    let mut stack = CoordinatorStack::new("coord-jacobi", &toml).planners(0..3, PlannerOptions::default());
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    let log = stack.finish().world;
     assert_eq!(report.end, RunEnd::FlightTimeOver);
     for p in &log.plans[..log.plans.len() - 1] {
         assert_eq!(p.rounds, p.iterations, "{p:?}");
@@ -103,7 +80,6 @@ fn jacobi_asks_everyone_in_one_round_per_iteration() {
 
 #[test]
 fn a_slow_planner_is_late_a_silent_one_fails_a_leaving_one_fails() {
-    let run = TestRun::new("faults");
     let toml = "
 [scenario]
 agents = 4
@@ -116,26 +92,16 @@ ibr_order = \"jacobi\"
 iteration_deadline_ms = 15
 dead_after = 3
 ";
-    let path = run.config(toml);
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
-    let normal = spawn_planner(run.args(&path), 0, PlannerOptions::default());
     let slow_options = PlannerOptions { inject_delay: Duration::from_millis(25), ..PlannerOptions::default() };
-    let slow = spawn_planner(run.args(&path), 1, slow_options);
-    let silent = spawn_scripted_planner(run.args(&path), 2, None, Ending::Linger, stop.clone());
-    let leaving = spawn_scripted_planner(run.args(&path), 3, Some(4), Ending::Leave, stop.clone());
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    stop.store(true, Ordering::Relaxed);
-    normal.join().expect("planner 0");
-    let slow = slow.join().expect("planner 1");
-    assert_eq!(silent.join().expect("planner 2"), 0);
-    assert!(leaving.join().expect("planner 3") >= 5);
+    let mut stack = CoordinatorStack::new("coord-faults", toml)
+        .planners([0], PlannerOptions::default())
+        .planners([1], slow_options)
+        .scripted(2, None, Ending::Linger)
+        .scripted(3, Some(4), Ending::Leave);
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    let StackEnd { world: log, answered } = stack.finish();
+    assert_eq!(answered[&2], 0);
+    assert!(answered[&3] >= 5);
 
     let failed: Vec<usize> = report.failed.iter().map(|(i, _)| *i).collect();
     assert!(failed.contains(&2) && failed.contains(&3) && !failed.contains(&0) && !failed.contains(&1), "{report:?}");
@@ -149,7 +115,7 @@ dead_after = 3
     assert!(after.actions[2].actions[..10].iter().all(|a| *a == [0.0; 3]), "held");
     assert!(log.plans[first_failed..].iter().all(|p| p.status(2) == Ok(AgentStatus::Failed)));
     // the slow planner answers, but late: Late, never Failed
-    assert!(slow.answered > 0);
+    assert!(answered[&1] > 0);
     let late_plans = log.plans.iter().filter(|p| p.status(1) == Ok(AgentStatus::Late)).count();
     assert!(late_plans >= log.plans.len() / 2, "{late_plans} of {}", log.plans.len());
     assert!(log.plans.iter().all(|p| p.status(1) != Ok(AgentStatus::Failed)));
@@ -161,20 +127,13 @@ dead_after = 3
 
 #[test]
 fn a_stop_ends_the_run_with_a_finished_plan() {
-    let run = TestRun::new("stop");
-    let path = run.config(&config("gauss-seidel").replace("steps = 20", "steps = 200"));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
-    let planners: Vec<_> = (0..3).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
-    let coordinator = spawn_coordinator(run.args(&path), CoordinatorOptions::default());
+    let toml = config("gauss-seidel").replace("steps = 20", "steps = 200");
+    let mut stack = CoordinatorStack::new("coord-stop", &toml).planners(0..3, PlannerOptions::default());
+    let coordinator = stack.spawn_coordinator(CoordinatorOptions::default());
     std::thread::sleep(Duration::from_millis(1500));
-    send_stop(&run.id);
+    stack.send_stop();
     let report = coordinator.join().expect("coordinator thread").expect("coordinator runs");
-    let log = world.join().expect("world");
-    for p in planners {
-        p.join().expect("planner");
-    }
+    let log = stack.finish().world;
     assert_eq!(report.end, RunEnd::Stopped);
     assert!(!report.cycles.is_empty());
     assert!(log.plans.last().expect("plans").finished);
@@ -182,18 +141,11 @@ fn a_stop_ends_the_run_with_a_finished_plan() {
 
 #[test]
 fn start_up_times_out_naming_who_is_missing() {
-    let run = TestRun::new("startup");
-    let path = run.config(&config("gauss-seidel"));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
-    let planner = spawn_planner(run.args(&path), 1, PlannerOptions::default());
+    let mut stack =
+        CoordinatorStack::new("coord-startup", &config("gauss-seidel")).planners([1], PlannerOptions::default());
     let options = CoordinatorOptions { startup_timeout: Duration::from_secs(2), ..CoordinatorOptions::default() };
-    let err = spawn_coordinator(run.args(&path), options).join().expect("thread").unwrap_err();
-    stop.store(true, Ordering::Relaxed);
-    send_stop(&run.id);
-    world.join().expect("world");
-    planner.join().expect("planner");
+    let err = stack.run_coordinator(options).unwrap_err();
+    stack.finish();
     let CoordinatorError::StartupTimeout { missing, .. } = &err else { panic!("{err}") };
     assert_eq!(missing[0], "heartbeat of planner-0, planner-2", "{err}");
     assert!(err.to_string().contains("ibr/round subscribers (2 of 4)"), "{err}");
@@ -207,39 +159,42 @@ fn start_up_needs_can_be_relaxed_for_partial_stacks() {
 
 const CHILD_ENV: &str = "BRSWARM_COORDINATOR_DYING_PLANNER";
 
+/// The service arguments a child test process gets through `env` (`<run id>|<config>`),
+/// or `None` when it is not run as a child.
+fn child_args(env: &str) -> Option<brswarm_service::ServiceArgs> {
+    let spec = std::env::var(env).ok()?;
+    let (run_id, config) = spec.split_once('|')?;
+    Some(brswarm_service::ServiceArgs { run_id: run_id.into(), config: config.into(), set: Vec::new() })
+}
+
+/// This test binary running only `test` (an ignored child-side test), with `env` naming
+/// the stack's run and config.
+fn child(stack: &CoordinatorStack, env: &str, test: &str) -> std::process::Child {
+    std::process::Command::new(std::env::current_exe().expect("test binary"))
+        .args(["--exact", test, "--ignored", "--nocapture"])
+        .env(env, format!("{}|{}", stack.run_id(), stack.config().display()))
+        .spawn()
+        .expect("child runs")
+}
+
 /// Child side of `a_killed_planner_is_found_dead`: answer cycles 0..=3, then SIGKILL.
 #[test]
 #[ignore = "helper: run in a child process by a_killed_planner_is_found_dead"]
 fn child_planner_that_dies() {
-    let Ok(spec) = std::env::var(CHILD_ENV) else { return };
-    let Some((run_id, config)) = spec.split_once('|') else { return };
-    let args = brswarm_service::ServiceArgs { run_id: run_id.into(), config: config.into(), set: Vec::new() };
-    let stop = Arc::new(AtomicBool::new(false));
+    let Some(args) = child_args(CHILD_ENV) else { return };
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     spawn_scripted_planner(args, 1, Some(3), Ending::Die, stop).join().expect("planner");
     unreachable!("the planner SIGKILLs the process");
 }
 
 #[test]
 fn a_killed_planner_is_found_dead() {
-    let run = TestRun::new("killed");
-    let path = run.config(&config("gauss-seidel").replace("agents = 3", "agents = 2"));
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
-    let planner = spawn_planner(run.args(&path), 0, PlannerOptions::default());
-    let mut child = std::process::Command::new(std::env::current_exe().expect("test binary"))
-        .args(["--exact", "child_planner_that_dies", "--ignored", "--nocapture"])
-        .env(CHILD_ENV, format!("{}|{}", run.id, path.display()))
-        .spawn()
-        .expect("child runs");
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    assert!(!child.wait().expect("child").success(), "the child kills itself");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    planner.join().expect("planner 0");
+    let toml = config("gauss-seidel").replace("agents = 3", "agents = 2");
+    let mut stack = CoordinatorStack::new("coord-killed", &toml).planners([0], PlannerOptions::default());
+    let mut dying = child(&stack, CHILD_ENV, "child_planner_that_dies");
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    assert!(!dying.wait().expect("child").success(), "the child kills itself");
+    let log = stack.finish().world;
     assert_eq!(report.failed, vec![(1, FailReason::NodeDied)], "{report:?}");
     let failed_at = log.plans.iter().position(|p| p.status(1) == Ok(AgentStatus::Failed)).expect("failed");
     assert!((4..=6).contains(&failed_at), "found dead in the cycle after its death: {failed_at}");
@@ -248,21 +203,10 @@ fn a_killed_planner_is_found_dead() {
 
 #[test]
 fn sixteen_planners_fit_the_bus_limits() {
-    let run = TestRun::new("sixteen");
-    let path = run.config("[scenario]\nagents = 16\n[game]\nsamples = 200\nsteps = 2\nibr_iterations = 2\n");
-    let (starts, dt) = starts(&path);
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts, dt, stop.clone());
-    let planners: Vec<_> = (0..16).map(|i| spawn_planner(run.args(&path), i, PlannerOptions::default())).collect();
-    let report = spawn_coordinator(run.args(&path), CoordinatorOptions::default())
-        .join()
-        .expect("coordinator thread")
-        .expect("coordinator runs");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    for p in planners {
-        p.join().expect("planner");
-    }
+    let toml = "[scenario]\nagents = 16\n[game]\nsamples = 200\nsteps = 2\nibr_iterations = 2\n";
+    let mut stack = CoordinatorStack::new("coord-sixteen", toml).planners(0..16, PlannerOptions::default());
+    let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
+    let log = stack.finish().world;
     assert_eq!(report.end, RunEnd::FlightTimeOver);
     assert!(report.failed.is_empty(), "{:?}", report.failed);
     assert_eq!(log.plans[0].n_agents, 16);
@@ -276,37 +220,24 @@ const NEW_PLANNER_ENV: &str = "BRSWARM_COORDINATOR_NEW_PLANNER";
 #[test]
 #[ignore = "helper: run in a child process by a_killed_planner_rejoins_when_a_new_one_starts"]
 fn child_planner_that_replaces() {
-    let Ok(spec) = std::env::var(NEW_PLANNER_ENV) else { return };
-    let Some((run_id, config)) = spec.split_once('|') else { return };
-    let args = brswarm_service::ServiceArgs { run_id: run_id.into(), config: config.into(), set: Vec::new() };
-    let report = spawn_planner(args, 1, PlannerOptions::default()).join().expect("planner");
-    assert!(report.answered > 0, "the new planner was asked: {report:?}");
+    let Some(args) = child_args(NEW_PLANNER_ENV) else { return };
+    let answered = spawn_planner(args, 1, PlannerOptions::default()).join().expect("planner");
+    assert!(answered > 0, "the new planner was asked: {answered} answers");
 }
 
 #[test]
 fn a_killed_planner_rejoins_when_a_new_one_starts() {
     use brswarm_msgs::{Bus, ProcessKind, topic};
-    let run = TestRun::new("rejoin");
     let toml =
         config("gauss-seidel").replace("agents = 3", "agents = 2").replace("diameter_m = 2.0", "diameter_m = 3.0");
-    let path = run.config(&toml.replace("steps = 20", "steps = 60"));
-    let (starts, dt) = starts(&path);
-    let goal_1 = starts[0]; // a two-agent swap
-    let stop = Arc::new(AtomicBool::new(false));
-    let world = spawn_world(run.id.clone(), starts.clone(), dt, stop.clone());
-    let watcher = Bus::open(&run.id, "watcher").expect("bus");
+    let mut stack = CoordinatorStack::new("coord-rejoin", &toml.replace("steps = 20", "steps = 60"))
+        .planners([0], PlannerOptions::default());
+    let goal_1 = stack.starts()[0]; // a two-agent swap
+    let watcher = Bus::open(stack.run_id(), "watcher").expect("bus");
     let plans = watcher.subscriber(topic::PLAN).expect("sub");
     let health = watcher.subscriber(topic::HEALTH).expect("sub");
-    let planner = spawn_planner(run.args(&path), 0, PlannerOptions::default());
-    let child = |env: &str, test: &str| {
-        std::process::Command::new(std::env::current_exe().expect("test binary"))
-            .args(["--exact", test, "--ignored", "--nocapture"])
-            .env(env, format!("{}|{}", run.id, path.display()))
-            .spawn()
-            .expect("child runs")
-    };
-    let mut dying = child(CHILD_ENV, "child_planner_that_dies");
-    let coordinator = spawn_coordinator(run.args(&path), CoordinatorOptions::default());
+    let mut dying = child(&stack, CHILD_ENV, "child_planner_that_dies");
+    let coordinator = stack.spawn_coordinator(CoordinatorOptions::default());
     // once the coordinator reports agent 1 failed, a new planner process starts for it
     let began = std::time::Instant::now();
     let mut messages: Vec<String> = Vec::new();
@@ -321,7 +252,7 @@ fn a_killed_planner_rejoins_when_a_new_one_starts() {
         std::thread::sleep(Duration::from_millis(10));
     }
     assert!(!dying.wait().expect("child").success(), "the child kills itself");
-    let mut replacing = child(NEW_PLANNER_ENV, "child_planner_that_replaces");
+    let mut replacing = child(&stack, NEW_PLANNER_ENV, "child_planner_that_replaces");
     while !coordinator.is_finished() {
         health.drain_with(&mut coordinator_messages).expect("health");
         plans.drain().expect("plans");
@@ -329,9 +260,7 @@ fn a_killed_planner_rejoins_when_a_new_one_starts() {
     }
     let report = coordinator.join().expect("coordinator thread").expect("coordinator runs");
     health.drain_with(&mut coordinator_messages).expect("health");
-    let log = world.join().expect("world");
-    send_stop(&run.id);
-    planner.join().expect("planner 0");
+    let log = stack.finish().world;
     assert!(replacing.wait().expect("child").success(), "the new planner answered and stopped");
     drop((plans, health, watcher));
 

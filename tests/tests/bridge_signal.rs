@@ -1,19 +1,17 @@
-//! SIGTERM lands the sim drones and ends both services with success (its own test
-//! binary: the signal flag is process-wide).
-
-mod common;
+//! SIGTERM lands the sim drones and ends the bridge and the mocap (threads of this test)
+//! with success (its own test binary: the signal flag is process-wide).
 
 use std::thread;
 use std::time::Duration;
 
+use brswarm_e2e::{TestRun, collect_until_done, install_signal_handler, wait_for};
 use brswarm_msgs::{Bus, topic};
-use common::{TestRun, wait_for};
 
 #[test]
 fn sigterm_lands_then_both_services_exit_cleanly() {
-    common::install_signal_handler();
-    let run = TestRun::new("signal");
-    let args = run.args("[scenario]\nagents = 3\n", &["bridge.sim_noise_m=0.0"]);
+    install_signal_handler();
+    let run = TestRun::new("test-bridge-signal");
+    let args = run.args(&run.write_config("[scenario]\nagents = 3\n"), &["bridge.sim_noise_m=0.0"]);
     let bus = Bus::open(&run.id, "test-observer").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let truths = bus.subscriber(topic::SIM_TRUTH).expect("sub");
@@ -26,7 +24,7 @@ fn sigterm_lands_then_both_services_exit_cleanly() {
     let rc = unsafe { libc::kill(libc::getpid(), libc::SIGTERM) };
     assert_eq!(rc, 0);
 
-    let (bridge, during) = common::collect_until_done(&truths, bridge);
+    let (bridge, during) = collect_until_done(&truths, bridge);
     assert!(bridge.is_ok(), "the bridge lands and exits 0: {bridge:?}");
     let mocap = mocap.join().expect("mocap thread");
     assert!(mocap.is_ok(), "the mocap exits 0: {mocap:?}");

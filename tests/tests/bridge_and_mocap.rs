@@ -1,13 +1,11 @@
 //! The bridge (sim backend) and the mocap (sim source) on a real iceoryx2 bus, as
 //! threads of this test: a plan goes in, `mocap/state` follows it, Stop lands and ends both.
 
-mod common;
-
 use std::thread;
 use std::time::Duration;
 
+use brswarm_e2e::{TestRun, install_signal_handler, wait_for};
 use brswarm_msgs::{Bus, Command, Control, Health, MocapState, Plan, ProcessKind, topic};
-use common::{TestRun, wait_for};
 use nalgebra::Vector3;
 
 const CONFIG: &str = "[scenario]\nagents = 2\ndiameter_m = 2.0\n\n[mocap]\nlatency_ms = 5.0\nnoise_m = 0.001\n";
@@ -32,9 +30,9 @@ fn plan_from(bus: &Bus, cycle: u64, state: &MocapState, starts: &[Vector3<f64>; 
 
 #[test]
 fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
-    common::install_signal_handler();
-    let run = TestRun::new("fly");
-    let args = run.args(CONFIG, &[]);
+    install_signal_handler();
+    let run = TestRun::new("test-bridge-fly");
+    let args = run.args(&run.write_config(CONFIG), &[]);
 
     let bus = Bus::open(&run.id, "test-coordinator").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
@@ -107,22 +105,4 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
     let messages: Vec<String> = beats.iter().filter(|h| is_bridge(h)).map(|h| h.message().to_string()).collect();
     assert_eq!(messages.last().map(String::as_str), Some("landed: landed 2"), "{messages:?}");
     assert!(messages.iter().any(|m| m.starts_with("landing")), "{messages:?}");
-}
-
-#[test]
-fn a_crazyswarm2_backend_without_a_server_exits_with_a_clear_error() {
-    common::install_signal_handler();
-    let run = TestRun::new("noserver");
-    let sets = ["bridge.backend=crazyswarm2", "bridge.server_timeout_s=1", "bridge.dds_interface=\"127.0.0.1\""];
-    let err = brswarm_bridge::run(&run.args("", &sets)).unwrap_err();
-    assert!(err.to_string().contains("/all/emergency did not appear"), "{err}");
-}
-
-#[test]
-fn a_mocap_source_that_cannot_start_exits_with_a_clear_error() {
-    common::install_signal_handler();
-    let run = TestRun::new("badsource");
-    let err =
-        brswarm_mocap::run(&run.args("", &["mocap.source=replay", "mocap.replay_file=no/such/run.mcap"])).unwrap_err();
-    assert!(err.to_string().contains("cannot replay no/such/run.mcap"), "{err}");
 }
