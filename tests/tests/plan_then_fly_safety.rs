@@ -135,7 +135,11 @@ fn a_second_ctrl_c_mid_flight_reaches_all_emergency() {
                 }
             }
             Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {}
-            Err(e) => panic!("fly ended before the trajectories started: {e}: {lines:?}"),
+            Err(e) => {
+                let out = wait_output(child, Duration::from_secs(20));
+                let stderr = String::from_utf8_lossy(&out.stderr);
+                panic!("fly ended ({}) before the trajectories started: {e}: {lines:?}\n{stderr}", out.status);
+            }
         }
         assert!(t.elapsed() < Duration::from_secs(30), "no 'trajectories started': {lines:?}");
     }
