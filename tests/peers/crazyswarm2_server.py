@@ -202,22 +202,8 @@ def main():
             _, name, writer, resp, delay = item
             writer.write(resp)
             emit(kind="reply", service=name, delay_s=delay)
-        for name, reader, writer, resp_t in services:
-            for req in reader.take(N=10):
-                if not hasattr(req, "guid"):
-                    continue  # an InvalidSample: a writer went away
-                busy = True
-                emit(kind="service", service=name, request=to_plain(req))
-                received[name] = received.get(name, 0) + 1
-                resp = resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0)
-                refused = lookup(refuse, name)
-                delay = lookup(delays, name)
-                if refused is not None and received[name] <= refused:
-                    emit(kind="unanswered", service=name, request_no=received[name])
-                elif delay:
-                    later.append((time.monotonic() + delay, name, writer, resp, delay))
-                else:
-                    writer.write(resp)
+        # Setpoints first: a FullState sent just before a service call and taken in the
+        # same pass is logged before it, as it was sent (each pass takes both kinds).
         for r, reader in full_state:
             for m in reader.take(N=100):
                 if not isinstance(m, FullState):
@@ -235,6 +221,22 @@ def main():
                     vel=[v.x, v.y, v.z],
                     acc=[a.x, a.y, a.z],
                 )
+        for name, reader, writer, resp_t in services:
+            for req in reader.take(N=10):
+                if not hasattr(req, "guid"):
+                    continue  # an InvalidSample: a writer went away
+                busy = True
+                emit(kind="service", service=name, request=to_plain(req))
+                received[name] = received.get(name, 0) + 1
+                resp = resp_t(guid=req.guid, seq=req.seq, structure_needs_at_least_one_member=0)
+                refused = lookup(refuse, name)
+                delay = lookup(delays, name)
+                if refused is not None and received[name] <= refused:
+                    emit(kind="unanswered", service=name, request_no=received[name])
+                elif delay:
+                    later.append((time.monotonic() + delay, name, writer, resp, delay))
+                else:
+                    writer.write(resp)
         if not busy:
             time.sleep(0.002)
     emit(kind="stopped")

@@ -264,6 +264,26 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
 }
 
 #[test]
+fn a_land_right_after_a_hold_still_sends_the_notify_the_hold_owed() {
+    // A land right after a hold, before the next poll: the hold's notify_setpoints_stop is
+    // under way, its go_to is dropped, and the land comes after the notify (a streaming
+    // drone that got no notify would ignore the land: the low-level stream has priority).
+    let Some((_serial, mut peer, mut drv)) = start(7, &["cf1"], &[], 3, 300) else { return };
+    drv.fly_all();
+    for _ in 0..10 {
+        drv.tick(&[true]);
+    }
+    drv.backend.hold(0, Vector3::new(0.0, 0.0, HEIGHT_M)).unwrap();
+    drv.backend.land(0).unwrap();
+    let landed = drv.tick_until(&[false], 6.0, |b| b.phase(0) == DronePhase::Landed);
+    assert!(landed, "cf1 did not land: {:?}", drv.backend.link());
+    drop(drv);
+    let ev = peer.stop();
+    stopped_then_landed_once(&ev, "cf1");
+    assert!(services(&ev, "/cf1/go_to").is_empty(), "the hold's go_to is obsolete once landing");
+}
+
+#[test]
 fn unanswered_notify_still_lands() {
     let Some((_serial, mut peer, mut drv)) = start(1, &["cf1"], &["--drop", "notify_setpoints_stop"], 3, 300) else {
         return;
