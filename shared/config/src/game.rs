@@ -1,6 +1,6 @@
 //! `[game]`: the game's numeric parameters (`docs/architecture.md`, "What the system does" and "Defaults").
 
-use brswarm_game::{IbrOrder, IbrStreams, MAX_HORIZON, Sampling};
+use brswarm_game::{IbrOrder, IbrStreams, Kernel, MAX_HORIZON, Proposal, Sampling};
 use serde::{Deserialize, Serialize};
 
 use crate::ConfigError;
@@ -14,6 +14,49 @@ pub const IBR_STREAMS: [IbrStreams; 2] = [IbrStreams::Common, IbrStreams::PerIte
 
 /// Every sampling scheme, as the config spells them (`game.sampling`).
 pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
+
+/// Every proposal, as the config spells them (`game.proposal`).
+pub const PROPOSALS: [Proposal; 2] = Proposal::ALL;
+
+/// `game.kernel`: the best-response kernel path, forced or chosen at run time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum KernelChoice {
+    /// The widest path this CPU runs (AVX-512, else AVX2 + FMA, else scalar). The default.
+    #[default]
+    Auto,
+    /// The portable scalar path (any CPU; slow on x86: its fused multiply-adds are calls).
+    Scalar,
+    /// AVX2 + FMA.
+    Avx2,
+    /// AVX-512F.
+    Avx512,
+}
+
+impl KernelChoice {
+    /// Every choice, in the config's order.
+    pub const ALL: [KernelChoice; 4] = [Self::Auto, Self::Scalar, Self::Avx2, Self::Avx512];
+
+    /// The config spelling: `auto`, `scalar`, `avx2` or `avx512`.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Auto => "auto",
+            Self::Scalar => "scalar",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// The forced kernel, `None` for `auto`.
+    pub fn kernel(self) -> Option<Kernel> {
+        match self {
+            Self::Auto => None,
+            Self::Scalar => Some(Kernel::Scalar),
+            Self::Avx2 => Some(Kernel::Avx2),
+            Self::Avx512 => Some(Kernel::Avx512),
+        }
+    }
+}
 
 /// `[game]`: rationality, sampling, horizon, IBR and limits shared by all agents.
 ///
@@ -40,6 +83,10 @@ pub const SAMPLINGS: [Sampling; 3] = Sampling::ALL;
 /// assert_eq!(g.speed_max_mps, 1.0);
 /// assert_eq!(g.seed, 1);
 /// assert_eq!(g.sampling, brswarm_game::Sampling::Iid);
+/// assert_eq!(g.proposal, brswarm_game::Proposal::Prior);
+/// assert_eq!(g.proposal_width, 0.1);
+/// assert_eq!(g.proposal_prior_weight, 0.2);
+/// assert_eq!(g.kernel, brswarm_config::KernelChoice::Auto);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -94,6 +141,22 @@ pub struct GameConfig {
     /// sequence). All estimate the same best response; see `docs/sampler.md` for the
     /// error each reaches per sample. Default `"iid"`.
     pub sampling: Sampling,
+    /// `game.proposal`: where the importance samples come from: `"prior"` (the uniform
+    /// prior q, the paper's method) or `"adaptive"` (a defensive mixture of the prior and
+    /// a box around the agent's previous strategy, with exact weights q·e^{βU}/p: the
+    /// same estimate, fewer samples at high β; `docs/sampler.md`). Default `"prior"`.
+    pub proposal: Proposal,
+    /// `game.proposal_width`: half-width w of the adaptive proposal's box in each of the
+    /// prior's unit coordinates (speed, cos polar angle, azimuth in turns), in (0, 0.5].
+    /// Default 0.1.
+    pub proposal_width: f64,
+    /// `game.proposal_prior_weight`: weight α of the prior in the adaptive mixture, in
+    /// (0, 1]; every weight q/p is at most 1/α. Default 0.2.
+    pub proposal_prior_weight: f64,
+    /// `game.kernel`: the best-response kernel path, `"auto"` (the widest this CPU runs)
+    /// or forced: `"scalar"`, `"avx2"` or `"avx512"` (an error when the CPU lacks it).
+    /// Every path gives bit-identical results. Default `"auto"`.
+    pub kernel: KernelChoice,
 }
 
 impl Default for GameConfig {
@@ -115,6 +178,10 @@ impl Default for GameConfig {
             speed_max_mps: 1.0,
             seed: 1,
             sampling: Sampling::Iid,
+            proposal: Proposal::Prior,
+            proposal_width: 0.1,
+            proposal_prior_weight: 0.2,
+            kernel: KernelChoice::Auto,
         }
     }
 }
@@ -149,6 +216,23 @@ impl GameConfig {
                 format!("must be <= game.speed_max_mps = {:?}", self.speed_max_mps),
             ));
         }
+        check(
+            "game.proposal_width",
+            self.proposal_width,
+            self.proposal_width > 0.0 && self.proposal_width <= 0.5,
+            "must be in (0, 0.5]",
+        )?;
+        check(
+            "game.proposal_prior_weight",
+            self.proposal_prior_weight,
+            self.proposal_prior_weight > 0.0 && self.proposal_prior_weight <= 1.0,
+            "must be in (0, 1]",
+        )?;
+        if let Some(k) = self.kernel.kernel()
+            && !k.is_available()
+        {
+            return Err(ConfigError::invalid("game.kernel", format!("{:?}", k.as_str()), k.missing_feature()));
+        }
         if i64::try_from(self.seed).is_err() {
             return Err(ConfigError::invalid("game.seed", self.seed, "must be <= 2^63 - 1 (a TOML integer)"));
         }
@@ -170,6 +254,12 @@ mod tests {
             ("game.samples=0", "game.samples"),
             ("game.samples=5000000000", "game.samples"),
             ("game.sampling=sobol", "game.sampling"),
+            ("game.proposal=box", "game.proposal"),
+            ("game.proposal_width=0", "game.proposal_width"),
+            ("game.proposal_width=0.6", "game.proposal_width"),
+            ("game.proposal_prior_weight=0", "game.proposal_prior_weight"),
+            ("game.proposal_prior_weight=1.5", "game.proposal_prior_weight"),
+            ("game.kernel=neon", "game.kernel"),
             ("game.horizon=0", "game.horizon"),
             ("game.dt_s=-0.2", "game.dt_s"),
             ("game.steps=0", "game.steps"),

@@ -59,7 +59,7 @@ pub use bridge::{BridgeBackend, BridgeConfig, ServiceMappingKind};
 pub use brswarm_game::RewardParams;
 pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
-pub use game::GameConfig;
+pub use game::{GameConfig, KernelChoice};
 pub use launch::{LaunchConfig, RestartPolicy};
 pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, RewardParams, Scenario};
+use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, ProposalParams, RewardParams, Scenario};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use toml::Table;
@@ -235,6 +235,12 @@ impl RunConfig {
                 streams: g.ibr_streams,
             },
             sampling: g.sampling,
+            proposal: ProposalParams {
+                kind: g.proposal,
+                half_width: g.proposal_width,
+                prior_weight: g.proposal_prior_weight,
+            },
+            kernel: g.kernel.kernel(),
         }
     }
 

@@ -84,6 +84,10 @@ pub const IBR_ORDER_NAMES: &[&str] = &["gauss-seidel", "jacobi", "wavefront"];
 pub const IBR_STREAM_NAMES: &[&str] = &["common", "per-iteration"];
 /// Allowed `game.sampling` strings.
 pub const SAMPLING_NAMES: &[&str] = &["iid", "antithetic", "rqmc"];
+/// Allowed `game.proposal` strings.
+pub const PROPOSAL_NAMES: &[&str] = &["prior", "adaptive"];
+/// Allowed `game.kernel` strings.
+pub const KERNEL_NAMES: &[&str] = &["auto", "scalar", "avx2", "avx512"];
 /// Allowed `bridge.backend` strings.
 pub const BRIDGE_BACKENDS: &[&str] = &["sim", "crazyswarm2"];
 /// Allowed `bridge.service_mapping` strings.
@@ -119,6 +123,10 @@ pub const KEYS: &[KeySpec] = &[
     key("game.speed_max_mps", Float),
     key("game.seed", Count),
     key("game.sampling", Enum(SAMPLING_NAMES)),
+    key("game.proposal", Enum(PROPOSAL_NAMES)),
+    key("game.proposal_width", Float),
+    key("game.proposal_prior_weight", Float),
+    key("game.kernel", Enum(KERNEL_NAMES)),
     key("reward.goal_weight", Float),
     key("reward.collision_penalty", Float),
     key("reward.collision_radius_m", Float),
@@ -540,6 +548,8 @@ mod tests {
         spelled::<IbrOrder>(IBR_ORDER_NAMES, &game::IBR_ORDERS, |k| k.as_str());
         spelled::<IbrStreams>(IBR_STREAM_NAMES, &game::IBR_STREAMS, |k| k.as_str());
         spelled::<Sampling>(SAMPLING_NAMES, &game::SAMPLINGS, |k| k.as_str());
+        spelled::<brswarm_game::Proposal>(PROPOSAL_NAMES, &game::PROPOSALS, |k| k.as_str());
+        spelled::<game::KernelChoice>(KERNEL_NAMES, &game::KernelChoice::ALL, |k| k.as_str());
         spelled::<BridgeBackend>(BRIDGE_BACKENDS, &BridgeBackend::ALL, |k| k.as_str());
         spelled::<MocapSource>(MOCAP_SOURCES, &MocapSource::ALL, |k| k.as_str());
         spelled::<RestartPolicy>(RESTART_POLICIES, &RestartPolicy::ALL, |k| k.as_str());

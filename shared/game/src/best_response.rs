@@ -12,9 +12,10 @@
 
 use nalgebra::Vector3;
 
-use crate::kernel::{self, KernelInput};
+use crate::kernel::{self, KernelInput, ProposalBox};
 use crate::{
-    CounterRng, GameParams, Kernel, RewardModel, Sampling, Scenario, Strategy, StreamKey, WeightAccumulator, dynamics,
+    CounterRng, GameParams, Kernel, ProposalParams, RewardModel, Sampling, Scenario, Strategy, StreamKey,
+    WeightAccumulator, dynamics,
 };
 
 /// Samples per chunk (the unit of parallel work and of one kernel call).
@@ -39,6 +40,10 @@ pub struct BestResponseInput<'a> {
     pub others: &'a [&'a [Vector3<f64>]],
     /// The random stream of this best response.
     pub key: StreamKey,
+    /// The agent's previous expected action per step (m/s; its own entry of the profile
+    /// it answers), which the adaptive proposal centres on; may be empty (then every
+    /// proposal is the prior).
+    pub previous: &'a [Vector3<f64>],
 }
 
 /// The best-response sampler of one game: reward, dynamics and prior compiled to f32,
@@ -59,6 +64,8 @@ pub struct Sampler {
     alphas: Vec<u32>,
     /// Leave out the others no sample can come near ([`Sampler::reaches`]). Default true.
     cull: bool,
+    /// The proposal.
+    proposal: ProposalParams,
 }
 
 /// Extra distance (m) an other must keep beyond a sample's reach and the penalty radius to
@@ -68,14 +75,18 @@ pub const CULL_MARGIN_M: f64 = 0.05;
 
 /// Per-best-response data laid out for the kernel.
 struct Prepared {
-    start: [f32; 3],
-    goal: [f32; 3],
+    offset: [f32; 3],
     beta: f32,
-    n_others: usize,
-    /// Pair constants per step and other agent (see `KernelInput::pairs`).
-    pairs: Vec<f32>,
+    /// Pair range of each step (see `KernelInput::pair_index`).
+    pair_index: Vec<u32>,
+    /// Pair constants (see `KernelInput::pairs`).
+    pairs: Vec<[f32; 4]>,
+    obstacles: Vec<[f32; 6]>,
+    bounds: Option<[f32; 6]>,
+    floor_z: Option<f32>,
     rng: CounterRng,
     qmc: Vec<[u32; 2]>,
+    proposal: Option<ProposalBox>,
     samples: u32,
 }
 
@@ -95,7 +106,8 @@ impl Sampler {
             speed_min: params.speed_min_mps as f32,
             speed_max: params.speed_max_mps as f32,
             sampling: params.sampling,
-            kernel: Kernel::detect(),
+            kernel: params.kernel.unwrap_or_else(Kernel::detect),
+            proposal: params.proposal,
             alphas: kronecker_steps(3 * blocks),
             cull: true,
         }
@@ -180,43 +192,69 @@ impl Sampler {
         let h = self.horizon;
         let others: Vec<&[Vector3<f64>]> =
             input.others.iter().copied().filter(|o| !self.cull || self.reaches(input.start, o)).collect();
-        let n_others = others.len();
         let r = self.reward.params.collision_radius_m;
-        let mut pairs = vec![0.0f32; h * n_others * 4];
-        for (j, traj) in others.iter().enumerate() {
-            for k in 0..h {
-                let p = traj.get(k).or(traj.last()).copied().unwrap_or_else(Vector3::zeros);
-                let o = [p.x as f32, p.y as f32, p.z as f32];
-                let c = &mut pairs[(k * n_others + j) * 4..][..4];
-                c[0] = -2.0 * o[0];
-                c[1] = -2.0 * o[1];
-                c[2] = -2.0 * o[2];
-                c[3] = (f64::from(o[0]).powi(2) + f64::from(o[1]).powi(2) + f64::from(o[2]).powi(2) - r * r) as f32;
+        let g = input.goal;
+        let step = f64::from(self.speed_max) * self.dt_s64;
+        let mut pair_index = Vec::with_capacity(h + 1);
+        let mut pairs = Vec::with_capacity(h * others.len());
+        for k in 0..h {
+            pair_index.push(pairs.len() as u32);
+            for traj in &others {
+                let o = traj.get(k).or(traj.last()).copied().unwrap_or_else(Vector3::zeros);
+                // a step leaves out an other no sample can reach by then (NaN is kept)
+                let d = (o - input.start).norm();
+                if self.cull && d > step * (k + 1) as f64 + r + CULL_MARGIN_M {
+                    continue;
+                }
+                let c = g - o;
+                pairs.push([
+                    (2.0 * c.x) as f32,
+                    (2.0 * c.y) as f32,
+                    (2.0 * c.z) as f32,
+                    (r * r - c.norm_squared()) as f32,
+                ]);
             }
         }
+        pair_index.push(pairs.len() as u32);
+        let rel = |b: &[f32; 6]| {
+            let mut out = [0.0f32; 6];
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = (f64::from(b[i]) - g[i % 3]) as f32;
+            }
+            out
+        };
         let draws = 3 * self.blocks;
-        let rng = CounterRng::new(&input.key, draws);
+        let proposal = self.proposal.fit(
+            input.previous,
+            self.blocks,
+            self.hold,
+            (f64::from(self.speed_min), f64::from(self.speed_max)),
+        );
+        // the adaptive proposal's mixture component is one more draw
+        let rng = CounterRng::new(&input.key, draws + usize::from(proposal.is_some()));
         let qmc = match self.sampling {
             // the random shift of draw d is the hash of the (unused) sample index u32::MAX
             Sampling::Rqmc => (0..draws).map(|d| [rng.bits(d, u32::MAX), self.alphas[d]]).collect(),
             _ => Vec::new(),
         };
         Prepared {
-            start: [input.start.x as f32, input.start.y as f32, input.start.z as f32],
-            goal: [input.goal.x as f32, input.goal.y as f32, input.goal.z as f32],
+            offset: [(input.start.x - g.x) as f32, (input.start.y - g.y) as f32, (input.start.z - g.z) as f32],
             beta: input.beta.min(f64::from(f32::MAX)) as f32,
-            n_others,
+            pair_index,
             pairs,
+            obstacles: self.reward.obstacles.iter().map(rel).collect(),
+            bounds: self.reward.bounds.as_ref().map(rel),
+            floor_z: self.reward.floor_z_m.map(|f| (f64::from(f) - g.z) as f32),
             rng,
             qmc,
+            proposal,
             samples: input.samples.min(MAX_SAMPLES) as u32,
         }
     }
 
     fn kernel_input<'a>(&'a self, prep: &'a Prepared) -> KernelInput<'a> {
         KernelInput {
-            start: prep.start,
-            goal: prep.goal,
+            offset: prep.offset,
             beta: prep.beta,
             dt_s: self.dt_s,
             horizon: self.horizon,
@@ -224,13 +262,17 @@ impl Sampler {
             blocks: self.blocks,
             speed_min: self.speed_min,
             speed_max: self.speed_max,
-            n_others: prep.n_others,
+            pair_index: &prep.pair_index,
             pairs: &prep.pairs,
+            obstacles: &prep.obstacles,
+            bounds: prep.bounds,
+            floor_z: prep.floor_z,
             collision_penalty: self.reward.params.collision_penalty as f32,
             reward: &self.reward,
             rng: &prep.rng,
             sampling: self.sampling,
             qmc: &prep.qmc,
+            proposal: prep.proposal.as_ref(),
         }
     }
 
@@ -351,6 +393,7 @@ mod tests {
             samples,
             others,
             key: StreamKey { seed, agent: 0, cycle: 0, iteration: 0 },
+            previous: &[],
         }
     }
 
@@ -430,48 +473,139 @@ mod tests {
 
     /// A 4-agent game with an obstacle, bounds and the floor, prior `hold`, scheme `sampling`.
     fn rich_game(hold: Option<usize>, sampling: Sampling) -> Game {
+        rich_game_with(hold, sampling, crate::ProposalParams::default())
+    }
+
+    fn rich_game_with(hold: Option<usize>, sampling: Sampling, proposal: crate::ProposalParams) -> Game {
         let mut sc = Scenario::swap(4, 4.0, 0.3, 0.1, 1);
         sc.obstacles.push(crate::Aabb::new(Vector3::new(-0.4, -0.4, 0.0), Vector3::new(0.4, 0.4, 1.0)));
         sc.bounds = Some(crate::Aabb::new(Vector3::new(-2.5, -2.5, 0.0), Vector3::new(2.5, 2.5, 1.5)));
-        let mut params = GameParams { horizon: 12, sampling, ..GameParams::default() };
+        let mut params = GameParams { horizon: 12, sampling, proposal, ..GameParams::default() };
         params.prior.hold = hold;
         Game::new(sc, params).expect("valid game")
     }
 
     #[test]
     fn every_kernel_gives_bit_identical_results() {
-        // Same operations in the same order on every path: the vectorised kernels equal
-        // the scalar reference exactly (which is within f32 rounding a fortiori), for every
-        // sampling scheme, hold = H and hold = 1, and a partial last group and chunk.
-        let mut checked = 0;
-        for sampling in Sampling::ALL {
-            for hold in [None, Some(1), Some(5)] {
-                let g = rich_game(hold, sampling);
-                let p = straight(&g, 12);
-                let others = p.others(1);
-                let inp = BestResponseInput {
-                    start: g.scenario.agents[1].start,
-                    goal: g.scenario.agents[1].goal,
-                    beta: 0.05,
-                    samples: 2 * CHUNK_SAMPLES + 37,
-                    others: &others,
-                    key: StreamKey { seed: 9, agent: 1, cycle: 4, iteration: 2 },
-                };
-                let scalar = g.sampler().with_kernel(Kernel::Scalar).expect("scalar runs everywhere");
-                let reference = scalar.best_response_serial(&inp);
-                assert_eq!(reference.samples, inp.samples as u64);
-                for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
-                    let s = g.sampler().with_kernel(k).expect("available");
-                    assert_eq!(s.best_response(&inp), reference, "{k:?} {sampling:?} hold {hold:?}");
-                    assert_eq!(s.best_sample(&inp), scalar.best_sample(&inp), "{k:?} {sampling:?} hold {hold:?}");
-                    checked += 1;
+        // Same operations in the same order on every path (fused multiply-adds included):
+        // the vectorised kernels equal the scalar reference exactly, for every sampling
+        // scheme and proposal, hold = H, 1 and 5, and a partial last group and chunk. A
+        // path this CPU cannot run is reported once as "not run" and counted; with
+        // BRSWARM_REQUIRE_KERNELS naming it (e.g. `avx2,avx512` on the lab PC) it fails.
+        let adaptive = crate::ProposalParams { kind: crate::Proposal::Adaptive, ..Default::default() };
+        let (mut checked, mut not_run) = (0, Vec::new());
+        for proposal in [crate::ProposalParams::default(), adaptive] {
+            for sampling in Sampling::ALL {
+                for hold in [None, Some(1), Some(5)] {
+                    let g = rich_game_with(hold, sampling, proposal);
+                    let p = straight(&g, 12);
+                    let others = p.others(1);
+                    let inp = BestResponseInput {
+                        start: g.scenario.agents[1].start,
+                        goal: g.scenario.agents[1].goal,
+                        beta: 0.05,
+                        samples: 2 * CHUNK_SAMPLES + 37,
+                        others: &others,
+                        key: StreamKey { seed: 9, agent: 1, cycle: 4, iteration: 2 },
+                        previous: &p.actions[1],
+                    };
+                    let scalar = g.sampler().with_kernel(Kernel::Scalar).expect("scalar runs everywhere");
+                    let reference = scalar.best_response_serial(&inp);
+                    assert_eq!(reference.samples, inp.samples as u64);
+                    for k in Kernel::ALL {
+                        let Some(s) = g.sampler().with_kernel(k) else {
+                            not_run.push(k);
+                            continue;
+                        };
+                        let what = format!("{k:?} {sampling:?} hold {hold:?} {:?}", proposal.kind);
+                        assert_eq!(s.best_response(&inp), reference, "{what}");
+                        assert_eq!(s.best_sample(&inp), scalar.best_sample(&inp), "{what}");
+                        checked += 1;
+                    }
                 }
             }
         }
-        assert!(checked >= 9);
-        if !Kernel::Avx2.is_available() {
-            eprintln!("note: no AVX2 on this CPU, only the scalar kernel was checked");
+        assert!(checked >= 18, "{checked}");
+        report_not_run(&not_run);
+    }
+
+    /// Says once per missing path "not run: no AVX-512 (n checks)"; fails when
+    /// `BRSWARM_REQUIRE_KERNELS` (comma-separated kernel names) names a missing path.
+    fn report_not_run(not_run: &[Kernel]) {
+        let required = std::env::var("BRSWARM_REQUIRE_KERNELS").unwrap_or_default();
+        for k in Kernel::ALL {
+            let n = not_run.iter().filter(|&&m| m == k).count();
+            if n == 0 {
+                continue;
+            }
+            eprintln!("not run: {} kernel, {} ({n} checks)", k.as_str(), k.missing_feature());
+            assert!(
+                !required.split(',').any(|r| r.trim() == k.as_str()),
+                "BRSWARM_REQUIRE_KERNELS requires the {} kernel, but {}",
+                k.as_str(),
+                k.missing_feature()
+            );
         }
+    }
+
+    fn adaptive_game(beta: f64, previous_speed: f64) -> (Game, Vec<Vector3<f64>>) {
+        let mut params = GameParams::default();
+        params.proposal.kind = crate::Proposal::Adaptive;
+        let g = Game::new(Scenario::swap(2, 6.0, 1.0, beta, 1), params).expect("valid game");
+        // a previous strategy off the prior's mean: along +x, tilted up
+        let previous = vec![Vector3::new(0.8, 0.1, 0.3).normalize() * previous_speed; 10];
+        (g, previous)
+    }
+
+    #[test]
+    fn the_adaptive_proposal_at_beta_zero_still_estimates_the_prior_mean() {
+        // β = 0: π* = q, whose mean velocity is 0. The box pulls samples towards +x; only
+        // exact weights q/p bring the estimate back to 0 (a box-only mean is ≈ 0.6 m/s).
+        let (g, previous) = adaptive_game(0.0, 0.8);
+        let mut inp = input(&g, &[], 0.0, 400_000, 3);
+        inp.previous = &previous;
+        let s = g.sampler().best_response(&inp);
+        for a in &s.actions {
+            assert!(a.norm() < 0.01, "{a:?}");
+        }
+        // the weights are q/p: 1/α outside the box, far less inside, so ESS < N
+        assert!(s.ess < 0.9 * 400_000.0 && s.ess > 1000.0, "{}", s.ess);
+        // and the proposal did move the samples: the unweighted box mean is far from 0
+        let moved = (0..2000u32).map(|i| g.sampler().sample(&inp, i).0[0]).sum::<Vector3<f64>>() / 2000.0;
+        assert!(moved.x > 0.3, "{moved:?}");
+    }
+
+    #[test]
+    fn both_proposals_converge_to_the_same_estimate() {
+        // A 2-agent game with the collision penalty active. At β = 0.02 π* is wide, wider
+        // than the box around the straight line, so only exact weights q/p keep the
+        // adaptive estimate on the prior
+        // reference (4e6 samples) as N grows; at β = 0.1 (π* narrow) adaptive at 2e4
+        // samples is closer to the reference than the prior at the same N.
+        let p = straight(&game(2, 0.1, 1), 10);
+        let others = p.others(0);
+        let own = p.actions[0].clone();
+        let rmse = |game: &Game, beta: f64, n: usize, previous: &[Vector3<f64>], reference: &[Vector3<f64>]| {
+            let reps = 12;
+            let se: f64 = (0..reps)
+                .map(|r| {
+                    let mut inp = input(game, &others, beta, n, 500 + r);
+                    inp.previous = previous;
+                    let a = game.sampler().best_response(&inp).actions;
+                    a.iter().zip(reference).map(|(x, y)| (x - y).norm_squared()).sum::<f64>() / 10.0
+                })
+                .sum();
+            (se / reps as f64).sqrt()
+        };
+        let prior = game(2, 0.1, 1);
+        let (g, _) = adaptive_game(0.02, 1.0);
+        let wide = prior.sampler().best_response(&input(&prior, &others, 0.02, 4_000_000, 77)).actions;
+        let (small, large) = (rmse(&g, 0.02, 2_000, &own, &wide), rmse(&g, 0.02, 200_000, &own, &wide));
+        assert!(large < small / 3.0, "adaptive at beta 0.02: {small} at 2e3, {large} at 2e5");
+        assert!(large < 0.015, "adaptive at beta 0.02, 2e5: {large} m/s from the prior reference");
+        let narrow = prior.sampler().best_response(&input(&prior, &others, 0.1, 4_000_000, 77)).actions;
+        let (prior_20k, adaptive_20k) = (rmse(&prior, 0.1, 20_000, &[], &narrow), rmse(&g, 0.1, 20_000, &own, &narrow));
+        assert!(adaptive_20k < prior_20k / 2.0, "at beta 0.1, 2e4: adaptive {adaptive_20k}, prior {prior_20k}");
     }
 
     #[test]
@@ -517,6 +651,7 @@ mod tests {
                 samples: n,
                 others: &others,
                 key: StreamKey { seed: 21, agent: 2, cycle: 1, iteration: 0 },
+                previous: &[],
             };
             let mut acc = WeightAccumulator::new(3);
             for i in 0..n as u32 {
@@ -579,6 +714,7 @@ mod tests {
                 samples: 3 * CHUNK_SAMPLES + 11,
                 others: &others,
                 key: StreamKey { seed: 2, agent: 0, cycle: 1, iteration: 0 },
+                previous: &[],
             };
             let all = g.sampler().without_culling().best_response(&inp);
             assert_eq!(g.sampler().best_response(&inp), all, "β {beta}");

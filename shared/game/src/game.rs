@@ -42,6 +42,17 @@ impl Game {
         if !(0.0..1.0).contains(&params.ibr.damping) {
             return bad("ibr.damping", params.ibr.damping.to_string(), "must be in [0, 1)");
         }
+        if !(params.proposal.half_width > 0.0 && params.proposal.half_width <= 0.5) {
+            return bad("proposal.half_width", params.proposal.half_width.to_string(), "must be in (0, 0.5]");
+        }
+        if !(params.proposal.prior_weight > 0.0 && params.proposal.prior_weight <= 1.0) {
+            return bad("proposal.prior_weight", params.proposal.prior_weight.to_string(), "must be in (0, 1]");
+        }
+        if let Some(k) = params.kernel
+            && !k.is_available()
+        {
+            return bad("kernel", k.as_str().into(), k.missing_feature());
+        }
         for a in &scenario.agents {
             if !(a.beta >= 0.0 && a.beta.is_finite()) {
                 return bad("beta", a.beta.to_string(), "must be finite and >= 0");

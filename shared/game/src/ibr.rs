@@ -220,6 +220,7 @@ impl Game {
             samples: agent.samples,
             others: &others,
             key,
+            previous: &profile.actions[i],
         })
     }
 

@@ -4,7 +4,8 @@
 //!
 //! Written once against [`Lanes`] and instantiated for the scalar, AVX2 and AVX-512
 //! paths; [`Kernel::detect`] picks the widest one the CPU supports at run time. All
-//! paths give bit-identical results (same operations in the same order, no FMA).
+//! paths give bit-identical results (same operations in the same order, fused
+//! multiply-adds included: one rounding on every path).
 
 use crate::counter_rng::{CounterRng, mix_lanes, unit_lanes};
 use crate::simd::scalar::Scalar;
@@ -25,7 +26,7 @@ use crate::{MAX_HORIZON, RewardModel, Sampling, WeightAccumulator};
 pub enum Kernel {
     /// Plain Rust on arrays of 16 lanes (any CPU; the reference path of the tests).
     Scalar,
-    /// Two 256-bit AVX2 registers per 16 lanes (x86-64 with AVX2).
+    /// Two 256-bit AVX2 registers per 16 lanes (x86-64 with AVX2 and FMA).
     Avx2,
     /// One 512-bit register per 16 lanes (x86-64 with AVX-512F).
     Avx512,
@@ -45,12 +46,26 @@ impl Kernel {
         match self {
             Self::Scalar => true,
             #[cfg(target_arch = "x86_64")]
-            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            Self::Avx2 => std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma"),
             #[cfg(target_arch = "x86_64")]
             Self::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
+    }
+
+    /// Why this CPU cannot run the kernel (for errors and "not run" notes).
+    pub fn missing_feature(self) -> &'static str {
+        match self {
+            Self::Scalar => "runs on every CPU",
+            Self::Avx2 => "this CPU lacks AVX2 or FMA",
+            Self::Avx512 => "this CPU lacks AVX-512F",
+        }
+    }
+
+    /// The kernel of a name (`scalar`, `avx2`, `avx512`), if it is one.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.as_str() == name)
     }
 
     /// Name: `scalar`, `avx2` or `avx512`.
@@ -77,10 +92,9 @@ impl Kernel {
 /// One best response laid out for the kernel (all f32, others as structure of arrays).
 #[derive(Debug)]
 pub(crate) struct KernelInput<'a> {
-    /// Start position (m).
-    pub start: [f32; 3],
-    /// Goal (m).
-    pub goal: [f32; 3],
+    /// Start position relative to the goal, start − goal (m): the kernel rolls out the
+    /// offset e = p − g from the goal, so the goal distance is |e|.
+    pub offset: [f32; 3],
     /// β, clamped to the f32 range.
     pub beta: f32,
     /// Time step (s).
@@ -95,12 +109,19 @@ pub(crate) struct KernelInput<'a> {
     pub speed_min: f32,
     /// Prior speed range (m/s).
     pub speed_max: f32,
-    /// Number of other agents.
-    pub n_others: usize,
-    /// Per step k and other agent j, `[(k * n_others + j) * 4 ..]`: −2·o_x, −2·o_y, −2·o_z
-    /// (m) and |o|² − r² (m²) of the other's predicted position o and the collision
-    /// penalty radius r, so that |p − o|² < r² ⟺ |p|² + (|o|² − r²) − 2 p·o < 0.
-    pub pairs: &'a [f32],
+    /// The pairs of step k are `pairs[pair_index[k] .. pair_index[k + 1]]` (len H + 1).
+    /// A step leaves out every other agent no sample can reach by then.
+    pub pair_index: &'a [u32],
+    /// Per pair (step k, other agent at o, goal g, penalty radius r): 2(g − o)
+    /// (m) and r² − |g − o|² (m²), so that |p − o|² < r² ⟺ |e|² + 2e·(g − o) <
+    /// r² − |g − o|² for the offset e = p − g.
+    pub pairs: &'a [[f32; 4]],
+    /// Obstacles relative to the goal, `[min − g, max − g]` (m).
+    pub obstacles: &'a [[f32; 6]],
+    /// Bounds relative to the goal (m), if any.
+    pub bounds: Option<[f32; 6]>,
+    /// Floor height relative to the goal, f − g_z (m), if any.
+    pub floor_z: Option<f32>,
     /// Penalty per step per near agent.
     pub collision_penalty: f32,
     /// Static reward terms.
@@ -111,6 +132,29 @@ pub(crate) struct KernelInput<'a> {
     pub sampling: Sampling,
     /// Per draw (random shift, Kronecker step) of [`Sampling::Rqmc`] (empty otherwise).
     pub qmc: &'a [[u32; 2]],
+    /// The adaptive proposal, or `None` for the prior (the paper's estimator).
+    pub proposal: Option<&'a ProposalBox>,
+}
+
+/// The adaptive proposal of one best response in the prior's unit coordinates: with
+/// probability 1 − α a sample's uniforms are drawn from a box around the previous
+/// strategy (each coordinate uniform on `[lo, lo + width)`, the azimuth wrapped around
+/// the turn), else from the prior; every sample's log-weight carries −log p of the
+/// mixture density p (relative to the prior's q = 1 on the unit cube).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct ProposalBox {
+    /// Probability of the box component, 1 − α.
+    pub box_probability: f32,
+    /// Per draw (3 per block: speed, z, azimuth), the box's lower edge in [0, 1).
+    pub lo: Vec<f32>,
+    /// Per draw, the box's centre (used for the wrapped azimuth test).
+    pub centre: Vec<f32>,
+    /// The box's width 2w in every coordinate (0 < 2w ≤ 1).
+    pub width: f32,
+    /// −log p of a sample inside the box: −log(α + (1 − α)/(2w)^D).
+    pub corr_in: f32,
+    /// −log p of a sample outside it: −log α.
+    pub corr_out: f32,
 }
 
 /// Samples `first .. first + n` (n ≤ a few thousand) of a best response on `kernel`.
@@ -128,7 +172,7 @@ pub(crate) fn chunk(kernel: Kernel, inp: &KernelInput<'_>, first: u32, n: u32) -
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
+#[target_feature(enable = "avx2,fma")]
 fn chunk_avx2(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
     chunk_lanes::<crate::simd::avx2::Avx2>(inp, first, n)
 }
@@ -169,33 +213,36 @@ fn chunk_lanes<S: Lanes>(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAcc
     while base < n {
         let idx = S::add_u(S::splat_u(first.wrapping_add(base)), lane);
         let in_range = S::lt_i(lane, S::splat_u(n - base));
-        draw::<S>(inp, idx, &mut vel[..dim]);
+        let corr = draw::<S>(inp, idx, &mut vel[..dim]);
         let u = utility::<S>(inp, &vel[..dim]);
-        let finite = S::and(S::lt(u, S::splat(f32::INFINITY)), S::gt(u, S::splat(f32::NEG_INFINITY)));
+        // log-weight βU − log p (p = 1, corr = 0, under the prior)
+        let score = S::fma(beta, u, corr);
+        let finite = S::and(S::lt(score, S::splat(f32::INFINITY)), S::gt(score, S::splat(f32::NEG_INFINITY)));
         let valid = S::and(in_range, finite);
-        let better = S::and(valid, S::gt(u, umax));
+        let better = S::and(valid, S::gt(score, umax));
         best = S::select_u(better, idx, best);
-        let newmax = S::select(better, u, umax);
+        let newmax = S::select(better, score, umax);
         if S::any(better) {
-            // Rescale the lane's sums to the new maximum: nd = β(M_old − M_new) ≤ 0.
+            // Rescale the lane's sums to the new maximum: nd = M_old − M_new ≤ 0.
             // (Skipped when no lane's maximum moved: then nd = 0 and the scale is exactly 1.)
-            let nd = S::max(S::mul(beta, S::sub(umax, newmax)), floor);
+            let nd = S::max(S::sub(umax, newmax), floor);
             let scale = math::exp::<S>(nd);
-            // s1 = Σ w·(lw − m): shifting m by −nd adds nd·s0 before rescaling.
-            s1 = S::mul(scale, S::add(s1, S::mul(nd, s0)));
+            // s1 = Σ w·(βU − m): shifting m by −nd adds nd·s0 before rescaling.
+            s1 = S::mul(scale, S::fma(nd, s0, s1));
             s0 = S::mul(s0, scale);
             s2 = S::mul(s2, S::mul(scale, scale));
             for s in &mut sum[..dim] {
                 *s = S::mul(*s, scale);
             }
         }
-        let d = S::select(valid, S::max(S::mul(beta, S::sub(u, newmax)), floor), zero);
+        let d = S::select(valid, S::max(S::sub(score, newmax), floor), zero);
         let w = S::select(valid, math::exp::<S>(d), zero);
-        s1 = S::add(s1, S::mul(w, d));
+        // βU − m = d − corr
+        s1 = S::fma(w, S::sub(d, corr), s1);
         s0 = S::add(s0, w);
-        s2 = S::add(s2, S::mul(w, w));
+        s2 = S::fma(w, w, s2);
         for (s, &v) in sum[..dim].iter_mut().zip(&vel[..dim]) {
-            *s = S::add(*s, S::mul(w, v));
+            *s = S::fma(w, v, *s);
         }
         umax = newmax;
         base += LANES as u32;
@@ -204,8 +251,9 @@ fn chunk_lanes<S: Lanes>(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAcc
     fold_lanes(inp, n, S::store(umax), S::store(s0), S::store(s1), S::store(s2), &sums, S::store_u(best))
 }
 
-/// Merges the 16 lanes' f32 sums (relative to each lane's own maximum utility) into
-/// one f64 accumulator, lane by lane in order.
+/// Merges the 16 lanes' f32 sums (relative to each lane's own maximum log-weight) into
+/// one f64 accumulator, lane by lane in order. `s1` carries Σ w·(βU − m), so the
+/// accumulator's S1 is Σ w·βU under every proposal (what KL(π̂ ‖ q) needs).
 #[allow(clippy::too_many_arguments)]
 fn fold_lanes(
     inp: &KernelInput<'_>,
@@ -217,8 +265,8 @@ fn fold_lanes(
     sums: &[[f32; LANES]],
     best: [u32; LANES],
 ) -> WeightAccumulator {
-    let beta = f64::from(inp.beta);
-    let m_of = |l: usize| beta * f64::from(umax[l]);
+    // each lane's maximum log-weight (βU − log p, as the lane computed it in f32)
+    let m_of = |l: usize| f64::from(umax[l]);
     let live: Vec<usize> = (0..LANES).filter(|&l| s0[l] > 0.0).collect();
     let m = live.iter().map(|&l| m_of(l)).fold(f64::NEG_INFINITY, f64::max);
     let (mut t0, mut t1, mut t2) = (0.0f64, 0.0f64, 0.0f64);
@@ -245,27 +293,81 @@ fn fold_lanes(
     WeightAccumulator { m, s0: t0, s1: t1, s2: t2, sum, best_lw, best: best_x, n: u64::from(n) }
 }
 
-/// Draws every velocity block of the lanes' samples `idx` into `vel` (m/s).
+/// Draws every velocity block of the lanes' samples `idx` into `vel` (m/s); returns the
+/// log-weight correction −log p(u) of the proposal (0 under the prior).
 #[inline(always)]
-fn draw<S: Lanes>(inp: &KernelInput<'_>, idx: S::I, vel: &mut [S::F]) {
+fn draw<S: Lanes>(inp: &KernelInput<'_>, idx: S::I, vel: &mut [S::F]) -> S::F {
     let lo = S::splat(inp.speed_min);
     let span = S::splat(inp.speed_max - inp.speed_min);
     let one = S::splat(1.0);
     let odd = S::nonzero_u(S::and_u(idx, S::splat_u(1)));
     let pair = S::shr_u::<1>(idx);
+    // the proposal's component of each lane: the box with probability 1 − α
+    let from_box = inp.proposal.map(|p| {
+        let [k0, k1] = inp.rng.key(3 * inp.blocks);
+        S::lt(unit_lanes::<S>(mix_lanes::<S>(idx, k0, k1)), S::splat(p.box_probability))
+    });
+    // lanes whose uniforms all lie in the box so far (every lane before the first block)
+    let mut inside = from_box.map(|_| S::lt(S::splat(0.0), one));
     for (b, v) in vel.chunks_exact_mut(3).enumerate() {
-        let u0 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b, 0));
-        let u1 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b + 1, 1));
-        let u2 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b + 2, 2));
-        let speed = S::add(lo, S::mul(span, u0));
-        let z = S::sub(S::mul(S::splat(2.0), u1), one);
-        let r = S::sqrt(S::max(S::sub(one, S::mul(z, z)), S::splat(0.0)));
+        let mut u0 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b, 0));
+        let mut u1 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b + 1, 1));
+        let mut u2 = unit_lanes::<S>(uniform_bits::<S>(inp, idx, pair, odd, 3 * b + 2, 2));
+        if let (Some(p), Some(from_box), Some(inside)) = (inp.proposal, from_box, inside.as_mut()) {
+            (u0, u1, u2) = proposal_block::<S>(p, 3 * b, from_box, inside, [u0, u1, u2]);
+        }
+        let speed = S::fma(span, u0, lo);
+        let z = S::fma(S::splat(2.0), u1, S::splat(-1.0));
+        let r = S::sqrt(S::max(S::fnma(z, z, one), S::splat(0.0)));
         let (s, c) = math::sincos_turns::<S>(u2);
         let sr = S::mul(speed, r);
         v[0] = S::mul(sr, c);
         v[1] = S::mul(sr, s);
         v[2] = S::mul(speed, z);
     }
+    match (inp.proposal, inside) {
+        (Some(p), Some(inside)) => S::select(inside, S::splat(p.corr_in), S::splat(p.corr_out)),
+        _ => S::splat(0.0),
+    }
+}
+
+/// One block's uniforms `u` under the proposal: moved into the box (draws `d ..= d + 2`)
+/// in the lanes `from_box`; `inside` keeps only the lanes whose uniforms lie in the box.
+#[inline(always)]
+fn proposal_block<S: Lanes>(
+    p: &ProposalBox,
+    d: usize,
+    from_box: S::M,
+    inside: &mut S::M,
+    u: [S::F; 3],
+) -> (S::F, S::F, S::F) {
+    let width = S::splat(p.width);
+    let one = S::splat(1.0);
+    let half = S::splat(0.5);
+    let mut out = u;
+    let mut lane_in: Option<S::M> = None;
+    for (c, (o, &x)) in out.iter_mut().zip(&u).enumerate() {
+        let lo = S::splat(p.lo[d + c]);
+        let mut boxed = S::fma(width, x, lo);
+        let within = if c == 2 {
+            // the azimuth wraps around the turn: the box may straddle 0
+            boxed = S::select(S::lt(boxed, one), boxed, S::sub(boxed, one));
+            let mut delta = S::sub(x, S::splat(p.centre[d + c]));
+            delta = S::select(S::gt(delta, half), S::sub(delta, one), delta);
+            delta = S::select(S::lt(delta, S::neg(half)), S::add(delta, one), delta);
+            let w = S::mul(half, width);
+            S::and(S::lt(delta, w), S::gt(delta, S::neg(w)))
+        } else {
+            S::and(S::gt(x, lo), S::lt(x, S::add(lo, width)))
+        };
+        lane_in = Some(lane_in.map_or(within, |m| S::and(m, within)));
+        *o = S::select(from_box, boxed, x);
+    }
+    if let Some(m) = lane_in {
+        // a lane drawn from the box is in it by construction (also at a rounded edge)
+        *inside = S::and(*inside, S::or(from_box, m));
+    }
+    (out[0], out[1], out[2])
 }
 
 /// The random bits of draw `d` (component `c` of its block) of the lanes' samples `idx`
@@ -296,15 +398,16 @@ fn uniform_bits<S: Lanes>(inp: &KernelInput<'_>, idx: S::I, pair: S::I, odd: S::
 
 /// U = Σ_k r(p_k) of the lanes' samples with velocities `vel` (m/s, `[block][axis]`).
 ///
-/// Per step the terms are counted (goal distance summed in metres, violations and near
-/// agents counted as integers) and weighted once at the end.
+/// The rollout keeps the offset e = p − g from the goal: the goal distance is |e| and
+/// the pair test against an other at o is |e|² + 2e·(g − o) < r² − |g − o|², three fused
+/// multiply-adds from the |e|² the distance needed anyway. Per step the terms are
+/// counted (goal distance summed in metres, violations and near agents counted as
+/// integers) and weighted once at the end.
 #[inline(always)]
 fn utility<S: Lanes>(inp: &KernelInput<'_>, vel: &[S::F]) -> S::F {
     let m = inp.reward;
     let dt = S::splat(inp.dt_s);
-    let no = inp.n_others;
-    let g = [S::splat(inp.goal[0]), S::splat(inp.goal[1]), S::splat(inp.goal[2])];
-    let mut p = [S::splat(inp.start[0]), S::splat(inp.start[1]), S::splat(inp.start[2])];
+    let mut e = [S::splat(inp.offset[0]), S::splat(inp.offset[1]), S::splat(inp.offset[2])];
     let mut dist = S::splat(0.0);
     let mut near = S::splat_u(0);
     let mut obstacle = S::splat_u(0);
@@ -313,49 +416,42 @@ fn utility<S: Lanes>(inp: &KernelInput<'_>, vel: &[S::F]) -> S::F {
     for (b, v) in vel.chunks_exact(3).enumerate() {
         let d = [S::mul(dt, v[0]), S::mul(dt, v[1]), S::mul(dt, v[2])];
         for k in b * inp.hold..((b + 1) * inp.hold).min(inp.horizon) {
-            p = [S::add(p[0], d[0]), S::add(p[1], d[1]), S::add(p[2], d[2])];
-            let e = [S::sub(p[0], g[0]), S::sub(p[1], g[1]), S::sub(p[2], g[2])];
-            dist = S::add(dist, S::sqrt(S::add(S::add(S::mul(e[0], e[0]), S::mul(e[1], e[1])), S::mul(e[2], e[2]))));
-            for o in &m.obstacles {
+            e = [S::add(e[0], d[0]), S::add(e[1], d[1]), S::add(e[2], d[2])];
+            let ee = S::fma(e[2], e[2], S::fma(e[1], e[1], S::mul(e[0], e[0])));
+            dist = S::add(dist, S::sqrt(ee));
+            for o in inp.obstacles {
                 let inside = S::and(
                     S::and(
-                        S::and(S::gt(p[0], S::splat(o[0])), S::lt(p[0], S::splat(o[3]))),
-                        S::and(S::gt(p[1], S::splat(o[1])), S::lt(p[1], S::splat(o[4]))),
+                        S::and(S::gt(e[0], S::splat(o[0])), S::lt(e[0], S::splat(o[3]))),
+                        S::and(S::gt(e[1], S::splat(o[1])), S::lt(e[1], S::splat(o[4]))),
                     ),
-                    S::and(S::gt(p[2], S::splat(o[2])), S::lt(p[2], S::splat(o[5]))),
+                    S::and(S::gt(e[2], S::splat(o[2])), S::lt(e[2], S::splat(o[5]))),
                 );
                 obstacle = S::inc_u(obstacle, inside);
             }
-            if let Some(b) = &m.bounds {
+            if let Some(b) = &inp.bounds {
                 let out = S::or(
                     S::or(
-                        S::or(S::lt(p[0], S::splat(b[0])), S::gt(p[0], S::splat(b[3]))),
-                        S::or(S::lt(p[1], S::splat(b[1])), S::gt(p[1], S::splat(b[4]))),
+                        S::or(S::lt(e[0], S::splat(b[0])), S::gt(e[0], S::splat(b[3]))),
+                        S::or(S::lt(e[1], S::splat(b[1])), S::gt(e[1], S::splat(b[4]))),
                     ),
-                    S::or(S::lt(p[2], S::splat(b[2])), S::gt(p[2], S::splat(b[5]))),
+                    S::or(S::lt(e[2], S::splat(b[2])), S::gt(e[2], S::splat(b[5]))),
                 );
                 bounds = S::inc_u(bounds, out);
             }
-            if let Some(f) = m.floor_z_m {
-                floor = S::inc_u(floor, S::lt(p[2], S::splat(f)));
+            if let Some(f) = inp.floor_z {
+                floor = S::inc_u(floor, S::lt(e[2], S::splat(f)));
             }
-            let pp = S::add(S::add(S::mul(p[0], p[0]), S::mul(p[1], p[1])), S::mul(p[2], p[2]));
-            for c in inp.pairs[k * no * 4..(k + 1) * no * 4].chunks_exact(4) {
-                let t = S::add(
-                    S::add(
-                        S::add(S::add(pp, S::splat(c[3])), S::mul(p[0], S::splat(c[0]))),
-                        S::mul(p[1], S::splat(c[1])),
-                    ),
-                    S::mul(p[2], S::splat(c[2])),
-                );
-                near = S::inc_u(near, S::lt(t, S::splat(0.0)));
+            for c in &inp.pairs[inp.pair_index[k] as usize..inp.pair_index[k + 1] as usize] {
+                let t = S::fma(e[2], S::splat(c[2]), S::fma(e[1], S::splat(c[1]), S::fma(e[0], S::splat(c[0]), ee)));
+                near = S::inc_u(near, S::lt(t, S::splat(c[3])));
             }
         }
     }
     let w = |x: f64| S::splat(x as f32);
     let mut u = S::mul(w(-m.params.goal_weight), dist);
-    u = S::sub(u, S::mul(w(m.params.obstacle_penalty), S::to_f(obstacle)));
-    u = S::sub(u, S::mul(w(m.params.bounds_penalty), S::to_f(bounds)));
-    u = S::sub(u, S::mul(w(m.params.floor_penalty), S::to_f(floor)));
-    S::sub(u, S::mul(S::splat(inp.collision_penalty), S::to_f(near)))
+    u = S::fnma(w(m.params.obstacle_penalty), S::to_f(obstacle), u);
+    u = S::fnma(w(m.params.bounds_penalty), S::to_f(bounds), u);
+    u = S::fnma(w(m.params.floor_penalty), S::to_f(floor), u);
+    S::fnma(S::splat(inp.collision_penalty), S::to_f(near), u)
 }

@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{IbrParams, PriorParams, RewardParams, Sampling};
+use crate::{IbrParams, Kernel, PriorParams, ProposalParams, RewardParams, Sampling};
 
 /// Largest number of agents a game may have (the stack's fixed message capacity).
 pub const MAX_AGENTS: usize = 16;
@@ -45,6 +45,13 @@ pub struct GameParams {
     pub ibr: IbrParams,
     /// How best-response samples are drawn from the prior. Default [`Sampling::Iid`].
     pub sampling: Sampling,
+    /// The proposal the samples come from. Default the prior ([`ProposalParams::default`]).
+    #[serde(default)]
+    pub proposal: ProposalParams,
+    /// The kernel path forced on every best response (`game.kernel`), or `None` for the
+    /// widest this CPU runs ([`Kernel::detect`]). Default `None`.
+    #[serde(default)]
+    pub kernel: Option<Kernel>,
 }
 
 impl Default for GameParams {
@@ -61,6 +68,8 @@ impl Default for GameParams {
             prior: PriorParams::default(),
             ibr: IbrParams::default(),
             sampling: Sampling::Iid,
+            proposal: ProposalParams::default(),
+            kernel: None,
         }
     }
 }

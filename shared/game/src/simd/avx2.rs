@@ -61,6 +61,16 @@ unsafe impl Lanes for Avx2 {
         both!(_mm256_mul_ps, a, b)
     }
     #[inline(always)]
+    fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        // SAFETY: the caller checked AVX2 and FMA at run time (trait contract).
+        unsafe { [_mm256_fmadd_ps(a[0], b[0], c[0]), _mm256_fmadd_ps(a[1], b[1], c[1])] }
+    }
+    #[inline(always)]
+    fn fnma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        // SAFETY: as `fma`.
+        unsafe { [_mm256_fnmadd_ps(a[0], b[0], c[0]), _mm256_fnmadd_ps(a[1], b[1], c[1])] }
+    }
+    #[inline(always)]
     fn sqrt(a: Self::F) -> Self::F {
         both!(_mm256_sqrt_ps, a)
     }

@@ -50,6 +50,16 @@ unsafe impl Lanes for Avx512 {
         unsafe { _mm512_mul_ps(a, b) }
     }
     #[inline(always)]
+    fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        // SAFETY: see `splat` (AVX-512F includes the 512-bit FMA).
+        unsafe { _mm512_fmadd_ps(a, b, c) }
+    }
+    #[inline(always)]
+    fn fnma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        // SAFETY: see `splat`.
+        unsafe { _mm512_fnmadd_ps(a, b, c) }
+    }
+    #[inline(always)]
     fn sqrt(a: Self::F) -> Self::F {
         // SAFETY: see `splat`.
         unsafe { _mm512_sqrt_ps(a) }

@@ -1,6 +1,7 @@
 //! exp and sin/cos over [`Lanes`], written once for every path (so every path rounds
-//! the same way): Cephes-style range reduction and polynomials (Moshier 1989), accurate
-//! to a few f32 ulps on the ranges the kernel uses.
+//! the same way): Cephes-style range reduction and polynomials (Moshier 1989) in fused
+//! multiply-adds (Horner steps and the two-part reduction are one rounding each),
+//! accurate to a few f32 ulps on the ranges the kernel uses.
 
 use super::Lanes;
 
@@ -9,13 +10,13 @@ use super::Lanes;
 pub fn exp<S: Lanes>(x: S::F) -> S::F {
     let x = S::min(S::max(x, S::splat(-88.0)), S::splat(88.0));
     let fx = S::round(S::mul(x, S::splat(std::f32::consts::LOG2_E)));
-    // x − fx·ln2 in two parts (0.693359375 is exact in 9 bits).
-    let r = S::sub(S::sub(x, S::mul(fx, S::splat(0.693_359_4))), S::mul(fx, S::splat(-2.121_944_4e-4)));
+    // x − fx·ln2 in two parts (0.693359375 is exact in 9 bits), each one fused rounding.
+    let r = S::fnma(fx, S::splat(-2.121_944_4e-4), S::fnma(fx, S::splat(0.693_359_4), x));
     let mut p = S::splat(1.987_569_1e-4);
     for c in [1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 0.166_666_65, 0.5] {
-        p = S::add(S::mul(p, r), S::splat(c));
+        p = S::fma(p, r, S::splat(c));
     }
-    let y = S::add(S::add(S::mul(p, S::mul(r, r)), r), S::splat(1.0));
+    let y = S::add(S::fma(p, S::mul(r, r), r), S::splat(1.0));
     // 2^fx from the exponent bits; fx = −127 (x ≤ −88) gives the bits of +0.
     let e = S::shl_u::<23>(S::add_u(S::to_i(fx), S::splat_u(127)));
     S::mul(y, S::bits_f(e))
@@ -31,14 +32,14 @@ pub fn sincos_turns<S: Lanes>(t: S::F) -> (S::F, S::F) {
     let z = S::mul(r, r);
     let mut ps = S::splat(-1.951_529_6e-4);
     for c in [8.332_161e-3, -0.166_666_55] {
-        ps = S::add(S::mul(ps, z), S::splat(c));
+        ps = S::fma(ps, z, S::splat(c));
     }
-    let sin_r = S::add(S::mul(S::mul(ps, z), r), r);
+    let sin_r = S::fma(S::mul(ps, z), r, r);
     let mut pc = S::splat(2.443_315_7e-5);
     for c in [-1.388_731_6e-3, 4.166_664_6e-2] {
-        pc = S::add(S::mul(pc, z), S::splat(c));
+        pc = S::fma(pc, z, S::splat(c));
     }
-    let cos_r = S::add(S::sub(S::mul(S::mul(pc, z), z), S::mul(S::splat(0.5), z)), S::splat(1.0));
+    let cos_r = S::add(S::fnma(S::splat(0.5), z, S::mul(S::mul(pc, z), z)), S::splat(1.0));
     let qi = S::to_i(q);
     let odd = S::nonzero_u(S::and_u(qi, S::splat_u(1)));
     let sin_neg = S::nonzero_u(S::and_u(qi, S::splat_u(2)));

@@ -3,8 +3,11 @@
 //! and [`avx512`] (one 512-bit register).
 //!
 //! Every implementation performs the same IEEE-754 operations lane by lane (add, sub,
-//! mul, sqrt, compare, round-to-nearest-even, blend; no fused multiply-add), so the
-//! kernel written once against [`Lanes`] gives bit-identical results on every path.
+//! mul, fused multiply-add, sqrt, compare, round-to-nearest-even, blend; every one
+//! correctly rounded, no approximate reciprocal), so the kernel written once against
+//! [`Lanes`] gives bit-identical results on every path. The fused multiply-add is one
+//! rounding of a·b + c everywhere: `vfmadd` on the vector paths, [`f32::mul_add`] on the
+//! scalar one.
 //! The logical width is always [`LANES`], whatever the register width, so the order in
 //! which samples are accumulated does not depend on the instruction set chosen at run
 //! time either.
@@ -45,6 +48,10 @@ pub unsafe trait Lanes {
     fn sub(a: Self::F, b: Self::F) -> Self::F;
     /// a · b.
     fn mul(a: Self::F, b: Self::F) -> Self::F;
+    /// a · b + c with one rounding (fused multiply-add).
+    fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
+    /// c − a · b with one rounding (fused negated multiply-add).
+    fn fnma(a: Self::F, b: Self::F, c: Self::F) -> Self::F;
     /// √a (correctly rounded).
     fn sqrt(a: Self::F) -> Self::F;
     /// `if a > b { a } else { b }` per lane (the x86 `max` rule, also for NaN).

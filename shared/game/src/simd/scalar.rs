@@ -56,6 +56,22 @@ unsafe impl Lanes for Scalar {
         zip(a, b, |a, b| a * b)
     }
     #[inline(always)]
+    fn fma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        let mut r = c;
+        for ((r, a), b) in r.iter_mut().zip(a).zip(b) {
+            *r = a.mul_add(b, *r);
+        }
+        r
+    }
+    #[inline(always)]
+    fn fnma(a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        let mut r = c;
+        for ((r, a), b) in r.iter_mut().zip(a).zip(b) {
+            *r = (-a).mul_add(b, *r);
+        }
+        r
+    }
+    #[inline(always)]
     fn sqrt(a: Self::F) -> Self::F {
         map(a, f32::sqrt)
     }

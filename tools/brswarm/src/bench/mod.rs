@@ -223,6 +223,7 @@ fn throughput(
         samples,
         others: &others,
         key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
+        previous: &[],
     };
     let one: Timing = best_of(reps, || {
         std::hint::black_box(sampler.best_response_serial(&input));

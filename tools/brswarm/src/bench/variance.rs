@@ -65,6 +65,7 @@ pub fn run(beta: f64, reference_samples: usize, ns: &[usize], reps: usize) -> an
         samples,
         others: &others,
         key: StreamKey { seed, agent: 0, cycle: 0, iteration: 0 },
+        previous: &[],
     };
     let game_with = |sampling: Sampling| {
         Game::new(base.scenario.clone(), GameParams { sampling, ..base.params.clone() }).context("variance game")
