@@ -317,6 +317,25 @@ impl Sampler {
         }
     }
 
+    /// Counts the lane operations of the first chunk (≤ [`CHUNK_SAMPLES`] samples) of a
+    /// best response on the instrumented path ([`crate::simd::counting`]): the tally,
+    /// the samples counted and the pair-steps they tested (samples × pairs over all
+    /// steps, after culling). For the bench's operation counts.
+    pub fn count_lane_ops(&self, input: &BestResponseInput<'_>) -> (crate::simd::counting::OpTally, u32, u64) {
+        let prep = self.prepare(input);
+        let n = prep.samples.min(CHUNK_SAMPLES as u32);
+        crate::simd::counting::reset();
+        let acc = kernel::chunk_counting(&self.kernel_input(&prep), 0, n);
+        std::hint::black_box(acc);
+        (crate::simd::counting::tally(), n, u64::from(n) * u64::from(prep.pairs.len() as u32))
+    }
+
+    /// Pair-steps one sample of this best response tests (pairs over all steps, after
+    /// culling); H × others without culling.
+    pub fn pair_steps_per_sample(&self, input: &BestResponseInput<'_>) -> usize {
+        self.prepare(input).pairs.len()
+    }
+
     /// The best sample of a best response as an action sequence (for tests and analysis):
     /// recomputes the chunks and returns the arg-max sample's actions (m/s).
     pub fn best_sample(&self, input: &BestResponseInput<'_>) -> Vec<Vector3<f64>> {

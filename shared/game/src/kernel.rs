@@ -183,6 +183,12 @@ fn chunk_avx512(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator 
     chunk_lanes::<crate::simd::avx512::Avx512>(inp, first, n)
 }
 
+/// Samples `first .. first + n` on the counting path (scalar results, every lane
+/// operation tallied in [`crate::simd::counting`]).
+pub(crate) fn chunk_counting(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
+    chunk_lanes::<crate::simd::counting::Counting>(inp, first, n)
+}
+
 /// The velocities (m/s, `[block][axis]`) of sample `index`, exactly as the kernel drew them.
 pub(crate) fn sample_velocities(inp: &KernelInput<'_>, index: u32) -> Vec<f32> {
     let mut vel = [[0.0f32; LANES]; 3 * MAX_HORIZON];

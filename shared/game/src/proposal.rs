@@ -125,3 +125,53 @@ pub(crate) fn unit_coordinates(v: Vector3<f64>, speed: (f64, f64)) -> [f64; 3] {
     let az = if v.x.hypot(v.y) > 1e-12 { (v.y.atan2(v.x) / std::f64::consts::TAU).rem_euclid(1.0) } else { 0.0 };
     [us, (z + 1.0) / 2.0, az.min(1.0 - f64::EPSILON)]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The prior's draw from unit coordinates (as the kernel computes it, in f64).
+    fn velocity(u: [f64; 3], speed: (f64, f64)) -> Vector3<f64> {
+        let s = speed.0 + (speed.1 - speed.0) * u[0];
+        let z = 2.0 * u[1] - 1.0;
+        let r = (1.0 - z * z).max(0.0).sqrt();
+        let a = std::f64::consts::TAU * u[2];
+        Vector3::new(s * r * a.cos(), s * r * a.sin(), s * z)
+    }
+
+    proptest! {
+        #[test]
+        fn unit_coordinates_invert_the_draw(u0 in 0.01..1.0f64, u1 in 0.001..0.999f64, u2 in 0.0..0.999f64) {
+            let speed = (0.0, 1.0);
+            let back = unit_coordinates(velocity([u0, u1, u2], speed), speed);
+            prop_assert!((back[0] - u0).abs() < 1e-9 && (back[1] - u1).abs() < 1e-9);
+            let d = (back[2] - u2).rem_euclid(1.0);
+            prop_assert!(d.min(1.0 - d) < 1e-9, "{back:?} vs {u2}");
+        }
+    }
+
+    #[test]
+    fn the_box_sits_around_the_previous_strategy_and_the_prior_needs_none() {
+        let p = ProposalParams { kind: Proposal::Adaptive, ..ProposalParams::default() };
+        // a previous strategy at 0.5 m/s along +y, held for the whole horizon
+        let prev = vec![Vector3::new(0.0, 0.5, 0.0); 10];
+        let b = p.fit(&prev, 1, 10, (0.0, 1.0)).expect("adaptive with a previous strategy");
+        assert_eq!(b.centre, vec![0.5, 0.5, 0.25]);
+        assert_eq!(b.lo, vec![0.4, 0.4, 0.15]);
+        assert_eq!(b.width, 0.2);
+        assert_eq!(b.box_probability, 0.8);
+        // inside: p = 0.2 + 0.8 / 0.2^3 = 100.2; outside p = α = 0.2
+        assert!((f64::from(b.corr_in) + 100.2f64.ln()).abs() < 1e-5, "{}", b.corr_in);
+        assert!((f64::from(b.corr_out) + 0.2f64.ln()).abs() < 1e-6);
+        // a centre near an edge keeps the box inside the cube; the azimuth wraps
+        let edge = vec![Vector3::new(1.0, -0.01, 0.0); 10];
+        let e = p.fit(&edge, 1, 10, (0.0, 1.0)).unwrap();
+        assert_eq!(e.lo[0], 0.8);
+        assert!(e.lo[2] > 0.85 && e.lo[2] < 0.9, "{:?}", e.lo);
+        // the prior, no previous strategy or a non-finite one: no box
+        assert!(ProposalParams::default().fit(&prev, 1, 10, (0.0, 1.0)).is_none());
+        assert!(p.fit(&[], 1, 10, (0.0, 1.0)).is_none());
+        assert!(p.fit(&[Vector3::new(f64::NAN, 0.0, 0.0)], 1, 10, (0.0, 1.0)).is_none());
+    }
+}

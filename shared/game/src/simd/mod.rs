@@ -16,6 +16,7 @@
 pub mod avx2;
 #[cfg(target_arch = "x86_64")]
 pub mod avx512;
+pub mod counting;
 pub mod math;
 pub mod scalar;
 
