@@ -280,6 +280,19 @@ mod tests {
         let e = rejects(&["game.speed_min_mps=2"], "game.speed_min_mps");
         assert!(e.to_string().contains("game.speed_max_mps = 1"), "{e}");
         rejects(&["game.seed=-1"], "game.seed"); // wrong type: a count
+        // a forced kernel the CPU cannot run is refused naming the key, one it can is used
+        for k in brswarm_game::Kernel::ALL {
+            let set = format!("game.kernel={}", k.as_str());
+            if k.is_available() {
+                let c = RunConfig::from_toml_str_with_sets("", "test", &[set]).unwrap();
+                assert_eq!(c.game().unwrap().sampler().kernel(), k);
+            } else {
+                let e = rejects(&[&set], "game.kernel");
+                assert!(e.to_string().contains("lacks"), "{e}");
+            }
+        }
+        let c = RunConfig::from_toml_str_with_sets("", "test", &["game.proposal=adaptive".into()]).unwrap();
+        assert_eq!(c.game().unwrap().params.proposal.kind, brswarm_game::Proposal::Adaptive);
         assert!(RunConfig::from_toml_str("[game]\nibr_damping = 0.5\n", "ok").is_ok());
     }
 }
