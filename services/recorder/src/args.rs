@@ -1,5 +1,6 @@
 //! The recorder's command line.
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use brswarm_record::Compression;
@@ -38,6 +39,16 @@ pub struct RecorderArgs {
     /// `configs/swap6.toml`; `--config` is the run folder's effective copy).
     #[arg(long)]
     pub config_source: Option<String>,
+    /// Serve the Foxglove view live over the Foxglove WebSocket protocol on this address
+    /// (e.g. `127.0.0.1:8765`, port 0: any free port); `brswarm launch` passes
+    /// `launch.live`. Default: no live view. A port that cannot be bound is a warning, not
+    /// an error: the recording goes on.
+    #[arg(long, value_name = "HOST:PORT")]
+    pub live: Option<SocketAddr>,
+    /// Data messages a live client may have waiting before the oldest are dropped for it
+    /// (counted as `live.dropped` in the stats).
+    #[arg(long, default_value_t = 256, value_name = "N")]
+    pub live_backlog: usize,
 }
 
 impl RecorderArgs {
@@ -51,6 +62,8 @@ impl RecorderArgs {
             flush_interval_ms: 1000,
             core_assignment: None,
             config_source: None,
+            live: None,
+            live_backlog: 256,
         }
     }
 }

@@ -8,7 +8,7 @@
 //! ```text
 //! brswarm-recorder --run-id ID --config FILE [--set K=V]... --output runs/<id>/run.mcap
 //!                  [--compression zstd|lz4|none] [--chunk-kib 1024] [--flush-interval-ms 1000]
-//!                  [--core-assignment TEXT]
+//!                  [--core-assignment TEXT] [--live HOST:PORT] [--live-backlog 256]
 //! ```
 //!
 //! - **Channels**: one per service, topic = service name, message encoding `postcard`,
@@ -27,6 +27,10 @@
 //! - **Foxglove view**: next to the raw channels, the channels of [`brswarm_scene`] (3D
 //!   scene, `/tf`, `/diagnostics`), derived on the writer thread ([`brswarm_scene::RunRecording`]); the
 //!   config is attached as `config.toml`.
+//! - **Live view** (`--live HOST:PORT`, `brswarm launch` passes `launch.live`): the same
+//!   Foxglove messages, as the writer thread writes them, served over the Foxglove WebSocket
+//!   protocol ([`brswarm_live::LiveServer`]); a client that falls behind loses its oldest
+//!   messages, counted in the stats (`live.dropped`); the recording never waits for a client.
 //! - **Heartbeat** kind `Recorder`: `header.cycle` = messages written, `errors` = samples
 //!   known lost, message [`READY_MESSAGE`]` + counts` once subscribed.
 //!
@@ -42,6 +46,7 @@
 
 mod args;
 mod error;
+mod live_view;
 mod loss_tracker;
 mod progress;
 mod receive_clock;

@@ -109,9 +109,10 @@ pub fn run_with_progress(
     let recorder =
         RunRecording::create(&args.output, options, &ctx.config, &metadata, budget_ms, clock.start_wall_ns())?;
     let channels = recorder.raw_channels().to_vec();
-    let mut writer = WriterThread::spawn(recorder, WRITER_QUEUE, progress.clone())?;
+    let live = args.live.and_then(|addr| crate::live_view::start_live(addr, args.live_backlog));
+    let mut writer = WriterThread::spawn(recorder, WRITER_QUEUE, progress.clone(), live.clone())?;
 
-    let received = receive(&mut ctx, &channels, &mut writer, clock, &progress);
+    let received = receive(&mut ctx, &channels, &mut writer, clock, &progress, live.as_deref());
     let (stop, dropped, extra) = match received {
         Ok(r) => r,
         Err(e) => {
@@ -121,6 +122,16 @@ pub fn run_with_progress(
         }
     };
     let stats = writer.finish(dropped, extra)?;
+    if let Some(live) = live.and_then(|l| Arc::try_unwrap(l).ok()) {
+        let s = live.stop();
+        eprintln!(
+            "brswarm-recorder: live view {}: {} clients, {} messages sent, {} dropped for slow clients",
+            s.url(),
+            s.clients_total,
+            s.sent,
+            s.dropped
+        );
+    }
     ctx.health_mut().header.cycle = stats.messages_total();
     ctx.health_mut().set_message(&format!("finished: {} written", stats.messages_total()));
     ctx.beat_now()?;
@@ -136,6 +147,7 @@ fn receive(
     writer: &mut WriterThread,
     clock: ReceiveClock,
     progress: &RecorderProgress,
+    live: Option<&brswarm_live::LiveServer>,
 ) -> Result<Received, RecorderError> {
     let taps = subscribe_all(&ctx.bus, channels)?;
     let waitset = ctx.bus.waitset()?;
@@ -174,7 +186,12 @@ fn receive(
             let health = ctx.health_mut();
             health.header.cycle = progress.written();
             health.errors = progress.lost();
-            health.set_message(&format!("{READY_MESSAGE}: {} written, {} lost", progress.written(), progress.lost()));
+            let mut text = format!("{READY_MESSAGE}: {} written, {} lost", progress.written(), progress.lost());
+            if let Some(l) = live {
+                let s = l.stats();
+                text.push_str(&format!("; live {} clients, {} dropped", s.clients_now, s.dropped));
+            }
+            health.set_message(&text);
             ctx.heartbeat()?;
             last_beat = Instant::now();
         }

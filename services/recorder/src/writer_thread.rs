@@ -9,6 +9,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError, SyncSender, TrySendError
 use std::thread::JoinHandle;
 use std::time::Duration;
 
+use brswarm_live::LiveServer;
 use brswarm_record::{ChannelId, RecordError, RecorderStats};
 
 use brswarm_scene::RunRecording;
@@ -54,17 +55,22 @@ pub(crate) struct WriterThread {
 
 impl WriterThread {
     /// Moves `recorder` to a new thread that writes what [`send`](Self::send) queues (at most
-    /// `capacity` commands in flight).
+    /// `capacity` commands in flight). With `live`, the view goes to the live server too, and
+    /// its counters (`live.*`) into the stats at the finish.
     pub(crate) fn spawn(
-        recorder: RunRecording<BufWriter<File>>,
+        mut recorder: RunRecording<BufWriter<File>>,
         capacity: usize,
         progress: Arc<RecorderProgress>,
+        live: Option<Arc<LiveServer>>,
     ) -> Result<Self, RecorderError> {
+        if let Some(l) = &live {
+            recorder.set_view_sink(Box::new(crate::live_view::LiveSink(l.clone())));
+        }
         let (queue, commands) = mpsc::sync_channel(capacity);
         let (give_back, pool) = mpsc::sync_channel(POOL);
         let thread = std::thread::Builder::new()
             .name("recorder-writer".into())
-            .spawn(move || write_loop(recorder, commands, give_back, progress))
+            .spawn(move || write_loop(recorder, commands, give_back, progress, live))
             .map_err(RecorderError::Spawn)?;
         Ok(Self { queue, pool, thread, backpressure: 0 })
     }
@@ -117,6 +123,7 @@ fn write_loop(
     commands: Receiver<WriterCommand>,
     give_back: SyncSender<Vec<u8>>,
     progress: Arc<RecorderProgress>,
+    live: Option<Arc<LiveServer>>,
 ) -> Result<RecorderStats, RecordError> {
     lower_priority();
     loop {
@@ -131,6 +138,11 @@ fn write_loop(
                     recorder.add_dropped(channel, n)?;
                 }
                 recorder.stats_extra().extend(extra);
+                // every view message is written (and logged live) by now
+                drop(recorder.take_view_sink());
+                if let Some(l) = &live {
+                    l.stats().write_into(recorder.stats_extra());
+                }
                 return recorder.finish_file();
             }
             Err(RecvTimeoutError::Timeout) => {

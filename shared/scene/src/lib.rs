@@ -12,6 +12,7 @@
 //! | [`PLAN_TOPIC`] `/scene/plan` | `foxglove.SceneUpdate` (protobuf) | `plan` | cycle rate (10 Hz) |
 //! | [`IBR_TOPIC`] `/scene/ibr` | `foxglove.SceneUpdate` (protobuf) | `ibr/strategy` + `plan` | cycle rate |
 //! | [`DIAGNOSTICS_TOPIC`] `/diagnostics` | `brswarm.Diagnostics` (JSON, JSON Schema) | `plan` + `ibr/strategy` | cycle rate |
+//! | [`SAFETY_TOPIC`] `/safety` | `brswarm.Safety` (JSON, JSON Schema) | `bridge/safety` | per report (on a change, 5 Hz) |
 //!
 //! - Frames: `world` (metres, z up), one child frame per drone named after it (`cf1`, ...),
 //!   moved by `/tf`. Drones are cubes of the collision size
@@ -24,6 +25,11 @@
 //!   cycle (thin, fading from early to late iterations), replaced each cycle.
 //! - `/diagnostics`: [`Diagnostics`]: cycle time and budget, IBR iterations and whether they
 //!   converged, deadline misses, min separation, ESS and KL bits (min / mean / per agent).
+//! - `/safety`: [`Safety`]: every drone's safety state, reason of its last transition,
+//!   whether it changed in this report and whether it is down.
+//!
+//! The same messages can go to a second place as they are written ([`ViewSink`], e.g. the
+//! recorder's live Foxglove server), so a live view and the file are identical.
 //!
 //! # Example
 //! ```
@@ -45,14 +51,18 @@ mod encode;
 mod geometry;
 mod raw_channels;
 mod run_recording;
+mod safety;
 mod topics;
 mod view;
+mod view_sink;
 
 pub use diagnostics::{AgentDiagnostics, Diagnostics, diagnostics_schema};
 pub use raw_channels::{channel_spec, expected_rate_hz};
 pub use run_recording::{CONFIG_ATTACHMENT, RunRecording, RunRecordingError};
+pub use safety::{AgentSafety, Safety, safety_schema};
 pub use topics::{
-    DIAGNOSTICS_TOPIC, DRONES_TOPIC, IBR_TOPIC, PLAN_TOPIC, SceneTopic, TF_TOPIC, WORLD_FRAME, WORLD_TOPIC,
-    channel_specs,
+    DIAGNOSTICS_TOPIC, DRONES_TOPIC, IBR_TOPIC, PLAN_TOPIC, SAFETY_TOPIC, SceneTopic, TF_TOPIC, WORLD_FRAME,
+    WORLD_TOPIC, channel_specs,
 };
 pub use view::{RunView, ViewMessage};
+pub use view_sink::ViewSink;

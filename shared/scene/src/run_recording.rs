@@ -7,7 +7,7 @@ use std::fs::File;
 use std::io::{BufWriter, Seek, Write};
 use std::path::Path;
 
-use crate::{RunView, SceneTopic, channel_spec};
+use crate::{RunView, SceneTopic, ViewSink, channel_spec};
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Payload, TopicId};
 use brswarm_record::{ChannelId, McapRecorder, RecordError, RecorderOptions, RecorderStats, RunMetadata};
@@ -46,12 +46,16 @@ pub enum RunRecordingError {
 /// assert_eq!(recording.message_count("/diagnostics"), 1);
 /// assert!(recording.message_count("/scene/world") >= 1);
 /// ```
+///
+/// With a [`ViewSink`] ([`set_view_sink`](Self::set_view_sink)) every Foxglove message goes
+/// there too, with the bytes and log time the file gets.
 pub struct RunRecording<W: Write + Seek> {
     recorder: McapRecorder<W>,
     raw: Vec<ChannelId>,
     scene: Vec<ChannelId>,
     view: RunView,
     encode_buf: Vec<u8>,
+    sink: Option<Box<dyn ViewSink>>,
 }
 
 impl RunRecording<BufWriter<File>> {
@@ -99,11 +103,23 @@ impl<W: Write + Seek> RunRecording<W> {
             .into_iter()
             .map(|t| recorder.add_channel(&t.channel_spec()))
             .collect::<Result<Vec<_>, _>>()?;
-        let mut run = Self { recorder, raw, scene, view: RunView::new(&game, budget_ms), encode_buf: Vec::new() };
+        let mut run =
+            Self { recorder, raw, scene, view: RunView::new(&game, budget_ms), encode_buf: Vec::new(), sink: None };
         let start = run.view.start(start_ns);
         run.write_view(start)?;
         run.recorder.flush()?;
         Ok(run)
+    }
+
+    /// Sends every Foxglove message written from now on to `sink` too (the same bytes, right
+    /// after the file gets them), e.g. a live Foxglove server; replaces a previous sink.
+    pub fn set_view_sink(&mut self, sink: Box<dyn ViewSink>) {
+        self.sink = Some(sink);
+    }
+
+    /// Removes the view sink and gives it back.
+    pub fn take_view_sink(&mut self) -> Option<Box<dyn ViewSink>> {
+        self.sink.take()
     }
 
     /// The raw channels, in [`TopicId::ALL`] order.
@@ -176,7 +192,61 @@ impl<W: Write + Seek> RunRecording<W> {
     fn write_view(&mut self, messages: Vec<crate::ViewMessage>) -> Result<(), RecordError> {
         for m in messages {
             self.recorder.write(self.scene[m.topic.index()], m.log_time_ns, m.log_time_ns, &m.data)?;
+            if let Some(sink) = self.sink.as_mut() {
+                sink.view_message(m.topic, m.log_time_ns, &m.data);
+            }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::{Arc, Mutex};
+
+    use super::*;
+    use brswarm_msgs::{MocapState, Plan, SafetyReport};
+    use brswarm_record::Recording;
+
+    type Seen = Arc<Mutex<Vec<(SceneTopic, u64, Vec<u8>)>>>;
+    struct Collect(Seen);
+    impl ViewSink for Collect {
+        fn view_message(&mut self, topic: SceneTopic, log_time_ns: u64, data: &[u8]) {
+            self.0.lock().expect("lock").push((topic, log_time_ns, data.to_vec()));
+        }
+    }
+
+    #[test]
+    fn the_view_sink_gets_exactly_what_the_file_gets() {
+        let config = RunConfig::from_toml_str("[scenario]\nagents = 2\n", "inline").expect("config");
+        let metadata = RunMetadata::new("run-1", config.seed(), &config.to_toml_string().expect("toml"));
+        let recorder =
+            McapRecorder::new(std::io::Cursor::new(Vec::new()), RecorderOptions::default()).expect("recorder");
+        let mut run = RunRecording::new(recorder, &config, &metadata, 90.0, 1_000).expect("recording");
+        let seen: Seen = Arc::default();
+        run.set_view_sink(Box::new(Collect(seen.clone())));
+        let mocap = MocapState { n_agents: 2, valid: [true; brswarm_msgs::MAX_AGENTS], ..MocapState::ZERO };
+        run.write_payload(TopicId::MocapState, 2_000_000_000, &mocap).expect("mocap");
+        run.write_payload(TopicId::Plan, 2_100_000_000, &Plan { n_agents: 2, horizon: 10, ..Plan::ZERO })
+            .expect("plan");
+        run.write_payload(TopicId::BridgeSafety, 2_200_000_000, &SafetyReport { n_agents: 2, ..SafetyReport::ZERO })
+            .expect("safety");
+        let (_, file) = run.finish().expect("finish");
+        let recording = Recording::from_bytes(file.into_inner()).expect("read back");
+        let in_file: Vec<(String, u64, Vec<u8>)> = recording
+            .messages()
+            .map(|m| m.expect("message"))
+            .filter(|m| m.channel.topic.starts_with('/'))
+            .filter(|m| m.log_time >= 2_000_000_000)
+            .map(|m| (m.channel.topic.clone(), m.log_time, m.data.to_vec()))
+            .collect();
+        let sent: Vec<(String, u64, Vec<u8>)> =
+            seen.lock().expect("lock").iter().map(|(t, l, d)| (t.topic().to_owned(), *l, d.clone())).collect();
+        assert_eq!(sent, in_file);
+        let topics: Vec<&str> = sent.iter().map(|(t, _, _)| t.as_str()).collect();
+        assert_eq!(
+            topics,
+            ["/scene/world", "/scene/drones", "/tf", "/scene/plan", "/scene/ibr", "/diagnostics", "/safety"]
+        );
     }
 }

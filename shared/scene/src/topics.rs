@@ -4,7 +4,7 @@ use brswarm_record::ChannelSpec;
 use foxglove::Encode;
 use foxglove::messages::{FrameTransforms, SceneUpdate};
 
-use crate::diagnostics_schema;
+use crate::{diagnostics_schema, safety_schema};
 
 /// The fixed frame of every scene entity and the parent of every drone frame.
 pub const WORLD_FRAME: &str = "world";
@@ -20,6 +20,8 @@ pub const PLAN_TOPIC: &str = "/scene/plan";
 pub const IBR_TOPIC: &str = "/scene/ibr";
 /// Plottable scalars per cycle ([`Diagnostics`](crate::Diagnostics)).
 pub const DIAGNOSTICS_TOPIC: &str = "/diagnostics";
+/// Every drone's safety state, per bridge report ([`Safety`](crate::Safety)).
+pub const SAFETY_TOPIC: &str = "/safety";
 
 /// One Foxglove channel of the view.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -36,11 +38,14 @@ pub enum SceneTopic {
     Ibr,
     /// [`DIAGNOSTICS_TOPIC`].
     Diagnostics,
+    /// [`SAFETY_TOPIC`].
+    Safety,
 }
 
 impl SceneTopic {
     /// Every channel, in registration order.
-    pub const ALL: [SceneTopic; 6] = [Self::World, Self::Drones, Self::Tf, Self::Plan, Self::Ibr, Self::Diagnostics];
+    pub const ALL: [SceneTopic; 7] =
+        [Self::World, Self::Drones, Self::Tf, Self::Plan, Self::Ibr, Self::Diagnostics, Self::Safety];
 
     /// The MCAP topic.
     pub fn topic(self) -> &'static str {
@@ -51,6 +56,7 @@ impl SceneTopic {
             Self::Plan => PLAN_TOPIC,
             Self::Ibr => IBR_TOPIC,
             Self::Diagnostics => DIAGNOSTICS_TOPIC,
+            Self::Safety => SAFETY_TOPIC,
         }
     }
 
@@ -60,7 +66,7 @@ impl SceneTopic {
     }
 
     /// The channel to register: Foxglove's protobuf schema (binary `FileDescriptorSet`) or,
-    /// for diagnostics, a JSON Schema.
+    /// for diagnostics and safety, a JSON Schema.
     pub fn channel_spec(self) -> ChannelSpec {
         let spec = match self {
             Self::Tf => protobuf::<FrameTransforms>(self.topic()),
@@ -71,6 +77,9 @@ impl SceneTopic {
                 diagnostics_schema().as_bytes(),
                 "json",
             ),
+            Self::Safety => {
+                ChannelSpec::foreign(self.topic(), "brswarm.Safety", "jsonschema", safety_schema().as_bytes(), "json")
+            }
             _ => protobuf::<SceneUpdate>(self.topic()),
         };
         spec.with_metadata("derived", "true").with_metadata("viewer", "foxglove")
@@ -104,5 +113,7 @@ mod tests {
         assert!(!specs[0].schema_data.is_empty());
         assert_eq!(specs[SceneTopic::Tf.index()].schema_name, "foxglove.FrameTransforms");
         assert_eq!(specs[SceneTopic::Diagnostics.index()].message_encoding, "json");
+        assert_eq!(specs[SceneTopic::Safety.index()].schema_name, "brswarm.Safety");
+        assert_eq!(specs[SceneTopic::Safety.index()].schema_encoding, "jsonschema");
     }
 }

@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use brswarm_game::{Aabb, Game};
-use brswarm_msgs::{IbrStrategy, MocapState, Plan, TopicId};
+use brswarm_msgs::{IbrStrategy, MocapState, Plan, SafetyReport, TopicId};
 use foxglove::messages::{
     FrameTransform, FrameTransforms, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, Vector3,
     scene_entity_deletion,
@@ -11,7 +11,7 @@ use foxglove::messages::{
 
 use crate::encode::{duration, protobuf, timestamp};
 use crate::geometry::{box_cube, box_edges, cube, sphere, strip};
-use crate::{AgentDiagnostics, Diagnostics, SceneTopic, WORLD_FRAME, color};
+use crate::{AgentDiagnostics, AgentSafety, Diagnostics, Safety, SceneTopic, WORLD_FRAME, color};
 
 /// How often the static scene (world, drones) is repeated, ns of log time, so a viewer that
 /// seeks into the middle of a file finds it.
@@ -107,6 +107,10 @@ impl RunView {
             }
             TopicId::Plan => match decode::<Plan>(bytes, &mut self.decode_errors) {
                 Some(p) => self.plan(&p, log_time_ns),
+                None => Vec::new(),
+            },
+            TopicId::BridgeSafety => match decode::<SafetyReport>(bytes, &mut self.decode_errors) {
+                Some(r) => vec![self.safety(&r, log_time_ns)],
                 None => Vec::new(),
             },
             _ => Vec::new(),
@@ -269,6 +273,28 @@ impl RunView {
         out
     }
 
+    /// `/safety` from a bridge safety report: every drone of the view (slots past the
+    /// report's agents show as flying, as the report's zero slots mean).
+    pub fn safety(&self, r: &SafetyReport, log_time_ns: u64) -> ViewMessage {
+        let agents = self
+            .names
+            .iter()
+            .enumerate()
+            .take(brswarm_msgs::MAX_AGENTS)
+            .map(|(i, name)| AgentSafety {
+                id: i as u32,
+                name: name.clone(),
+                state: r.state(i).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()),
+                state_code: r.states[i],
+                reason: r.reason(i).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()),
+                changed: r.changed & (1 << i) != 0,
+                landed: r.landed_mono_ns[i] != 0,
+            })
+            .collect();
+        let safety = Safety { seq: r.seq, transitions: r.transitions, agents };
+        ViewMessage { topic: SceneTopic::Safety, log_time_ns, data: serde_json::to_vec(&safety).unwrap_or_default() }
+    }
+
     fn repeat_static(&mut self, log_time_ns: u64) -> Vec<ViewMessage> {
         match self.last_static_ns {
             Some(t) if log_time_ns.saturating_sub(t) < STATIC_REPEAT_NS => Vec::new(),
@@ -401,6 +427,31 @@ mod tests {
         assert_eq!(tf.transforms[1].child_frame_id, "cf3");
         assert_eq!(tf.transforms[1].translation.as_ref().map(|t| t.y), Some(0.25));
         assert_eq!(v.mocap(&m, 1_500_000_000).len(), 3, "static scene again after a second");
+    }
+
+    #[test]
+    fn a_safety_report_names_every_drone_with_its_state() {
+        let v = view();
+        let mut r = SafetyReport { n_agents: 3, seq: 9, ..SafetyReport::ZERO };
+        r.set(1, brswarm_msgs::SafetyState::Hold, brswarm_msgs::SafetyReason::MocapStale, 5);
+        r.set(2, brswarm_msgs::SafetyState::Landed, brswarm_msgs::SafetyReason::RunEnd, 7);
+        let bytes = postcard::to_allocvec(&r).expect("encode");
+        let mut v2 = v.clone();
+        let out = v2.observe(TopicId::BridgeSafety, &bytes, 42);
+        assert_eq!(out.len(), 1);
+        assert_eq!((out[0].topic, out[0].log_time_ns), (SceneTopic::Safety, 42));
+        let s: Safety = serde_json::from_slice(&out[0].data).expect("json");
+        assert_eq!((s.seq, s.transitions, s.agents.len()), (9, 2, 3));
+        let a = &s.agents[1];
+        assert_eq!(
+            (a.name.as_str(), a.state.as_str(), a.state_code, a.reason.as_str()),
+            ("cf2", "hold", 1, "mocap-stale")
+        );
+        assert!(a.changed && !a.landed);
+        assert_eq!((s.agents[2].state.as_str(), s.agents[2].landed), ("landed", true));
+        assert_eq!((s.agents[0].state.as_str(), s.agents[0].changed), ("flying", false));
+        let schema: serde_json::Value = serde_json::from_str(&crate::safety_schema()).expect("schema json");
+        assert!(schema["properties"]["agents"].is_object());
     }
 
     #[test]
