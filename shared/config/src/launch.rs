@@ -1,5 +1,6 @@
 //! `[launch]`: how `brswarm launch` places, supervises and restarts processes.
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
@@ -43,6 +44,8 @@ impl RestartPolicy {
 /// assert_eq!(l.watchdog_s, 2.0);
 /// assert_eq!(l.restart, RestartPolicy::Never);
 /// assert_eq!((l.restart_limit, l.restart_backoff_s), (3, 0.5));
+/// assert_eq!(l.live, "127.0.0.1:8765");
+/// assert_eq!(l.live_addr(), Some("127.0.0.1:8765".parse().unwrap()));
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -64,6 +67,11 @@ pub struct LaunchConfig {
     /// `launch.restart_backoff_s`: wait before the first restart of a planner (s), ≥ 0;
     /// doubles with each further restart of the same planner. Default 0.5.
     pub restart_backoff_s: f64,
+    /// `launch.live`: where the recorder serves the run's Foxglove view live over the
+    /// Foxglove WebSocket protocol, `"HOST:PORT"` (an IP address: `0.0.0.0:8765` serves
+    /// the network, port 0 any free port), or `"off"`. Default `"127.0.0.1:8765"`, the
+    /// Foxglove app's default address (`docs/recording.md`, "Live view").
+    pub live: String,
 }
 
 impl Default for LaunchConfig {
@@ -75,13 +83,33 @@ impl Default for LaunchConfig {
             restart: RestartPolicy::Never,
             restart_limit: 3,
             restart_backoff_s: 0.5,
+            live: DEFAULT_LIVE.to_string(),
         }
     }
 }
 
+/// The default of `launch.live`.
+pub const DEFAULT_LIVE: &str = "127.0.0.1:8765";
+
+/// The spelling of `launch.live` that turns the live view off.
+pub const LIVE_OFF: &str = "off";
+
 impl LaunchConfig {
+    /// The live view's address, `None` when `launch.live = "off"` (or not an address, which
+    /// [`validate`](Self::validate) rejects).
+    pub fn live_addr(&self) -> Option<SocketAddr> {
+        self.live.trim().parse().ok()
+    }
+
     /// Checks every key of the section, naming the key, its value and why.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.live.trim() != LIVE_OFF && self.live_addr().is_none() {
+            return Err(ConfigError::invalid(
+                "launch.live",
+                format!("{:?}", self.live),
+                "must be \"off\" or an address HOST:PORT with an IP host, e.g. \"127.0.0.1:8765\" or \"0.0.0.0:8765\"",
+            ));
+        }
         for (k, core) in self.cores.iter().enumerate() {
             if self.cores[..k].contains(core) {
                 return Err(ConfigError::invalid(
@@ -123,5 +151,16 @@ mod tests {
         assert!(e.to_string().contains("core 0 is listed twice"), "{e}");
         rejects(&["launch.run_dir="], "launch.run_dir");
         assert!(RunConfig::from_toml_str("[launch]\ncores = [0, 1]\n", "ok").is_ok());
+    }
+
+    #[test]
+    fn live_is_off_or_an_address() {
+        let e = rejects(&["launch.live=localhost"], "launch.live");
+        assert!(e.to_string().contains("\"off\" or an address"), "{e}");
+        rejects(&["launch.live=127.0.0.1"], "launch.live");
+        let off = RunConfig::from_toml_str("[launch]\nlive = \"off\"\n", "ok").expect("off");
+        assert_eq!(off.launch.live_addr(), None);
+        let lan = RunConfig::from_toml_str("[launch]\nlive = \"0.0.0.0:9000\"\n", "ok").expect("lan");
+        assert_eq!(lan.launch.live_addr(), Some("0.0.0.0:9000".parse().expect("addr")));
     }
 }

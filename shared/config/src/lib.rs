@@ -60,7 +60,7 @@ pub use brswarm_game::RewardParams;
 pub use coordinator::CoordinatorConfig;
 pub use error::ConfigError;
 pub use game::GameConfig;
-pub use launch::{LaunchConfig, RestartPolicy};
+pub use launch::{DEFAULT_LIVE, LIVE_OFF, LaunchConfig, RestartPolicy};
 pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;
 pub use prior::PriorConfig;

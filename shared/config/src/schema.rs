@@ -182,6 +182,7 @@ pub const KEYS: &[KeySpec] = &[
     key("launch.restart", Enum(RESTART_POLICIES)),
     key("launch.restart_limit", Count),
     key("launch.restart_backoff_s", Float),
+    key("launch.live", Str),
     key("safety.mocap_hold_s", Float),
     key("safety.mocap_land_s", Float),
     key("safety.plan_land_s", Float),

@@ -28,7 +28,8 @@ pub struct LiveOptions {
     pub backlog: usize,
     /// Kernel send buffer of each client socket, bytes, so that a stalled client holds at
     /// most this much in the kernel on top of its backlog (0: the system's default, which
-    /// grows to megabytes). Default 256 KiB.
+    /// grows to megabytes). Default 64 KiB: ≈ 1 s of a 6-drone view, and 13 MB/s to a
+    /// client 5 ms away.
     pub send_buffer_bytes: usize,
     /// Nice value of the server's threads (Linux; 0 leaves the default priority). Default 0.
     pub nice: i32,
@@ -38,7 +39,7 @@ pub struct LiveOptions {
 
 impl Default for LiveOptions {
     fn default() -> Self {
-        Self { backlog: 256, send_buffer_bytes: 256 << 10, nice: 0, name: "brswarm".into() }
+        Self { backlog: 256, send_buffer_bytes: 64 << 10, nice: 0, name: "brswarm".into() }
     }
 }
 

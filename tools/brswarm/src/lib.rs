@@ -2,7 +2,7 @@
 //!
 //! The `brswarm` command line as a library: `sim` (the game in one process),
 //! `launch` (the multi-process stack), `analyze` (post-mortem of a recording), `fly` (plan-then-fly through Crazyswarm2), `experiment` (the paper's experiments),
-//! `bench` (throughput figures).
+//! `bench` (throughput figures), `replay` (a recording's Foxglove view, served live).
 //! The binary in `main.rs` only parses arguments and calls these.
 
 pub mod analyze;
@@ -14,6 +14,7 @@ pub mod fly;
 pub mod format;
 pub mod launch;
 pub mod plot;
+pub mod replay;
 pub mod sim;
 pub mod sim_recording;
 pub mod soak;

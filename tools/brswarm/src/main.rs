@@ -17,6 +17,8 @@ enum Command {
     Launch(brswarm::launch::LaunchArgs),
     /// Post-mortem of a recorded run: summary, CSV, plots, re-simulation.
     Analyze(brswarm::analyze::AnalyzeArgs),
+    /// Serve a recorded run's Foxglove view live (Foxglove WebSocket), paced by log time.
+    Replay(brswarm::replay::ReplayArgs),
     /// Plan-then-fly: upload `brswarm sim --trajectory-csv` trajectories through Crazyswarm2 and fly them.
     Fly(brswarm::fly::FlyArgs),
     /// Run one of the paper's experiments: table + plot.
@@ -34,6 +36,7 @@ fn main() -> anyhow::Result<()> {
         Command::Sim(a) => brswarm::sim::run(&a).map(|_| ()),
         Command::Launch(a) => brswarm::launch::run(&a),
         Command::Analyze(a) => brswarm::analyze::run(&a).map(|_| ()),
+        Command::Replay(a) => brswarm::replay::run(&a),
         Command::Fly(a) => brswarm::fly::run(&a),
         Command::Experiment(a) => brswarm::experiment_cli::run(&a),
         Command::Bench(a) if a.stack.is_some() => brswarm::bench::stack::run(&a).map(|_| ()),

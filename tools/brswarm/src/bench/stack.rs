@@ -536,6 +536,7 @@ fn measure(
         run_id: Some(launch::new_run_id(&format!("bench-{stem}-{samples}"))),
         bin_dir: None,
         dry_run: false,
+        live: None,
         planner_args: Vec::new(),
     };
     let load_average_before_stack = clock::load_average();

@@ -69,6 +69,11 @@ pub struct LaunchArgs {
     /// (README, "Dry run"). Sets `bridge.dry_run = true`.
     #[arg(long)]
     pub dry_run: bool,
+    /// Serve the run's Foxglove view live on `HOST:PORT` (Foxglove: Open connection →
+    /// Foxglove WebSocket → `ws://HOST:PORT`), or `off`; sets `launch.live` (default
+    /// `127.0.0.1:8765`).
+    #[arg(long, value_name = "HOST:PORT|off")]
+    pub live: Option<String>,
     /// Extra arguments for one planner, `AGENT:ARG` (repeatable; test hooks such as
     /// `2:--inject-delay-ms=150`).
     #[arg(long = "planner-arg", value_name = "AGENT:ARG", hide = true)]
@@ -284,6 +289,9 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     if args.dry_run {
         sets.extend(["bridge.dry_run=true".to_string(), "mocap.source=\"sim\"".to_string()]);
     }
+    if let Some(live) = &args.live {
+        sets.push(format!("launch.live={live:?}"));
+    }
     let config = RunConfig::load(&args.config, &sets)?;
     let game = config.game()?;
     let n = game.scenario.len();
@@ -317,17 +325,18 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
             .log(run_dir.join("logs").join(format!("{name}.log")))
     };
     let placement = placement::config_placement(&config, n);
-    let mut specs = vec![
-        common("recorder", "brswarm-recorder")
-            .arg("--output")
-            .arg(mcap.display().to_string())
-            .arg("--config-source")
-            .arg(args.config.display().to_string())
-            .arg("--core-assignment")
-            .arg(placement::describe(&placement)),
-        common("mocap", "brswarm-mocap"),
-        common("bridge", "brswarm-bridge"),
-    ];
+    let mut recorder = common("recorder", "brswarm-recorder")
+        .arg("--output")
+        .arg(mcap.display().to_string())
+        .arg("--config-source")
+        .arg(args.config.display().to_string())
+        .arg("--core-assignment")
+        .arg(placement::describe(&placement));
+    if let Some(addr) = config.launch.live_addr() {
+        // the recorder serves the Foxglove view it writes (docs/recording.md, "Live view")
+        recorder = recorder.arg("--live").arg(addr.to_string());
+    }
+    let mut specs = vec![recorder, common("mocap", "brswarm-mocap"), common("bridge", "brswarm-bridge")];
     for (i, cores) in placement.iter().enumerate() {
         let list: Vec<String> = cores.iter().map(ToString::to_string).collect();
         let mut s = common(&format!("planner-{i}"), "brswarm-planner")
@@ -358,6 +367,10 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         },
         run_dir.display()
     );
+    match config.launch.live_addr() {
+        Some(a) => println!("live view: ws://{a} (Foxglove: Open connection → Foxglove WebSocket; off: --live off)"),
+        None => println!("live view: off (launch.live = \"off\")"),
+    }
     if config.bridge.dry_run {
         println!(
             "dry run: simulated drones close the loop; bridge.backend = {:?}{}",
