@@ -49,11 +49,14 @@ pub struct ReplayOutcome {
     pub live: LiveStats,
 }
 
+/// A Foxglove channel of the file: its MCAP channel id and its spec.
+type FileChannel = (u16, ChannelSpec);
+
 /// The file's Foxglove channels (channel metadata `viewer = foxglove`, as the recorder and
 /// `brswarm sim --mcap` mark them), as specs with the file's own schemas, and each one's
 /// MCAP channel id, in channel id order (the order they were registered).
-fn foxglove_channels(recording: &Recording<memmap2::Mmap>) -> Vec<(u16, ChannelSpec)> {
-    let mut channels: Vec<(u16, ChannelSpec)> = recording
+fn foxglove_channels(recording: &Recording<memmap2::Mmap>) -> Vec<FileChannel> {
+    let mut channels: Vec<FileChannel> = recording
         .summary()
         .channels
         .values()
@@ -73,7 +76,7 @@ fn foxglove_channels(recording: &Recording<memmap2::Mmap>) -> Vec<(u16, ChannelS
 
 /// Opens `path` for replay: a finished MCAP file with Foxglove channels, or an error naming
 /// the file and what is wrong with it.
-fn open(path: &Path) -> anyhow::Result<(Recording<memmap2::Mmap>, Vec<(u16, ChannelSpec)>)> {
+fn open(path: &Path) -> anyhow::Result<(Recording<memmap2::Mmap>, Vec<FileChannel>)> {
     let recording = Recording::map(path).map_err(|e| match e {
         RecordError::Unfinished { .. } => anyhow::anyhow!(
             "{} has no summary: the recording was not finished (its recorder was killed?); \
