@@ -50,7 +50,24 @@ impl<S: Service> BusOn<S> {
     /// Joins the bus of run `run_id` as `process_name` (e.g. `"planner-3"`; it names the
     /// node in [`nodes`](Self::nodes)).
     pub fn open(run_id: &str, process_name: &str) -> Result<Self, BusError> {
-        let config = Self::run_config(run_id)?;
+        Self::open_with(run_id, process_name, Self::run_config(run_id)?)
+    }
+
+    /// Joins the bus of run `run_id` as a watcher named `process_name` (`brswarm top`):
+    /// like [`open`](Self::open), but this node never cleans up after dead nodes (not
+    /// when it is created, opens a service or goes away), so that the run's own
+    /// processes find their dead peers exactly as they would without it (the
+    /// coordinator fails a planner whose node it finds dead). A watcher should only
+    /// subscribe (see [`TopicLimits`](crate::TopicLimits) for the slots it may take).
+    pub fn observe(run_id: &str, process_name: &str) -> Result<Self, BusError> {
+        let mut config = Self::run_config(run_id)?;
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config.global.service.cleanup_dead_nodes_on_open = false;
+        Self::open_with(run_id, process_name, config)
+    }
+
+    fn open_with(run_id: &str, process_name: &str, config: Config) -> Result<Self, BusError> {
         let name = NodeName::new(process_name)
             .map_err(|source| BusError::InvalidProcessName { process: process_name.to_owned(), source })?;
         let node = NodeBuilder::new()

@@ -62,7 +62,8 @@ impl TopicId {
     /// The limits the service is created with (the same in every process).
     pub const fn limits(self) -> TopicLimits {
         match self {
-            TopicId::Control => TopicLimits::LATCHED,
+            TopicId::Control => TopicLimits::EVERY_PROCESS_LATCHED,
+            TopicId::Health => TopicLimits::EVERY_PROCESS,
             _ => TopicLimits::STANDARD,
         }
     }

@@ -9,12 +9,32 @@ use crate::MAX_AGENTS;
 /// already exists, these are the *minimum* it must offer, so every process must use the
 /// same table ([`TopicId::limits`](crate::TopicId::limits)).
 ///
+/// Who opens what, at [`MAX_AGENTS`] planners (the worst case each table is sized for):
+///
+/// | service | publishers | subscribers | nodes |
+/// |---|---|---|---|
+/// | `health` | every process: N planners, coordinator, mocap, bridge, recorder, a lander = N + 5 | coordinator, recorder, launcher, chaos/soak, `top`, `launch --monitor` = 6 | N + 10 (those, the launcher, the tools) |
+/// | `control` | launcher (+ a tool) | every process = N + 5 | as `health` |
+/// | `ibr/strategy` | N planners (+ a restarted one until its dead node is cleaned) | coordinator, recorder, `top`, monitor | N + 4 |
+/// | `ibr/round` | coordinator | N planners, recorder | N + 2 |
+/// | the others | 1–2 (the bridge and a lander) | ≤ 9 (the launcher, chaos, the bridge, mocap, coordinator, recorder, `top`, monitor, a lander) | ≤ 10 |
+///
+/// `health` and `control` are opened by every process and carry small payloads, so
+/// they get [`EVERY_PROCESS`](Self::EVERY_PROCESS) (more of everything); the big payloads
+/// (`plan`, `ibr/round`: ≈ 50 kB) keep [`STANDARD`](Self::STANDARD), since every
+/// subscriber slot costs each publisher `subscriber_max_buffer_size` samples of shared
+/// memory. A watcher (`brswarm top`) only ever adds subscribers, each within these
+/// limits; publishers never wait for a subscriber (safe overflow: a full buffer drops
+/// its oldest sample).
+///
 /// ```
 /// use brswarm_msgs::{TopicLimits, MAX_AGENTS};
 /// let l = TopicLimits::STANDARD;
 /// assert_eq!(l.max_publishers, MAX_AGENTS + 2);
 /// assert_eq!(l.max_subscribers, MAX_AGENTS + 4);
 /// assert_eq!(l.subscriber_max_buffer_size, 64);
+/// let e = TopicLimits::EVERY_PROCESS;
+/// assert_eq!((e.max_publishers, e.max_subscribers, e.max_nodes), (MAX_AGENTS + 8, MAX_AGENTS + 8, MAX_AGENTS + 12));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct TopicLimits {
@@ -53,4 +73,17 @@ impl TopicLimits {
     /// [`STANDARD`](Self::STANDARD) with a history of one sample (late joiners get the last
     /// message).
     pub const LATCHED: Self = Self { history_size: 1, ..Self::STANDARD };
+
+    /// The limits of `health`, which every process publishes: `MAX_AGENTS + 8` publishers
+    /// and subscribers, `MAX_AGENTS + 12` nodes (see the table above).
+    pub const EVERY_PROCESS: Self = Self {
+        max_publishers: MAX_AGENTS + 8,
+        max_subscribers: MAX_AGENTS + 8,
+        max_nodes: MAX_AGENTS + 12,
+        ..Self::STANDARD
+    };
+
+    /// The limits of `control`, which every process subscribes to:
+    /// [`EVERY_PROCESS`](Self::EVERY_PROCESS) with the history of [`LATCHED`](Self::LATCHED).
+    pub const EVERY_PROCESS_LATCHED: Self = Self { history_size: 1, ..Self::EVERY_PROCESS };
 }

@@ -2,7 +2,8 @@
 //!
 //! The `brswarm` command line as a library: `sim` (the game in one process),
 //! `launch` (the multi-process stack), `analyze` (post-mortem of a recording), `fly` (plan-then-fly through Crazyswarm2), `experiment` (the paper's experiments),
-//! `bench` (throughput figures).
+//! `bench` (throughput figures), `top` (a terminal view of a running stack), `check` (the
+//! pre-flight).
 //! The binary in `main.rs` only parses arguments and calls these.
 
 pub mod analyze;
@@ -18,3 +19,4 @@ pub mod sim;
 pub mod sim_recording;
 pub mod soak;
 pub mod summary;
+pub mod top;

@@ -27,6 +27,8 @@ enum Command {
     Chaos(brswarm::chaos::ChaosArgs),
     /// A long launch with a planner fault every minute: memory, cycle time, losses.
     Soak(brswarm::soak::SoakArgs),
+    /// A terminal view of a running stack (default: the newest run); read-only.
+    Top(brswarm::top::TopArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -40,5 +42,6 @@ fn main() -> anyhow::Result<()> {
         Command::Bench(a) => brswarm::bench::run(&a).map(|_| ()),
         Command::Chaos(a) => brswarm::chaos::run(&a).map(|_| ()),
         Command::Soak(a) => brswarm::soak::run(&a).map(|_| ()),
+        Command::Top(a) => brswarm::top::run(&a),
     }
 }

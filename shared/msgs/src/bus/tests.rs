@@ -291,3 +291,61 @@ fn leftovers_are_removed_only_after_the_last_process() {
     let bus = Bus::open(&run_id, "second-life").expect("bus");
     assert_eq!(bus.nodes().expect("nodes").len(), 1);
 }
+
+#[test]
+fn a_watcher_leaves_dead_nodes_to_the_run() {
+    let run_id = s::TestRun::new("watcher-dead-node");
+    let status = Process::new(std::env::current_exe().expect("test binary"))
+        .args(["--exact", "bus::tests::child_publisher_that_dies", "--ignored", "--nocapture"])
+        .env(CHILD_RUN_ENV, &*run_id)
+        .status()
+        .expect("child runs");
+    assert!(!status.success(), "the child kills itself");
+    let dead_of =
+        |bus: &Bus| bus.nodes().expect("nodes").into_iter().filter(|n| n.liveness == NodeLiveness::Dead).count();
+
+    // A watcher joins and subscribes where the dead planner published: it cleans nothing.
+    let top = Bus::observe(&run_id, "top").expect("watcher bus");
+    let strategies = top.subscriber(topic::IBR_STRATEGY).expect("sub");
+    let _health = top.subscriber(topic::HEALTH).expect("sub");
+    assert_eq!(dead_of(&top), 1, "the dead node is still there for the coordinator to find");
+    assert_eq!(strategies.publisher_count(), 1, "its publisher too");
+    drop((strategies, _health, top));
+
+    // A process of the run joins (the default): it removes the dead node.
+    let coordinator = Bus::open(&run_id, "coordinator").expect("bus");
+    assert_eq!(dead_of(&coordinator), 0, "a normal node cleans up on creation");
+}
+
+#[test]
+fn every_process_and_two_watchers_fit_health_and_control_at_max_agents() {
+    let run_id = s::TestRun::new("slots");
+    // The processes of a run at MAX_AGENTS (docs in TopicLimits): each beats on `health`
+    // and reads `control`; the launcher, chaos and two watchers read `health`.
+    let mut publishing: Vec<String> = (0..MAX_AGENTS).map(|i| format!("planner-{i}")).collect();
+    publishing.extend(["coordinator", "mocap", "bridge", "bridge-lander", "recorder"].map(String::from));
+    let services: Vec<Bus> = publishing.iter().map(|n| Bus::open(&run_id, n).expect("bus")).collect();
+    let beats: Vec<_> = services.iter().map(|b| b.publisher(topic::HEALTH).expect("health publisher")).collect();
+    let controls: Vec<_> = services.iter().map(|b| b.subscriber(topic::CONTROL).expect("control subscriber")).collect();
+    let launcher = Bus::open(&run_id, "launcher").expect("bus");
+    let chaos = Bus::open(&run_id, "chaos").expect("bus");
+    let top = Bus::observe(&run_id, "top").expect("bus");
+    let monitor = Bus::observe(&run_id, "monitor").expect("bus");
+    let readers: Vec<_> = [&services[MAX_AGENTS], &services[MAX_AGENTS + 4], &launcher, &chaos, &top, &monitor]
+        .iter()
+        .map(|b| b.subscriber(topic::HEALTH).expect("health subscriber"))
+        .collect();
+    let command = launcher.publisher(topic::CONTROL).expect("control publisher");
+    let _tool = chaos.publisher(topic::CONTROL).expect("a second control publisher");
+    for (i, beat) in beats.iter().enumerate() {
+        let h = Health { pid: i as u32, ..s::health(1) };
+        assert_eq!(beat.publish(&h).expect("publish"), readers.len(), "every reader gets heartbeat {i}");
+    }
+    for r in &readers {
+        assert_eq!(r.drain().expect("drain").len(), publishing.len());
+    }
+    assert_eq!(command.publish(&Control::new(launcher.header(0), 1, Command::Land)).expect("publish"), controls.len());
+    for c in &controls {
+        assert_eq!(c.drain().expect("drain").len(), 1);
+    }
+}
