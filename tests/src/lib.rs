@@ -17,9 +17,9 @@ use std::process::{Child, Command, Output, Stdio};
 use std::sync::{Mutex, MutexGuard};
 
 pub use brswarm_test_kit::{
-    Crazyswarm2Peer, KillOnDrop, RunProcess, Scratch, TestRun, bin_dir, collect_until_done, install_signal_handler,
-    log_lines, peer_python, peer_script, poll_until, run_processes, service_command, wait_for, wait_line, wait_output,
-    workspace,
+    Crazyswarm2Peer, KillOnDrop, RunProcess, Scratch, TestRun, Tmux, bin_dir, collect_until_done,
+    install_signal_handler, log_lines, peer_python, peer_script, poll_until, run_processes, service_command, wait_for,
+    wait_line, wait_output, workspace,
 };
 
 /// The `brswarm` binary; panics with the build command if it is missing.

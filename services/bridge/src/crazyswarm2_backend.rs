@@ -82,17 +82,7 @@ impl Crazyswarm2Params {
         } else {
             CrazyfliesYaml::load(Path::new(&b.crazyflies_yaml))?.for_agents(&names, &b.crazyflies_yaml)?
         };
-        let ros = |source| BackendError::Ros2 { what: "reading the ROS 2 environment".into(), source };
-        let mut dds = DdsOptions::from_env().map_err(ros)?;
-        if !b.dds_interface.is_empty() {
-            dds.only_networks =
-                vec![brswarm_ros2::parse_interface("bridge.dds_interface", &b.dds_interface).map_err(ros)?];
-        }
-        dds.service_mapping = match b.service_mapping {
-            ServiceMappingKind::Cyclone => ServiceMapping::Cyclone,
-            ServiceMappingKind::Enhanced => ServiceMapping::Enhanced,
-            ServiceMappingKind::Basic => ServiceMapping::Basic,
-        };
+        let dds = Self::dds_from_config(config)?;
         Ok(Self {
             names,
             initial_m,
@@ -106,6 +96,24 @@ impl Crazyswarm2Params {
             server_timeout: Duration::from_secs_f64(b.server_timeout_s),
             dds,
         })
+    }
+
+    /// How to join the server's ROS 2 graph: `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY`
+    /// from the environment, `bridge.dds_interface`, `bridge.service_mapping`.
+    pub fn dds_from_config(config: &RunConfig) -> Result<DdsOptions, BackendError> {
+        let b = &config.bridge;
+        let ros = |source| BackendError::Ros2 { what: "reading the ROS 2 environment".into(), source };
+        let mut dds = DdsOptions::from_env().map_err(ros)?;
+        if !b.dds_interface.is_empty() {
+            dds.only_networks =
+                vec![brswarm_ros2::parse_interface("bridge.dds_interface", &b.dds_interface).map_err(ros)?];
+        }
+        dds.service_mapping = match b.service_mapping {
+            ServiceMappingKind::Cyclone => ServiceMapping::Cyclone,
+            ServiceMappingKind::Enhanced => ServiceMapping::Enhanced,
+            ServiceMappingKind::Basic => ServiceMapping::Basic,
+        };
+        Ok(dds)
     }
 }
 
@@ -168,7 +176,8 @@ enum InFlight {
     Land(PendingCall<LandRequest>),
 }
 
-struct Robot {
+/// One robot's endpoints on the node and its flight state.
+pub(crate) struct Robot {
     name: String,
     full_state: brswarm_ros2::ros2_client::Publisher<FullState>,
     takeoff: ServiceCaller<TakeoffRequest, EmptyResponse>,
@@ -188,7 +197,66 @@ struct Robot {
     in_flight: Option<(Cmd, InFlight)>,
 }
 
+/// The server "is up" service: `/all/emergency`, which Crazyswarm2 announces last.
+pub const SERVER_UP_SERVICE: &str = "/all/emergency";
+
+/// The emergency client (`/all/emergency`) on `node`.
+pub(crate) fn emergency_client(
+    node: &mut Ros2Node,
+) -> Result<ServiceCaller<EmptyRequest, EmptyResponse>, BackendError> {
+    node.client(SERVER_UP_SERVICE, &type_names::empty()).map_err(ros(SERVER_UP_SERVICE))
+}
+
 impl Robot {
+    /// Robot `name`'s endpoints on `node` (its `cmd_full_state` publisher and the clients
+    /// of its services), the drone on the floor at `initial_m`.
+    pub(crate) fn open(node: &mut Ros2Node, name: &str, initial_m: Vector3<f64>) -> Result<Self, BackendError> {
+        let srv = |s: &str| format!("/{name}/{s}");
+        Ok(Self {
+            name: name.to_string(),
+            full_state: node
+                .publisher(&srv("cmd_full_state"), type_names::full_state(), qos::reliable())
+                .map_err(ros(srv("cmd_full_state")))?,
+            takeoff: node.client(&srv("takeoff"), &type_names::takeoff()).map_err(ros(srv("takeoff")))?,
+            land: node.client(&srv("land"), &type_names::land()).map_err(ros(srv("land")))?,
+            go_to: node.client(&srv("go_to"), &type_names::go_to()).map_err(ros(srv("go_to")))?,
+            notify: node
+                .client(&srv("notify_setpoints_stop"), &type_names::notify_setpoints_stop())
+                .map_err(ros(srv("notify_setpoints_stop")))?,
+            stage: Stage::Down,
+            land_failed: false,
+            streaming: false,
+            last_m: initial_m,
+            queue: VecDeque::new(),
+            in_flight: None,
+        })
+    }
+
+    /// What a flight needs of the server for this robot and is not there by `deadline`:
+    /// its `takeoff`, `land`, `notify_setpoints_stop` and `go_to` services and a
+    /// subscriber of its `cmd_full_state`, in that order, each waited for until
+    /// `deadline` (at least 10 ms each, for a match already there). Empty: all present.
+    pub(crate) fn missing_endpoints(&self, node: &Ros2Node, deadline: Instant) -> Vec<String> {
+        let left = || deadline.saturating_duration_since(Instant::now()).max(Duration::from_millis(10));
+        let services: [(&str, &dyn Fn(Duration) -> bool); 4] = [
+            (self.takeoff.name(), &|t| self.takeoff.wait_for_service(node, t).is_ok()),
+            (self.land.name(), &|t| self.land.wait_for_service(node, t).is_ok()),
+            (self.notify.name(), &|t| self.notify.wait_for_service(node, t).is_ok()),
+            (self.go_to.name(), &|t| self.go_to.wait_for_service(node, t).is_ok()),
+        ];
+        let mut missing: Vec<String> =
+            services.iter().filter(|(_, present)| !present(left())).map(|(name, _)| name.to_string()).collect();
+        let end = Instant::now() + left();
+        while self.full_state.get_subscription_count(node.node()) == 0 {
+            if Instant::now() > end {
+                missing.push(format!("a subscriber of /{}/cmd_full_state", self.name));
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        missing
+    }
+
     fn pending(&self) -> usize {
         self.queue.len() + usize::from(self.in_flight.is_some())
     }
@@ -331,50 +399,23 @@ impl Crazyswarm2Backend {
             });
         }
         let mut node = Ros2Node::open("/brswarm", "bridge", &params.dds).map_err(ros("joining ROS 2"))?;
-        let emergency = node.client("/all/emergency", &type_names::empty()).map_err(ros("/all/emergency"))?;
+        let emergency = emergency_client(&mut node)?;
         let mut robots = Vec::with_capacity(n);
         for (name, initial) in params.names.iter().zip(&params.initial_m) {
-            let srv = |s: &str| format!("/{name}/{s}");
-            robots.push(Robot {
-                name: name.clone(),
-                full_state: node
-                    .publisher(&srv("cmd_full_state"), type_names::full_state(), qos::reliable())
-                    .map_err(ros(srv("cmd_full_state")))?,
-                takeoff: node.client(&srv("takeoff"), &type_names::takeoff()).map_err(ros(srv("takeoff")))?,
-                land: node.client(&srv("land"), &type_names::land()).map_err(ros(srv("land")))?,
-                go_to: node.client(&srv("go_to"), &type_names::go_to()).map_err(ros(srv("go_to")))?,
-                notify: node
-                    .client(&srv("notify_setpoints_stop"), &type_names::notify_setpoints_stop())
-                    .map_err(ros(srv("notify_setpoints_stop")))?,
-                stage: Stage::Down,
-                land_failed: false,
-                streaming: false,
-                last_m: *initial,
-                queue: VecDeque::new(),
-                in_flight: None,
-            });
+            robots.push(Robot::open(&mut node, name, *initial)?);
         }
         emergency.wait_for_service(&node, params.server_timeout).map_err(ros("waiting for the Crazyswarm2 server"))?;
         for r in &robots {
-            let what = format!("waiting for robot {} (is it enabled in the server's crazyflies.yaml?)", r.name);
             let timeout = params.server_timeout;
-            r.takeoff.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
-            r.land.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
-            r.notify.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
-            r.go_to.wait_for_service(&node, timeout).map_err(ros(what.clone()))?;
-            let t = Instant::now();
-            while r.full_state.get_subscription_count(node.node()) == 0 {
-                if t.elapsed() > params.server_timeout {
-                    return Err(BackendError::Ros2 {
-                        what,
-                        source: Ros2Error::ServiceNotFound {
-                            service: format!("a subscriber of /{}/cmd_full_state", r.name),
-                            waited_s: params.server_timeout.as_secs_f64(),
-                            domain_id: params.dds.domain_id,
-                        },
-                    });
-                }
-                std::thread::sleep(Duration::from_millis(10));
+            if let Some(first) = r.missing_endpoints(&node, Instant::now() + timeout).into_iter().next() {
+                return Err(BackendError::Ros2 {
+                    what: format!("waiting for robot {} (is it enabled in the server's crazyflies.yaml?)", r.name),
+                    source: Ros2Error::ServiceNotFound {
+                        service: first,
+                        waited_s: timeout.as_secs_f64(),
+                        domain_id: params.dds.domain_id,
+                    },
+                });
             }
         }
         Ok(Self {

@@ -41,6 +41,7 @@ mod bridge;
 pub mod conformance;
 mod crazyflies_yaml;
 mod crazyswarm2_backend;
+mod crazyswarm2_probe;
 mod dry_run_backend;
 mod envelope;
 mod error;
@@ -67,8 +68,10 @@ pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
 pub use crazyswarm2_backend::{
     CS2_LAND_SPEED_MPS, Crazyswarm2Backend, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M,
-    REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, TAKEOFF_SPEED_MPS, WireStats,
+    REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, SERVER_UP_SERVICE, TAKEOFF_SPEED_MPS,
+    WireStats,
 };
+pub use crazyswarm2_probe::{Crazyswarm2Probe, RobotProbe, probe_crazyswarm2};
 pub use dry_run_backend::DryRunBackend;
 pub use envelope::{ENVELOPE_EPS_M, Envelope, MAX_ENVELOPE_DT_S, OBSTACLE_STANDOFF_M};
 pub use error::{BackendError, BridgeError, PlanError};

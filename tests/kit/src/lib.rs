@@ -9,6 +9,7 @@
 //!   target folder ([`bin_dir`]) and the live processes of a run ([`run_processes`]);
 //! - the python peers under `tests/peers/` ([`peer_python`], [`peer_script`],
 //!   [`Crazyswarm2Peer`]) and their JSON-lines logs ([`log_lines`], [`wait_line`]);
+//! - terminal programs under tmux ([`Tmux`]: windows, keys, screens);
 //! - waiting ([`poll_until`], [`wait_for`], [`collect_until_done`]) and the process's
 //!   signal handler ([`install_signal_handler`]).
 //!
@@ -28,6 +29,7 @@ mod python;
 mod scratch;
 mod signals;
 mod test_run;
+mod tmux;
 
 pub use bus_wait::{collect_until_done, wait_for};
 pub use crazyswarm2_peer::Crazyswarm2Peer;
@@ -40,3 +42,4 @@ pub use python::peer_python;
 pub use scratch::Scratch;
 pub use signals::install_signal_handler;
 pub use test_run::TestRun;
+pub use tmux::Tmux;

@@ -537,6 +537,7 @@ fn measure(
         bin_dir: None,
         dry_run: false,
         planner_args: Vec::new(),
+        monitor: false,
     };
     let load_average_before_stack = clock::load_average();
     println!("stack bench: {samples} samples: launching {} ...", config_path.display());

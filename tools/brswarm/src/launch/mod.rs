@@ -21,12 +21,14 @@
 //!   non-zero naming every fault, with the last lines of the failed process's log.
 
 mod children;
+mod console;
 pub mod placement;
 mod plan_log;
 mod run_id;
 mod watchdog;
 
 pub use children::{Child, ChildSpec, Children, describe};
+pub use console::{Console, on_terminal};
 pub use plan_log::PlanLog;
 pub use run_id::new_run_id;
 pub use watchdog::Watchdog;
@@ -43,6 +45,7 @@ use brswarm_msgs::{
 use brswarm_service::Shutdown;
 
 use crate::summary::Summary;
+use crate::top::{RunInfo, RunTarget, TopState};
 
 /// Options of `brswarm launch`.
 #[derive(Debug, Clone, clap::Args)]
@@ -73,6 +76,11 @@ pub struct LaunchArgs {
     /// `2:--inject-delay-ms=150`).
     #[arg(long = "planner-arg", value_name = "AGENT:ARG", hide = true)]
     pub planner_args: Vec<String>,
+    /// Show the `brswarm top` view of the run in this terminal while it flies (ctrl-c
+    /// still lands, twice: emergency stop; `q` closes the view). Without it, a terminal
+    /// gets one live status line; no terminal, none.
+    #[arg(long)]
+    pub monitor: bool,
 }
 
 /// How long processes get to exit after `stop` before SIGTERM, then SIGKILL.
@@ -159,6 +167,10 @@ struct Supervisor {
     lander: bool,
     seq: u64,
     bus_header: Box<dyn Fn() -> brswarm_msgs::Header>,
+    /// Where messages go (plain, with the status line, or into the view).
+    console: Console,
+    /// The run as `brswarm top` sees it, from the plans and safety reports: the status line.
+    status: TopState,
 }
 
 impl Supervisor {
@@ -170,9 +182,15 @@ impl Supervisor {
 
     /// Reads every port: plans, safety reports, positions, heartbeats.
     fn drain(&mut self, ports: &Ports) -> anyhow::Result<()> {
-        let log = &mut self.log;
-        ports.plans.drain_with(|p: &Plan| log.push(p))?;
-        ports.safety.drain_with(|r: &SafetyReport| log.push_safety(r))?;
+        let (log, status) = (&mut self.log, &mut self.status);
+        ports.plans.drain_with(|p: &Plan| {
+            log.push(p);
+            status.on_plan(p);
+        })?;
+        ports.safety.drain_with(|r: &SafetyReport| {
+            log.push_safety(r);
+            status.on_safety(r);
+        })?;
         let w = &mut self.watchdog;
         ports.health.drain_with(|h: &Health| w.on_health(h))?;
         let (pos, from_truth) = (&mut self.positions, &mut self.from_truth);
@@ -206,7 +224,7 @@ impl Supervisor {
                 ));
             }
         }
-        eprintln!("fault: {text}");
+        self.console.err(&format!("fault: {text}"));
         self.faults.push(text);
     }
 
@@ -263,7 +281,7 @@ impl Supervisor {
         if self.log.safety.is_none() {
             // it never reported a drone state: it never got to flying (e.g. the server
             // was not found), so there is nothing to land
-            eprintln!("bridge lost before it flew anything: no lander needed");
+            self.console.err("bridge lost before it flew anything: no lander needed");
             self.lander = true;
             return Ok(());
         }
@@ -271,7 +289,7 @@ impl Supervisor {
         let positions: Vec<String> = self.positions.iter().map(|p| format!("{},{},{}", p[0], p[1], p[2])).collect();
         // `=`: a negative first coordinate is not an option
         let spec = lander.arg(format!("--land-from={}", positions.join(";")));
-        eprintln!("bridge lost: starting a lander for the drones at their last known positions");
+        self.console.err("bridge lost: starting a lander for the drones at their last known positions");
         self.children.spawn(spec)
     }
 }
@@ -370,6 +388,12 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         );
     }
     let run_bus = Bus::open(&run_id, "launcher-clock")?;
+    let status = TopState::new(RunInfo::from_config(&run_id, &config));
+    let console = if args.monitor {
+        Console::monitor(RunTarget { run_id: run_id.clone(), dir: run_dir.clone(), config: config.clone() })
+    } else {
+        Console::status_line()
+    };
     let starts: Vec<[f64; 3]> = game.scenario.agents.iter().map(|a| a.start.into()).collect();
     let mut sup = Supervisor {
         children: Children::spawn_all(specs)?,
@@ -383,6 +407,8 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         lander: false,
         seq: 0,
         bus_header: Box::new(move || run_bus.header(0)),
+        console,
+        status,
     };
     let waitset = bus.waitset()?;
     let _plan_guard = ports.plans.attach(&waitset)?;
@@ -397,9 +423,12 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
             Duration::from_millis(50),
         );
         sup.drain(&ports)?;
+        if let Some(line) = sup.status.status_line() {
+            sup.console.status(&line);
+        }
         if shutdown.is_requested() {
-            println!(
-                "ctrl-c: landing every drone, finalizing the recording (ctrl-c again: emergency stop, motors off)"
+            sup.console.out(
+                "ctrl-c: landing every drone, finalizing the recording (ctrl-c again: emergency stop, motors off)",
             );
             break FlightEnd::Interrupted;
         }
@@ -426,15 +455,15 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
                     let backoff = config.launch.restart_backoff_s * f64::from(1u32 << k.min(10));
                     sup.pending_restarts.push((name.clone(), Instant::now() + Duration::from_secs_f64(backoff)));
                     sup.restarts += 1;
-                    eprintln!(
+                    sup.console.err(&format!(
                         "{name}: restarting in {backoff:.1} s (restart {} of {})",
                         sup.restarts, config.launch.restart_limit
-                    );
+                    ));
                 } else {
-                    eprintln!(
+                    sup.console.err(&format!(
                         "{name}: not restarted (launch.restart = {:?}); its drone holds, then lands",
                         config.launch.restart.as_str()
-                    );
+                    ));
                 }
             } else if name == "bridge" {
                 sup.start_lander(lander.clone())?;
@@ -450,7 +479,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         for name in due {
             sup.children.poll();
             match sup.children.respawn(&name) {
-                Ok(()) => eprintln!("{name}: restarted"),
+                Ok(()) => sup.console.err(&format!("{name}: restarted")),
                 Err(e) => sup.fault(&name, format!("could not be restarted: {e:#}")),
             }
         }
@@ -479,8 +508,13 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         if sup.log.safety.is_some_and(|s| s.all_down()) {
             break true;
         }
+        let down = sup
+            .log
+            .safety
+            .map_or(0, |s| (0..s.agent_count()).filter(|&i| s.state(i).is_ok_and(|x| x.is_final())).count());
+        sup.console.status(&format!("landing: {down}/{n} down, {:.1} s", land_started.elapsed().as_secs_f64()));
         if !emergency && shutdown.signals() >= 2 {
-            println!("second ctrl-c: emergency stop, motors off");
+            sup.console.out("second ctrl-c: emergency stop, motors off");
             sup.send(&ports, Command::Emergency, SafetyReason::Emergency)?;
             emergency = true;
         }
@@ -514,6 +548,7 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         sup.fault("bridge", what);
     }
     drop((_plan_guard, _safety_guard));
+    sup.console.finish();
 
     // A recording cut short (the recorder died or hung) is recovered up to its last chunk.
     let recorder_failed = sup.children.get("recorder").is_some_and(|c| c.exit_status().is_some_and(|s| !s.success()));

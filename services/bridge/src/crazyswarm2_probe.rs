@@ -1,0 +1,60 @@
+//! The pre-flight look at a Crazyswarm2 server (`brswarm check`): from the ROS 2 graph,
+//! the endpoints [`Crazyswarm2Backend::connect`](crate::Crazyswarm2Backend::connect)
+//! waits for, found the same way, without calling a service or sending a setpoint.
+
+use std::time::{Duration, Instant};
+
+use brswarm_ros2::{DdsOptions, Ros2Node};
+use nalgebra::Vector3;
+
+use crate::BackendError;
+use crate::crazyswarm2_backend::{Robot, emergency_client};
+
+/// What a Crazyswarm2 server offers for a flight of some robots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Crazyswarm2Probe {
+    /// The server answered the graph: its `/all/emergency` service (announced last) is
+    /// there.
+    pub server_up: bool,
+    /// How long the probe waited for the server at most, s.
+    pub waited_s: f64,
+    /// Per robot, in the order asked: what is missing (empty: ready).
+    pub robots: Vec<RobotProbe>,
+}
+
+/// One robot's endpoints, as the probe found them.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotProbe {
+    /// The robot's name (= the agent's).
+    pub name: String,
+    /// Its services that are not offered (`/cf2/go_to`), and `a subscriber of
+    /// /cf2/cmd_full_state` when nobody subscribes to its setpoints.
+    pub missing: Vec<String>,
+}
+
+/// Joins the ROS 2 graph with `dds` and looks, up to `wait` in all, for the server
+/// (`/all/emergency`) and every robot of `names` (its `takeoff`, `land`,
+/// `notify_setpoints_stop`, `go_to` services and a `cmd_full_state` subscriber): what
+/// the backend's connect waits for. Publishes and calls nothing; robots are looked at
+/// only when the server is up. Errors only when the graph cannot be joined.
+pub fn probe_crazyswarm2(names: &[String], dds: &DdsOptions, wait: Duration) -> Result<Crazyswarm2Probe, BackendError> {
+    let ros = |what: &str| {
+        let what = what.to_string();
+        move |source| BackendError::Ros2 { what, source }
+    };
+    let mut node = Ros2Node::open("/brswarm", "check", dds).map_err(ros("joining ROS 2"))?;
+    let emergency = emergency_client(&mut node)?;
+    let robots =
+        names.iter().map(|name| Robot::open(&mut node, name, Vector3::zeros())).collect::<Result<Vec<_>, _>>()?;
+    let deadline = Instant::now() + wait;
+    let server_up = emergency.wait_for_service(&node, wait).is_ok();
+    let robots = names
+        .iter()
+        .zip(&robots)
+        .map(|(name, r)| RobotProbe {
+            name: name.clone(),
+            missing: if server_up { r.missing_endpoints(&node, deadline) } else { Vec::new() },
+        })
+        .collect();
+    Ok(Crazyswarm2Probe { server_up, waited_s: wait.as_secs_f64(), robots })
+}
