@@ -10,7 +10,7 @@ as one JSON line to --log, so a test can check the sequence and the values.
 
 Usage: crazyswarm2_server.py --robots cf1,cf2 --log FILE [--domain N] [--timeout S]
                               [--delay SERVICE=S]... [--drop SERVICE]...
-                              [--refuse SERVICE=N]... [--exit-after S]
+                              [--refuse SERVICE=N]... [--exit-after S] [--omit SERVICE]...
 Stops on SIGTERM/SIGINT or after --timeout seconds. Talks on loopback only unless
 CYCLONEDDS_URI is set by the caller.
 
@@ -26,6 +26,9 @@ when it arrives; the options only change the answer:
                       comes back after N lost requests. The service stays offered.
   --exit-after S      S seconds after `ready` the server disappears: it logs `exit`,
                       deletes its DDS participant (peers see its endpoints go) and exits 0.
+  --omit SERVICE      never offer SERVICE (a full name, `/cf2/go_to`, or a short one), or
+                      with `/cf2/cmd_full_state` never subscribe to it: a robot half there
+                      (for the pre-flight's tests).
 """
 import argparse
 import os
@@ -125,6 +128,7 @@ def main():
     ap.add_argument("--drop", action="append", default=[], metavar="SERVICE")
     ap.add_argument("--refuse", action="append", default=[], metavar="SERVICE=N")
     ap.add_argument("--exit-after", type=float, default=None, metavar="S")
+    ap.add_argument("--omit", action="append", default=[], metavar="SERVICE")
     args = ap.parse_args()
 
     def pairs(opt, items, conv):
@@ -166,7 +170,12 @@ def main():
 
     services = []  # (ros name, reader, writer, response type)
 
+    def omitted(full):
+        return full in args.omit or full.rsplit("/", 1)[-1] in args.omit
+
     def serve(ns, srv, types_):
+        if omitted(f"/{ns}/{srv}"):
+            return
         req_t, resp_t = types_
         rq = Topic(dp, f"rq/{ns}/{srv}Request", req_t, qos=svc_qos)
         rr = Topic(dp, f"rr/{ns}/{srv}Reply", resp_t, qos=svc_qos)
@@ -174,8 +183,9 @@ def main():
 
     full_state = []
     for r in robots:
-        t = Topic(dp, f"rt/{r}/cmd_full_state", FullState, qos=topic_qos)
-        full_state.append((r, DataReader(dp, t, qos=topic_qos)))
+        if not omitted(f"/{r}/cmd_full_state"):
+            t = Topic(dp, f"rt/{r}/cmd_full_state", FullState, qos=topic_qos)
+            full_state.append((r, DataReader(dp, t, qos=topic_qos)))
         for srv, types_ in PER_ROBOT:
             serve(r, srv, types_)
     for srv, types_ in ALL:  # emergency last: the readiness check

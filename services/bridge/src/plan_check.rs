@@ -36,6 +36,9 @@ pub enum FlightPhase {
         /// How many groups.
         groups: usize,
     },
+    /// Where the drones are before anything flies, at their take-off height (the
+    /// pre-flight, `brswarm check`); no time passes (t = 0).
+    TakeOff,
 }
 
 impl fmt::Display for FlightPhase {
@@ -44,6 +47,7 @@ impl fmt::Display for FlightPhase {
             Self::Trajectories => write!(f, "the trajectories"),
             Self::GoTo { groups: 1, .. } => write!(f, "the go_to to the starts (all at once)"),
             Self::GoTo { group, groups } => write!(f, "the go_to to the starts (group {} of {groups})", group + 1),
+            Self::TakeOff => write!(f, "the take-off points"),
         }
     }
 }
@@ -213,6 +217,28 @@ impl PlanCheck {
         }
         let duration = trajectories.iter().map(|t| t.duration_s()).fold(0.0, f64::max);
         self.check_motion(FlightPhase::Trajectories, names, duration, |i, t| trajectories[i].position(t))
+    }
+
+    /// Checks where the drones are before the flight (`points`, m, e.g. their take-off
+    /// points: where they sit, at the take-off height) as the flight's own points are
+    /// checked: inside the geofence, out of the inflated obstacles, and
+    /// `safety_distance_m` apart ([`FlightPhase::TakeOff`]).
+    ///
+    /// ```
+    /// use brswarm_bridge::{PlanCheck, PlanSafetyError};
+    /// use nalgebra::Vector3;
+    /// let check = PlanCheck::from_config(&brswarm_config::RunConfig::default()); // 0.25 m apart
+    /// let names = vec!["cf1".to_string(), "cf2".to_string()];
+    /// let apart = [Vector3::new(0.0, 0.0, 0.3), Vector3::new(1.0, 0.0, 0.3)];
+    /// assert!(check.check_points(&names, &apart).is_ok());
+    /// let close = [Vector3::new(0.0, 0.0, 0.3), Vector3::new(0.1, 0.0, 0.3)];
+    /// assert!(matches!(check.check_points(&names, &close), Err(PlanSafetyError::TooClose { .. })));
+    /// ```
+    pub fn check_points(&self, names: &[String], points: &[Vector3<f64>]) -> Result<(), PlanSafetyError> {
+        if names.len() != points.len() {
+            return Err(PlanSafetyError::BadInput(format!("{} names for {} points", names.len(), points.len())));
+        }
+        self.check_motion(FlightPhase::TakeOff, names, 0.0, |i, _| points[i])
     }
 
     /// Plans the `go_to` phase: every agent `i` from `from_m[i]` (its take-off point) to

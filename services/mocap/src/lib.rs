@@ -58,6 +58,7 @@ mod natnet_packet;
 mod natnet_source;
 mod pose_names;
 mod poses_source;
+mod probe;
 mod replay_source;
 mod service;
 mod sim_source;
@@ -79,6 +80,7 @@ pub use natnet_packet::{
 pub use natnet_source::{NatnetParams, NatnetSource};
 pub use pose_names::{MAX_STAMP_AGE_NS, PoseNames};
 pub use poses_source::{POSES_POLL_MS, PosesParams, PosesSource};
+pub use probe::{AgentProbe, MocapProbe, probe};
 pub use replay_source::{ReplayParams, ReplaySource};
 pub use service::{LOG_PERIOD, MIN_LOG_PERIOD, PROCESS_NAME, make_source, run, run_with};
 pub use sim_source::{MAX_EXTRAPOLATE_NS, SIM_MOCAP_STREAM, SimSource, SimSourceParams, TRUTH_QUEUE_LEN};

@@ -9,6 +9,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod chaos;
+pub mod check;
 pub mod experiment;
 pub mod experiment_cli;
 pub mod fly;

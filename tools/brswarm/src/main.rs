@@ -29,6 +29,8 @@ enum Command {
     Soak(brswarm::soak::SoakArgs),
     /// A terminal view of a running stack (default: the newest run); read-only.
     Top(brswarm::top::TopArgs),
+    /// The pre-flight: config, crazyflies.yaml, take-off points, mocap, Crazyswarm2; a ✔/✘ checklist.
+    Check(brswarm::check::CheckArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -43,5 +45,6 @@ fn main() -> anyhow::Result<()> {
         Command::Chaos(a) => brswarm::chaos::run(&a).map(|_| ()),
         Command::Soak(a) => brswarm::soak::run(&a).map(|_| ()),
         Command::Top(a) => brswarm::top::run(&a),
+        Command::Check(a) => brswarm::check::run(&a),
     }
 }
