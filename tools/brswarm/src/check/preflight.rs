@@ -263,10 +263,13 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         if r.missing.is_empty() {
             list.pass(&what, "takeoff, land, notify_setpoints_stop, go_to served; cmd_full_state subscribed");
         } else {
-            list.fail(
-                &what,
-                format!("missing: {} (is it enabled in the server's crazyflies.yaml?)", r.missing.join(", ")),
-            );
+            // all five endpoints gone: the server does not know the robot at all
+            let hint = if r.missing.len() >= 5 {
+                "is it enabled in the server's crazyflies.yaml?"
+            } else {
+                "the server offers this robot only in part"
+            };
+            list.fail(&what, format!("missing: {} ({hint})", r.missing.join(", ")));
         }
     }
     list
