@@ -17,6 +17,9 @@ const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
 const FLOOR: [[f64; 3]; 6] =
     [[-1.0, -1.5, 0.0], [0.0, -1.5, 0.0], [1.0, -1.5, 0.0], [-1.0, 1.5, 0.0], [0.0, 1.5, 0.0], [1.0, 1.5, 0.0]];
 
+/// Rewrites robot `i` (`name`, `initial_position`) of a `crazyflies.yaml`.
+type Edit = dyn Fn(usize, &str, [f64; 3]) -> (String, [f64; 3]);
+
 /// A free UDP port on loopback (the stand-in's unicast data port).
 fn free_port() -> u16 {
     UdpSocket::bind("127.0.0.1:0").expect("bind").local_addr().expect("addr").port()
@@ -94,7 +97,7 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     let (_close, close_addr) = natnet(&scratch, "close", &close, &[]);
     let (_untracked, untracked_addr) = natnet(&scratch, "untracked", &FLOOR, &["--untrack", "cf3@0"]);
     // crazyflies.yaml variants: cf6 missing (cf7 instead), cf5 outside the 4.2 × 5.4 m room
-    let yaml = |name: &str, edit: &dyn Fn(usize, &str, [f64; 3]) -> (String, [f64; 3])| {
+    let yaml = |name: &str, edit: &Edit| {
         let mut text = String::from("robots:\n");
         for (i, (n, p)) in ROBOTS.iter().zip(FLOOR).enumerate() {
             let (n, p) = edit(i, n, p);
