@@ -28,7 +28,8 @@ pub fn preflight(config_path: &Path, sets: &[String], wait: Duration) -> Checkli
     list.pass(
         "config",
         format!(
-            "{}: {} agents ({}), bridge.backend = {}, mocap.source = {}",
+            "{}: valid (every key; starts and goals inside the workspace, out of the obstacles, \
+             >= game.safety_distance_m apart); {} agents ({}), bridge.backend = {}, mocap.source = {}",
             config_path.display(),
             names.len(),
             names.join(", "),

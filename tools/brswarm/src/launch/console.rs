@@ -186,3 +186,21 @@ impl Drop for Console {
         self.finish();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn without_a_terminal_nothing_is_drawn() {
+        if on_terminal() {
+            eprintln!("SKIPPED: this test needs stdout or stderr not to be a terminal (cargo test captures them)");
+            return;
+        }
+        let mut c = Console::status_line();
+        assert!(!c.draws_status(), "no status line without a terminal");
+        c.status("cycle 1 · t 0.1 s");
+        c.out("a message");
+        c.finish();
+    }
+}
