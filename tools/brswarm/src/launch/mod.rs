@@ -19,6 +19,11 @@
 //! - a recording cut short by a dead recorder is recovered up to its last chunk;
 //! - it prints the summary (or that the run never started), the MCAP path, and exits
 //!   non-zero naming every fault, with the last lines of the failed process's log.
+//!
+//! While it flies, on a terminal, one live status line stays under its messages
+//! ([`Console`]: cycle, time, agents at goal, min separation, budget use, from a
+//! [`TopState`] of the plans); without a terminal, none; with `--monitor`, the
+//! `brswarm top` view ([`crate::top`]) takes the terminal.
 
 mod children;
 mod console;
