@@ -87,8 +87,10 @@ fn top_and_the_status_line_follow_a_live_launch_under_tmux() {
 
     // q quits top; the run goes on to its end
     tmux.send_keys("top", "q");
-    assert_eq!(tmux.wait_exit("top", Duration::from_secs(5)), 0, "{}", tmux.screen("top"));
-    assert_eq!(tmux.wait_exit("launch", Duration::from_secs(90)), 0, "{}", tmux.history("launch"));
+    let code = tmux.wait_exit("top", Duration::from_secs(5));
+    assert_eq!(code, 0, "top exit status {code}:\n{}", tmux.screen("top"));
+    let code = tmux.wait_exit("launch", Duration::from_secs(90));
+    assert_eq!(code, 0, "launch exit status {code}:\n{}", tmux.history("launch"));
     let end = tmux.history("launch");
     assert!(end.contains("recording:") && end.contains("agent"), "the summary is printed:\n{end}");
     assert!(!end.contains("· at goal"), "the status line is cleared at the end:\n{end}");

@@ -11,6 +11,9 @@ use std::time::{Duration, Instant};
 /// tmux is missing (`.ci/run` installs it).
 pub struct Tmux {
     socket: String,
+    /// Where each window's shell writes its program's exit status (tmux's own
+    /// `pane_dead_status` is at times left empty).
+    statuses: tempfile::TempDir,
 }
 
 impl Tmux {
@@ -18,7 +21,7 @@ impl Tmux {
     pub fn new(width: u16, height: u16) -> Self {
         static COUNTER: AtomicU32 = AtomicU32::new(0);
         let socket = format!("brswarm-test-{}-{}", std::process::id(), COUNTER.fetch_add(1, Ordering::Relaxed));
-        let t = Self { socket };
+        let t = Self { socket, statuses: tempfile::tempdir().expect("temp dir") };
         let (w, h) = (width.to_string(), height.to_string());
         t.ok(&["-f", "/dev/null", "new-session", "-d", "-s", "test", "-n", "idle", "-x", &w, "-y", &h, "sleep 3600"]);
         t.ok(&["set-option", "-g", "remain-on-exit", "on"]);
@@ -42,8 +45,13 @@ impl Tmux {
     }
 
     /// Starts `command` (a shell command line) in a new window `name`, in folder `cwd`.
+    /// A shell runs it and writes its exit status for [`exit_status`](Self::exit_status)
+    /// (a ctrl-c typed into the window reaches the program, the shell lives on).
     pub fn window(&self, name: &str, cwd: &Path, command: &str) {
-        self.ok(&["new-window", "-d", "-t", "test", "-n", name, "-c", &cwd.display().to_string(), command]);
+        let status = self.statuses.path().join(name);
+        let script = format!("trap : INT; {command}; echo $? > '{}'", status.display());
+        let cwd = cwd.display().to_string();
+        self.ok(&["new-window", "-d", "-t", "test", "-n", name, "-c", &cwd, "sh", "-c", &script]);
     }
 
     fn target(name: &str) -> String {
@@ -67,13 +75,7 @@ impl Tmux {
 
     /// The exit status of window `name`'s program once it exited (`None`: running).
     pub fn exit_status(&self, name: &str) -> Option<i32> {
-        let out = self.ok(&["display-message", "-p", "-t", &Self::target(name), "#{pane_dead} #{pane_dead_status}"]);
-        let mut words = out.split_whitespace();
-        match (words.next(), words.next()) {
-            (Some("1"), Some(code)) => code.parse().ok(),
-            (Some("1"), None) => Some(-1), // killed by a signal
-            _ => None,
-        }
+        std::fs::read_to_string(self.statuses.path().join(name)).ok()?.trim().parse().ok()
     }
 
     /// Polls window `name`'s screen until `ok` holds (returns that screen) or `timeout`

@@ -191,6 +191,8 @@ fn a_finished_plan_counts_once_and_marks_the_line() {
     assert_eq!(t.cycle_stats().map(|s| s.cycles), Some(1), "the final plan is no cycle");
     assert_eq!(t.agents_at_goal(), 3);
     assert!(t.status_line().unwrap().ends_with(" · finished"), "{:?}", t.status_line());
+    // attached at cycle 4: the flight time counts from cycle 0 of the 10 Hz grid
+    assert!((t.flight_time_s().unwrap() - 0.4).abs() < 1e-9, "{:?}", t.flight_time_s());
     // more plans than the window: the oldest go
     for c in 5..5 + CYCLE_WINDOW as u64 + 10 {
         t.on_plan(&plan(c, 1, 1, StopReason::Converged, &[[0.0; 3]; 3]));

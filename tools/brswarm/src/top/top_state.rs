@@ -359,8 +359,12 @@ impl TopState {
             finished: p.finished,
         };
         if !p.finished && p.cycle_start_mono_ns != 0 {
-            let first = self.first_cycle_start_ns.get_or_insert(p.cycle_start_mono_ns);
-            *first = (*first).min(p.cycle_start_mono_ns);
+            // the run's first cycle, also when attached later: cycles start on the grid
+            // t0 + k / cycle_hz (exact without overruns)
+            let period_ns = if self.info.cycle_hz > 0.0 { 1e9 / self.info.cycle_hz } else { 0.0 };
+            let t0 = p.cycle_start_mono_ns.saturating_sub((p.header.cycle as f64 * period_ns) as u64);
+            let first = self.first_cycle_start_ns.get_or_insert(t0);
+            *first = (*first).min(t0);
         }
         self.cycles.push_back(sample);
         while self.cycles.len() > CYCLE_WINDOW {
@@ -446,7 +450,8 @@ impl TopState {
         self.cycles.back()
     }
 
-    /// Time from the run's first cycle to the latest one's start, s.
+    /// Time from the run's first cycle to the latest one's start, s (the first cycle's
+    /// start is inferred from the cycle grid when attached later).
     pub fn flight_time_s(&self) -> Option<f64> {
         let first = self.first_cycle_start_ns?;
         let last = self.cycles.iter().filter(|c| !c.finished).map(|c| c.start_mono_ns).max()?;
