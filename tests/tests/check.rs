@@ -51,9 +51,10 @@ fn check(domain: u16, natnet_addr: &str, sets: &[String]) -> Output {
     let mut cmd = Command::new(brswarm());
     cmd.current_dir(workspace())
         .env("ROS_DOMAIN_ID", domain.to_string())
-        .args(["check", "configs/lab-6cf-swap.toml", "--wait", "2", "--set", "bridge.backend=crazyswarm2"])
+        .args(["check", "configs/lab-6cf-swap.toml", "--wait", "3", "--set", "bridge.backend=crazyswarm2"])
+        // (a later `--set bridge.backend=sim` wins)
         .args(["--set", "mocap.source=natnet", "--set", "mocap.natnet_local=127.0.0.1"])
-        .args(["--set", "bridge.dds_interface=127.0.0.1"])
+        .args(["--set", "bridge.dds_interface=127.0.0.1", "--set", "bridge.server_timeout_s=8"])
         .arg("--set")
         .arg(format!("mocap.natnet_server={natnet_addr}"));
     for s in sets {
@@ -91,6 +92,10 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     let nobody = 225 + (std::process::id() % 7) as u16;
     let _full = Crazyswarm2Peer::start(&python, &ROBOTS, complete, 120, &[]);
     let _partial = Crazyswarm2Peer::start(&python, &ROBOTS, partial, 120, &["--omit", "/cf4/go_to"]);
+    // the servers are up before the pre-flight looks for them (as in the lab)
+    for peer in [&_full, &_partial] {
+        wait_line(peer.log(), "kind", "ready", Duration::from_secs(30));
+    }
     let (_ok, ok_addr) = natnet(&scratch, "ok", &FLOOR, &[]);
     let mut close = FLOOR;
     close[1] = [-0.8, -1.5, 0.0]; // cf2 0.2 m from cf1 (game.safety_distance_m = 0.5)
@@ -110,23 +115,35 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     let no_cf6 = yaml("no-cf6.yaml", &|i, n, p| (if i == 5 { "cf7".into() } else { n.to_string() }, p));
     let outside = yaml("outside.yaml", &|i, n, p| (n.to_string(), if i == 4 { [0.0, 2.6, 0.0] } else { p }));
 
-    // Each case on its own thread: they wait for mocap and DDS at the same time.
+    // The cases that look for a server on a shared domain run one after the other (RustDDS
+    // participants started at the same instant may pick the same participant index and
+    // miss the server: in the lab one check runs at a time); the others (the mocap cases
+    // with bridge.backend = sim, a bad config, the lone participant of the empty domain)
+    // run meanwhile, each on its own thread.
     let unreachable = format!("127.0.0.1:{}", free_port());
-    let cases: Vec<(&str, u16, String, Vec<String>)> = vec![
+    let sim = || vec!["bridge.backend=sim".to_string()];
+    let on_server: Vec<(&str, u16, String, Vec<String>)> = vec![
         ("all there", complete, ok_addr.clone(), vec![]),
-        ("bad config", complete, ok_addr.clone(), vec!["game.beta=-1".into()]),
         ("crazyflies.yaml", complete, ok_addr.clone(), vec![no_cf6]),
         ("outside", complete, ok_addr.clone(), vec![outside]),
-        ("too close", complete, close_addr, vec![]),
-        ("unreachable", complete, unreachable, vec![]),
-        ("untracked", complete, untracked_addr, vec![]),
-        ("no server", nobody, ok_addr.clone(), vec![]),
-        ("service missing", partial, ok_addr, vec![]),
+        ("service missing", partial, ok_addr.clone(), vec![]),
+    ];
+    let alone: Vec<(&str, u16, String, Vec<String>)> = vec![
+        ("bad config", complete, ok_addr.clone(), vec!["game.beta=-1".into()]),
+        ("too close", complete, close_addr, sim()),
+        ("unreachable", complete, unreachable, sim()),
+        ("untracked", complete, untracked_addr, sim()),
+        ("no server", nobody, ok_addr, vec![]),
     ];
     let outs: Vec<(&str, Output)> = std::thread::scope(|s| {
-        let handles: Vec<_> =
-            cases.iter().map(|(name, d, addr, sets)| (*name, s.spawn(move || check(*d, addr, sets)))).collect();
-        handles.into_iter().map(|(name, h)| (name, h.join().expect("check thread"))).collect()
+        let sequential =
+            s.spawn(|| on_server.iter().map(|(n, d, a, sets)| (*n, check(*d, a, sets))).collect::<Vec<_>>());
+        let parallel: Vec<_> =
+            alone.iter().map(|(name, d, addr, sets)| (*name, s.spawn(move || check(*d, addr, sets)))).collect();
+        let mut outs: Vec<(&str, Output)> =
+            parallel.into_iter().map(|(name, h)| (name, h.join().expect("check thread"))).collect();
+        outs.extend(sequential.join().expect("check thread"));
+        outs
     });
     let out = |name: &str| &outs.iter().find(|(n, _)| *n == name).expect(name).1;
 
@@ -157,7 +174,7 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     fails_only(out("too close"), "take-off points (mocap)", "cf1 and cf2 come within 0.200 m");
     let (failed, text) = failures(out("unreachable"));
     assert!(!out("unreachable").status.success() && failed.len() == 1, "{text}");
-    assert!(failed[0].starts_with("✘ mocap") && failed[0].contains("no frame in 2.0 s"), "{text}");
+    assert!(failed[0].starts_with("✘ mocap") && failed[0].contains("no frame in 3.0 s"), "{text}");
     fails_only(out("untracked"), "body cf3", "not tracked");
     let (failed, text) = failures(out("no server"));
     assert!(!out("no server").status.success() && failed.len() == 1, "{text}");

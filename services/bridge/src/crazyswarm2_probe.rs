@@ -17,7 +17,7 @@ pub struct Crazyswarm2Probe {
     /// there.
     pub server_up: bool,
     /// How long the probe waited for the server at most, s.
-    pub waited_s: f64,
+    pub server_timeout_s: f64,
     /// Per robot, in the order asked: what is missing (empty: ready).
     pub robots: Vec<RobotProbe>,
 }
@@ -32,12 +32,18 @@ pub struct RobotProbe {
     pub missing: Vec<String>,
 }
 
-/// Joins the ROS 2 graph with `dds` and looks, up to `wait` in all, for the server
-/// (`/all/emergency`) and every robot of `names` (its `takeoff`, `land`,
-/// `notify_setpoints_stop`, `go_to` services and a `cmd_full_state` subscriber): what
-/// the backend's connect waits for. Publishes and calls nothing; robots are looked at
-/// only when the server is up. Errors only when the graph cannot be joined.
-pub fn probe_crazyswarm2(names: &[String], dds: &DdsOptions, wait: Duration) -> Result<Crazyswarm2Probe, BackendError> {
+/// Joins the ROS 2 graph with `dds` and looks for the server (`/all/emergency`, up to
+/// `server_timeout`, as the backend's connect waits `bridge.server_timeout_s`), then for
+/// every robot of `names` (its `takeoff`, `land`, `notify_setpoints_stop`, `go_to`
+/// services and a `cmd_full_state` subscriber, up to `wait` from then on): what the
+/// backend's connect waits for. Publishes and calls nothing; robots are looked at only
+/// when the server is up. Errors only when the graph cannot be joined.
+pub fn probe_crazyswarm2(
+    names: &[String],
+    dds: &DdsOptions,
+    server_timeout: Duration,
+    wait: Duration,
+) -> Result<Crazyswarm2Probe, BackendError> {
     let ros = |what: &str| {
         let what = what.to_string();
         move |source| BackendError::Ros2 { what, source }
@@ -46,8 +52,8 @@ pub fn probe_crazyswarm2(names: &[String], dds: &DdsOptions, wait: Duration) -> 
     let emergency = emergency_client(&mut node)?;
     let robots =
         names.iter().map(|name| Robot::open(&mut node, name, Vector3::zeros())).collect::<Result<Vec<_>, _>>()?;
+    let server_up = emergency.wait_for_service(&node, server_timeout).is_ok();
     let deadline = Instant::now() + wait;
-    let server_up = emergency.wait_for_service(&node, wait).is_ok();
     let robots = names
         .iter()
         .zip(&robots)
@@ -56,5 +62,5 @@ pub fn probe_crazyswarm2(names: &[String], dds: &DdsOptions, wait: Duration) -> 
             missing: if server_up { r.missing_endpoints(&node, deadline) } else { Vec::new() },
         })
         .collect();
-    Ok(Crazyswarm2Probe { server_up, waited_s: wait.as_secs_f64(), robots })
+    Ok(Crazyswarm2Probe { server_up, server_timeout_s: server_timeout.as_secs_f64(), robots })
 }

@@ -18,7 +18,8 @@
 //!   connect waits for — `/all/emergency`, each robot's `takeoff`, `land`,
 //!   `notify_setpoints_stop` and `go_to` services and a `cmd_full_state` subscriber —
 //!   looked for on the ROS 2 graph (`ROS_DOMAIN_ID`, `bridge.dds_interface`,
-//!   `bridge.service_mapping`) for `--wait` seconds. Nothing is called or sent.
+//!   `bridge.service_mapping`): the server for up to `bridge.server_timeout_s` (as the
+//!   bridge waits), the robots for `--wait` seconds more. Nothing is called or sent.
 //!
 //! Checks that do not apply to the config are shown as skipped (–).
 
@@ -41,8 +42,8 @@ pub struct CheckArgs {
     /// Override a config key by its dotted path (repeatable), as for `launch`.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
-    /// How long to listen to the mocap source and to look for the Crazyswarm2 server
-    /// and robots, s.
+    /// How long to listen to the mocap source, and to look for the robots once the
+    /// Crazyswarm2 server is found (the server itself: up to `bridge.server_timeout_s`), s.
     #[arg(long, value_name = "S", default_value_t = 3.0)]
     pub wait: f64,
 }

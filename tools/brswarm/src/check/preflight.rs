@@ -238,7 +238,8 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         }
     };
     let domain = dds.domain_id;
-    let probe = match probe_crazyswarm2(names, &dds, wait) {
+    let server_timeout = Duration::from_secs_f64(config.bridge.server_timeout_s);
+    let probe = match probe_crazyswarm2(names, &dds, server_timeout, wait) {
         Ok(p) => p,
         Err(e) => {
             list.fail("Crazyswarm2 server", e.to_string());
@@ -249,9 +250,10 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         list.fail(
             "Crazyswarm2 server",
             format!(
-                "no {SERVER_UP_SERVICE} within {:.1} s on ROS_DOMAIN_ID {domain}: is crazyflie_server running on \
-                 that domain (and bridge.dds_interface, bridge.service_mapping = {} right)?",
-                probe.waited_s,
+                "no {SERVER_UP_SERVICE} within bridge.server_timeout_s = {:.1} s on ROS_DOMAIN_ID {domain}: is \
+                 crazyflie_server running on that domain (and bridge.dds_interface, bridge.service_mapping = {} \
+                 right)?",
+                probe.server_timeout_s,
                 config.bridge.service_mapping.as_str()
             ),
         );
