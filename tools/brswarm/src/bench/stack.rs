@@ -538,6 +538,7 @@ fn measure(
         dry_run: false,
         live: None,
         planner_args: Vec::new(),
+        monitor: false,
     };
     let load_average_before_stack = clock::load_average();
     println!("stack bench: {samples} samples: launching {} ...", config_path.display());
