@@ -56,6 +56,8 @@ pub(crate) struct RunState {
     pub previous: Option<(Profile, u64)>,
     /// Rounds missed so far, summed over agents and cycles.
     pub misses: u64,
+    /// Per agent: the β its latest accepted strategy played and the KL (bits) it reached.
+    pub rationality: Vec<[f64; 2]>,
     /// Every cycle played.
     pub stats: Vec<CycleStats>,
 }
@@ -77,6 +79,7 @@ impl RunState {
             t0: None,
             previous: None,
             misses: 0,
+            rationality: vec![[0.0; 2]; n],
             stats: Vec::new(),
         }
     }
@@ -218,6 +221,11 @@ impl<'a> CycleLoop<'a> {
                 if outcome == ReplyOutcome::Invalid {
                     self.ctx.health_mut().errors += 1;
                 }
+                if outcome == ReplyOutcome::Accepted
+                    && let Some(r) = state.rationality.get_mut(s.agent as usize)
+                {
+                    *r = [s.beta, s.kl_bits];
+                }
             }
             if self.ports.strategies.take_dead_publisher_events() > 0 {
                 for i in check_nodes(&self.ctx.bus, state)? {
@@ -265,6 +273,7 @@ impl<'a> CycleLoop<'a> {
             status,
             compute_us: outcome.compute_us.clone(),
             late_rounds: outcome.late_rounds.clone(),
+            rationality: state.rationality.clone(),
             cycle_start_mono_ns: start_ns,
             cycle_elapsed_us: elapsed_us,
             budget_us: u32::try_from(budget_ns / 1000).unwrap_or(u32::MAX),
@@ -429,6 +438,7 @@ pub(crate) fn publish_final(
         status: (0..n).map(|i| state.book.status(i, 0)).collect(),
         compute_us: vec![0; n],
         late_rounds: vec![0; n],
+        rationality: state.rationality.clone(),
         cycle_start_mono_ns: monotonic_ns(),
         cycle_elapsed_us: 0,
         budget_us: 0,

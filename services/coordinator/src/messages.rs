@@ -58,6 +58,8 @@ pub struct PlanReport {
     pub compute_us: Vec<u32>,
     /// Per agent: rounds late in the cycle.
     pub late_rounds: Vec<u32>,
+    /// Per agent: the β its latest accepted strategy played and the KL (bits) it reached.
+    pub rationality: Vec<[f64; 2]>,
     /// When the cycle started, `CLOCK_MONOTONIC` ns.
     pub cycle_start_mono_ns: u64,
     /// Cycle start to plan publication (µs).
@@ -82,6 +84,7 @@ pub struct PlanReport {
 /// let report = PlanReport {
 ///     stop: StopReason::Converged, iterations: 3, rounds: 3, max_move_m: 0.01,
 ///     status: vec![AgentStatus::Late], compute_us: vec![4_900], late_rounds: vec![1],
+///     rationality: vec![[0.05, 3.2]],
 ///     cycle_start_mono_ns: 5, cycle_elapsed_us: 41_000, budget_us: 90_000, finished: false,
 /// };
 /// let plan = plan_message(Header::ZERO, &snapshot, &profile, &report);
@@ -89,6 +92,7 @@ pub struct PlanReport {
 /// assert_eq!(plan.status(0), Ok(AgentStatus::Late));
 /// assert_eq!((plan.n_agents, plan.horizon, plan.iterations, plan.late_rounds[0]), (1, 10, 3, 1));
 /// assert!(plan.state_valid[0] && !plan.finished);
+/// assert_eq!((plan.beta[0], plan.kl_bits[0]), (0.05, 3.2));
 /// ```
 pub fn plan_message(header: Header, snapshot: &Snapshot, profile: &Profile, report: &PlanReport) -> Plan {
     let mut plan = Plan {
@@ -110,6 +114,7 @@ pub fn plan_message(header: Header, snapshot: &Snapshot, profile: &Profile, repo
         plan.set_status(i, report.status.get(i).copied().unwrap_or(AgentStatus::Ok));
         plan.compute_us[i] = report.compute_us.get(i).copied().unwrap_or(0);
         plan.late_rounds[i] = report.late_rounds.get(i).copied().unwrap_or(0);
+        [plan.beta[i], plan.kl_bits[i]] = report.rationality.get(i).copied().unwrap_or_default();
         plan.state_valid[i] = snapshot.valid[i];
     }
     write_positions(&snapshot.positions, &mut plan.position_m);

@@ -139,9 +139,15 @@ impl Planner {
         &self.options
     }
 
-    /// This agent's rationality level β_i.
+    /// This agent's rationality level β_i from the config (an agent with an information budget
+    /// plays the β each best response finds: its replies carry it).
     pub fn beta(&self) -> f64 {
         self.game.scenario.agents[self.agent].beta
+    }
+
+    /// This agent's information budget K_i (bits), if it plays one instead of its β.
+    pub fn kl_bits(&self) -> Option<f64> {
+        self.game.scenario.agents[self.agent].kl_bits
     }
 
     /// This agent's samples per best response N_i.
@@ -186,14 +192,7 @@ impl Planner {
         let key = self.game.params.ibr.stream_key(self.seed, self.agent, round.header.cycle, round.iteration);
         let strategy = self.pool.install(|| self.game.best_response(self.agent, positions[self.agent], &profile, key));
         let compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
-        Ok(strategy_wire::strategy_message(
-            &strategy,
-            round.header,
-            round.iteration,
-            self.agent as u32,
-            self.beta(),
-            compute_us,
-        ))
+        Ok(strategy_wire::strategy_message(&strategy, round.header, round.iteration, self.agent as u32, compute_us))
     }
 }
 

@@ -51,10 +51,13 @@ impl PlannerService {
         } else {
             o.cores.iter().map(ToString::to_string).collect::<Vec<_>>().join(",")
         };
+        let rationality = match planner.kl_bits() {
+            Some(k) => format!("K={k} bits"),
+            None => format!("β={}", planner.beta()),
+        };
         let text = format!(
-            "agent {} β={} N={} threads={} cores={cores}",
+            "agent {} {rationality} N={} threads={} cores={cores}",
             planner.agent(),
-            planner.beta(),
             planner.samples(),
             o.threads
         );

@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
 use crate::ConfigError;
-use crate::check::{beta, finite3, num, samples, vec3};
+use crate::check::{beta, finite3, kl_bits, num, samples, vec3};
 
 /// One `[agent.<i>]` table: what agent `i` does differently from `[game]` and the swap.
 ///
@@ -18,6 +18,7 @@ use crate::check::{beta, finite3, num, samples, vec3};
 /// let a = brswarm_config::AgentConfig::default();
 /// assert_eq!(a.name, None); // absent: cf<i+1>
 /// assert_eq!(a.beta, None); // absent: game.beta
+/// assert_eq!(a.kl_bits, None); // absent: game.kl_bits, or the agent's β
 /// assert_eq!(a.samples, None); // absent: game.samples
 /// assert_eq!(a.start_m, None);
 /// assert_eq!(a.goal_m, None);
@@ -32,6 +33,11 @@ pub struct AgentConfig {
     /// `agent.<i>.beta`: this agent's rationality level β, finite, ≥ 0. Default `game.beta`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub beta: Option<f64>,
+    /// `agent.<i>.kl_bits`: this agent's information budget K (bits), finite, ≥ 0, played
+    /// instead of a β (see `game.kl_bits`); not together with `agent.<i>.beta`. Default
+    /// `game.kl_bits`, unless `agent.<i>.beta` is given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kl_bits: Option<f64>,
     /// `agent.<i>.samples`: this agent's samples per best response, ≥ 1.
     /// Default `game.samples`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -48,11 +54,12 @@ pub struct AgentConfig {
 
 impl AgentConfig {
     /// The keys this table sets with their values as TOML text, in schema order
-    /// (`name`, `beta`, `samples`, `start_m`, `goal_m`).
+    /// (`name`, `beta`, `kl_bits`, `samples`, `start_m`, `goal_m`).
     pub fn given(&self) -> Vec<(&'static str, String)> {
         [
             ("name", self.name.as_ref().map(|n| format!("{n:?}"))),
             ("beta", self.beta.map(num)),
+            ("kl_bits", self.kl_bits.map(num)),
             ("samples", self.samples.map(|s| s.to_string())),
             ("start_m", self.start_m.as_ref().map(vec3)),
             ("goal_m", self.goal_m.as_ref().map(vec3)),
@@ -63,11 +70,22 @@ impl AgentConfig {
     }
 
     /// Checks the table as `agent.<i>`, naming the key, its value and why: β finite and
-    /// ≥ 0, samples ≥ 1, positions finite. That `i` is an agent of the scenario, that the
+    /// ≥ 0, the information budget finite and ≥ 0 and not with a β, samples ≥ 1, positions
+    /// finite. That `i` is an agent of the scenario, that the
     /// names are unique and where the positions lie are checked with the whole config.
     pub fn validate(&self, i: usize) -> Result<(), ConfigError> {
         if let Some(b) = self.beta {
             beta(&format!("agent.{i}.beta"), b)?;
+        }
+        if let Some(k) = self.kl_bits {
+            kl_bits(&format!("agent.{i}.kl_bits"), k)?;
+            if self.beta.is_some() {
+                return Err(ConfigError::invalid(
+                    format!("agent.{i}.kl_bits"),
+                    num(k),
+                    format!("agent.{i}.beta is given too: an agent plays a β or an information budget, not both"),
+                ));
+            }
         }
         if let Some(s) = self.samples {
             samples(&format!("agent.{i}.samples"), s)?;
@@ -138,5 +156,25 @@ mod tests {
         rejects(&["agent.3.beta=nan"], "agent.3.beta");
         rejects(&["agent.1.samples=0"], "agent.1.samples");
         rejects(&["agent.0.start_m=[0, 0, nan]"], "agent.0.start_m");
+        rejects(&["agent.2.kl_bits=-0.5"], "agent.2.kl_bits");
+        rejects(&["game.kl_bits=inf"], "game.kl_bits");
+        let e = rejects(&["agent.1.kl_bits=4", "agent.1.beta=0.1"], "agent.1.kl_bits");
+        assert!(e.to_string().contains("not both"), "{e}");
+    }
+
+    #[test]
+    fn information_budgets_reach_the_scenario_most_specific_first() {
+        let load = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            crate::RunConfig::from_toml_str_with_sets("[scenario]\nagents = 3\n", "inline", &sets)
+                .expect("valid")
+                .scenario()
+        };
+        let s = load(&["agent.0.kl_bits=4"]);
+        assert_eq!(s.agents.iter().map(|a| a.kl_bits).collect::<Vec<_>>(), [Some(4.0), None, None]);
+        // game.kl_bits for every agent; an agent's β or K overrides it
+        let s = load(&["game.kl_bits=2", "agent.1.beta=0.03", "agent.2.kl_bits=6"]);
+        assert_eq!(s.agents.iter().map(|a| a.kl_bits).collect::<Vec<_>>(), [Some(2.0), None, Some(6.0)]);
+        assert_eq!(s.agents[1].beta, 0.03);
     }
 }

@@ -68,6 +68,11 @@ pub(crate) fn beta(key: &str, value: f64) -> Result<(), ConfigError> {
     check(key, value, value >= 0.0, "the rationality level must be finite and >= 0 (0 plays the prior)")
 }
 
+/// Checks an information budget (`game.kl_bits`, `agent.<i>.kl_bits`): finite, ≥ 0 bits.
+pub(crate) fn kl_bits(key: &str, value: f64) -> Result<(), ConfigError> {
+    check(key, value, value >= 0.0, "the information budget must be finite and >= 0 bits (0 plays the prior)")
+}
+
 /// Checks a sample count (`game.samples`, `agent.<i>.samples`): 1..=2^32 − 1.
 pub(crate) fn samples(key: &str, value: usize) -> Result<(), ConfigError> {
     if value == 0 {

@@ -4,7 +4,7 @@ use brswarm_game::{IbrOrder, IbrStreams, Kernel, MAX_HORIZON, Proposal, Sampling
 use serde::{Deserialize, Serialize};
 
 use crate::ConfigError;
-use crate::check::{at_least_one, beta, check, non_negative, num, positive, samples};
+use crate::check::{at_least_one, beta, check, kl_bits, non_negative, num, positive, samples};
 
 /// Every IBR order, as the config spells them (`game.ibr_order`).
 pub const IBR_ORDERS: [IbrOrder; 3] = IbrOrder::ALL;
@@ -94,6 +94,13 @@ pub struct GameConfig {
     /// `game.beta`: rationality level β of every agent (1/utility units), finite, ≥ 0;
     /// 0 plays the prior. Default 0.1.
     pub beta: f64,
+    /// `game.kl_bits`: the information budget K of every agent (bits), finite, ≥ 0, played
+    /// instead of `game.beta`: each best response plays the β at which KL(π̂ ‖ q) of its
+    /// samples is K (`brswarm_game::kl_budget`; at most log₂ `samples` bits are
+    /// reachable). `agent.<i>.beta` or `agent.<i>.kl_bits` override it per agent. Default
+    /// absent (every agent plays `game.beta`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub kl_bits: Option<f64>,
     /// `game.samples`: importance samples per best response of every agent, ≥ 1.
     /// Default 20000 (the paper used 5e5).
     pub samples: usize,
@@ -163,6 +170,7 @@ impl Default for GameConfig {
     fn default() -> Self {
         Self {
             beta: 0.1,
+            kl_bits: None,
             samples: 20_000,
             horizon: 10,
             dt_s: 0.2,
@@ -192,6 +200,9 @@ impl GameConfig {
     /// checked with the whole config.
     pub fn validate(&self) -> Result<(), ConfigError> {
         beta("game.beta", self.beta)?;
+        if let Some(k) = self.kl_bits {
+            kl_bits("game.kl_bits", k)?;
+        }
         samples("game.samples", self.samples)?;
         if self.horizon == 0 || self.horizon > MAX_HORIZON {
             return Err(ConfigError::invalid(

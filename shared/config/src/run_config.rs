@@ -184,18 +184,24 @@ impl RunConfig {
                         goal: Vector3::zeros(),
                         beta: self.game.beta,
                         samples: self.game.samples,
+                        kl_bits: None,
                     })
                     .collect(),
                 ..Scenario::swap(0, s.diameter_m, s.altitude_m, self.game.beta, self.game.samples)
             },
         };
         for (i, spec) in scenario.agents.iter_mut().enumerate() {
+            spec.kl_bits = self.game.kl_bits;
             let Some(a) = self.agent.get(&i) else { continue };
             if let Some(name) = &a.name {
                 spec.name.clone_from(name);
             }
             if let Some(beta) = a.beta {
                 spec.beta = beta;
+                spec.kl_bits = None;
+            }
+            if a.kl_bits.is_some() {
+                spec.kl_bits = a.kl_bits;
             }
             if let Some(samples) = a.samples {
                 spec.samples = samples;
@@ -359,6 +365,7 @@ mod tests {
                 AgentConfig {
                     name: (i == 0).then(|| "lead".to_string()),
                     beta: (i == 1).then_some(0.01),
+                    kl_bits: (i == 2).then_some(3.5),
                     samples: (i == 2).then_some(123),
                     start_m: Some([-1.0 + i as f64, -2.0, 0.5]),
                     goal_m: Some([1.0 - i as f64, 2.0, 0.5]),

@@ -108,6 +108,7 @@ pub const KEYS: &[KeySpec] = &[
     key("scenario.altitude_m", Float),
     key("scenario.agent_size_m", Float),
     key("game.beta", Float),
+    key("game.kl_bits", Float),
     key("game.samples", Count),
     key("game.horizon", Count),
     key("game.dt_s", Float),
@@ -143,6 +144,7 @@ pub const KEYS: &[KeySpec] = &[
     required("obstacles.<n>.max_m", Vec3),
     key("agent.<i>.name", Str),
     key("agent.<i>.beta", Float),
+    key("agent.<i>.kl_bits", Float),
     key("agent.<i>.samples", Count),
     key("agent.<i>.start_m", Vec3),
     key("agent.<i>.goal_m", Vec3),
@@ -509,6 +511,7 @@ mod tests {
     fn schema_lists_exactly_the_serde_fields() {
         let mut c = RunConfig::default();
         c.prior.hold = Some(1);
+        c.game.kl_bits = Some(4.0);
         c.coordinator.cycle_budget_ms = Some(90.0);
         c.coordinator.iteration_deadline_ms = Some(30.0);
         c.workspace.min_m = Some([-1.0; 3]);
@@ -519,6 +522,7 @@ mod tests {
             AgentConfig {
                 name: Some("a".into()),
                 beta: Some(0.1),
+                kl_bits: Some(2.0),
                 samples: Some(1),
                 start_m: Some([0.0; 3]),
                 goal_m: Some([0.0; 3]),

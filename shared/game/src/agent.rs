@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-/// One agent: its name, start and goal positions, rationality level β and sample budget.
+/// One agent: its name, start and goal positions, rationality level β (or information
+/// budget in bits) and sample budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AgentSpec {
     /// Name, e.g. the Crazyflie's name `cf1` (also its mocap rigid-body name).
@@ -16,4 +17,9 @@ pub struct AgentSpec {
     pub beta: f64,
     /// Importance samples drawn per best response (≥ 1).
     pub samples: usize,
+    /// The information budget K ≥ 0 (bits) the agent plays instead of `beta`, if any:
+    /// each best response plays the β at which KL(π̂ ‖ q) is K ([`crate::kl_budget`]).
+    /// Default `None` (play `beta`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kl_bits: Option<f64>,
 }

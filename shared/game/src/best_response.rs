@@ -12,7 +12,9 @@
 
 use nalgebra::Vector3;
 
-use crate::kernel::{self, KernelInput, ProposalBox};
+use rayon::prelude::*;
+
+use crate::kernel::{self, ChunkUtilities, KernelInput, ProposalBox, mode};
 use crate::{
     CounterRng, GameParams, Kernel, ProposalParams, RewardModel, Sampling, Scenario, Strategy, StreamKey,
     WeightAccumulator, dynamics,
@@ -31,8 +33,12 @@ pub struct BestResponseInput<'a> {
     pub start: Vector3<f64>,
     /// The agent's goal (m).
     pub goal: Vector3<f64>,
-    /// Rationality level β ≥ 0.
+    /// Rationality level β ≥ 0 (1/utility units); not used when `kl_bits` is given.
     pub beta: f64,
+    /// The information budget K ≥ 0 (bits), or `None` to play `beta`: when given, the
+    /// best response plays the β at which KL(π̂ ‖ q) of its own samples is K bits
+    /// ([`crate::kl_budget`]), found by re-tilting the weights it already drew.
+    pub kl_bits: Option<f64>,
     /// Samples to draw (1..=[`MAX_SAMPLES`]; more are capped there).
     pub samples: usize,
     /// The other agents' predicted trajectories, each with at least H positions
@@ -176,16 +182,50 @@ impl Sampler {
 
     /// The best response, sampling chunks in parallel on the current rayon pool.
     pub fn best_response(&self, input: &BestResponseInput<'_>) -> Strategy {
-        let prep = self.prepare(input);
-        let acc = self.reduce(&prep, 0, chunks(&prep), true);
-        self.finish(input, acc)
+        self.respond(input, true)
     }
 
     /// The best response on the calling thread only (same result as [`Self::best_response`]).
     pub fn best_response_serial(&self, input: &BestResponseInput<'_>) -> Strategy {
-        let prep = self.prepare(input);
-        let acc = self.reduce(&prep, 0, chunks(&prep), false);
-        self.finish(input, acc)
+        self.respond(input, false)
+    }
+
+    fn respond(&self, input: &BestResponseInput<'_>, parallel: bool) -> Strategy {
+        let mut prep = self.prepare(input);
+        let Some(bits) = input.kl_bits else {
+            let acc = self.reduce(&prep, 0, chunks(&prep), parallel, &[]);
+            return self.finish(input, acc, input.beta);
+        };
+        // the information budget: every sample's utility once, the β that meets the
+        // budget over them, then the same samples weighted at that β (no new rollouts)
+        let (u, corr) = self.utilities(&prep, parallel);
+        let corr = if prep.proposal.is_some() { &corr[..] } else { &[] };
+        let solve = crate::kl_budget::solve_beta_on(&u, corr, bits, parallel);
+        prep.beta = solve.beta as f32;
+        let acc = self.reduce(&prep, 0, chunks(&prep), parallel, &u);
+        self.finish(input, acc, solve.beta)
+    }
+
+    /// Every sample's utility U and log-weight correction −log p, in sample order (the
+    /// kernel's f32 values).
+    fn utilities(&self, prep: &Prepared, parallel: bool) -> (Vec<f32>, Vec<f32>) {
+        let n = prep.samples as usize;
+        let (mut u, mut corr) = (vec![0.0f32; n], vec![0.0f32; n]);
+        let run = |j: usize, (u, corr): (&mut [f32], &mut [f32])| {
+            let first = (j * CHUNK_SAMPLES) as u32;
+            let len = u.len() as u32;
+            let io = ChunkUtilities { given: &[], u, corr };
+            kernel::chunk_with::<{ mode::RECORD }>(self.kernel, &self.kernel_input(prep), first, len, io);
+        };
+        if parallel {
+            u.par_chunks_mut(CHUNK_SAMPLES)
+                .zip(corr.par_chunks_mut(CHUNK_SAMPLES))
+                .enumerate()
+                .for_each(|(j, c)| run(j, c));
+        } else {
+            u.chunks_mut(CHUNK_SAMPLES).zip(corr.chunks_mut(CHUNK_SAMPLES)).enumerate().for_each(|(j, c)| run(j, c));
+        }
+        (u, corr)
     }
 
     fn prepare(&self, input: &BestResponseInput<'_>) -> Prepared {
@@ -276,21 +316,30 @@ impl Sampler {
         }
     }
 
-    /// Chunks `lo..hi` merged by the fixed binary tree (split at the midpoint).
-    fn reduce(&self, prep: &Prepared, lo: usize, hi: usize, parallel: bool) -> WeightAccumulator {
+    /// Chunks `lo..hi` merged by the fixed binary tree (split at the midpoint); with the
+    /// samples' utilities `given` (all of them, in sample order) instead of computing them
+    /// when it is not empty.
+    fn reduce(&self, prep: &Prepared, lo: usize, hi: usize, parallel: bool, given: &[f32]) -> WeightAccumulator {
         match hi - lo {
             0 => WeightAccumulator::new(self.blocks * 3),
             1 => {
                 let first = (lo * CHUNK_SAMPLES) as u32;
                 let n = (prep.samples - first).min(CHUNK_SAMPLES as u32);
-                kernel::chunk(self.kernel, &self.kernel_input(prep), first, n)
+                let inp = self.kernel_input(prep);
+                if given.is_empty() {
+                    kernel::chunk(self.kernel, &inp, first, n)
+                } else {
+                    let io =
+                        ChunkUtilities { given: &given[first as usize..(first + n) as usize], ..Default::default() };
+                    kernel::chunk_with::<{ mode::GIVEN }>(self.kernel, &inp, first, n, io)
+                }
             }
             len => {
                 let mid = lo + len / 2;
                 let (mut a, b) = if parallel {
-                    rayon::join(|| self.reduce(prep, lo, mid, true), || self.reduce(prep, mid, hi, true))
+                    rayon::join(|| self.reduce(prep, lo, mid, true, given), || self.reduce(prep, mid, hi, true, given))
                 } else {
-                    (self.reduce(prep, lo, mid, false), self.reduce(prep, mid, hi, false))
+                    (self.reduce(prep, lo, mid, false, given), self.reduce(prep, mid, hi, false, given))
                 };
                 a.merge(&b);
                 a
@@ -298,7 +347,7 @@ impl Sampler {
         }
     }
 
-    fn finish(&self, input: &BestResponseInput<'_>, acc: WeightAccumulator) -> Strategy {
+    fn finish(&self, input: &BestResponseInput<'_>, acc: WeightAccumulator, beta: f64) -> Strategy {
         let mean = acc.mean();
         let actions: Vec<Vector3<f64>> = (0..self.horizon)
             .map(|k| {
@@ -312,6 +361,7 @@ impl Sampler {
             trajectory,
             ess: acc.ess(),
             kl_bits: acc.kl_nats() / std::f64::consts::LN_2,
+            beta,
             log_z: acc.log_z(),
             samples: acc.count(),
         }
@@ -340,7 +390,7 @@ impl Sampler {
     /// recomputes the chunks and returns the arg-max sample's actions (m/s).
     pub fn best_sample(&self, input: &BestResponseInput<'_>) -> Vec<Vector3<f64>> {
         let prep = self.prepare(input);
-        let acc = self.reduce(&prep, 0, chunks(&prep), false);
+        let acc = self.reduce(&prep, 0, chunks(&prep), false, &[]);
         let best = acc.best();
         (0..self.horizon)
             .map(|k| {
@@ -413,6 +463,7 @@ mod tests {
             others,
             key: StreamKey { seed, agent: 0, cycle: 0, iteration: 0 },
             previous: &[],
+            kl_bits: None,
         }
     }
 
@@ -527,6 +578,7 @@ mod tests {
                         others: &others,
                         key: StreamKey { seed: 9, agent: 1, cycle: 4, iteration: 2 },
                         previous: &p.actions[1],
+                        kl_bits: None,
                     };
                     let scalar = g.sampler().with_kernel(Kernel::Scalar).expect("scalar runs everywhere");
                     let reference = scalar.best_response_serial(&inp);
@@ -546,6 +598,70 @@ mod tests {
         }
         assert!(checked >= 18, "{checked}");
         report_not_run(&not_run);
+    }
+
+    #[test]
+    fn an_information_budget_is_met_and_plays_the_beta_it_implied() {
+        // K bits instead of β: the strategy reaches K (the f32 kernel against the f64
+        // solve), reports the β it played, and is bit for bit the best response at that β,
+        // on every kernel, serial or parallel, under the prior and the adaptive proposal
+        let adaptive = crate::ProposalParams { kind: crate::Proposal::Adaptive, ..Default::default() };
+        let (mut checked, mut not_run) = (0, Vec::new());
+        for proposal in [crate::ProposalParams::default(), adaptive] {
+            let g = rich_game_with(None, Sampling::Iid, proposal);
+            let p = straight(&g, 12);
+            let others = p.others(1);
+            for bits in [0.5, 3.0, 8.0] {
+                let budget = BestResponseInput {
+                    start: g.scenario.agents[1].start,
+                    goal: g.scenario.agents[1].goal,
+                    beta: 123.0, // not used
+                    samples: 6 * CHUNK_SAMPLES + 11,
+                    others: &others,
+                    key: StreamKey { seed: 5, agent: 1, cycle: 2, iteration: 1 },
+                    previous: &p.actions[1],
+                    kl_bits: Some(bits),
+                };
+                let scalar = g.sampler().with_kernel(Kernel::Scalar).expect("scalar runs everywhere");
+                let s = scalar.best_response_serial(&budget);
+                let what = format!("{bits} bits, {:?}", proposal.kind);
+                assert!((s.kl_bits - bits).abs() <= 1e-3 * bits, "{what}: KL {} bits at β {}", s.kl_bits, s.beta);
+                assert!(s.beta > 0.0 && s.beta < 100.0, "{what}: β {}", s.beta);
+                assert_eq!(f64::from(s.beta as f32), s.beta, "{what}: β is the kernel's f32");
+                let fixed = BestResponseInput { beta: s.beta, kl_bits: None, ..budget };
+                assert_eq!(scalar.best_response_serial(&fixed), s, "{what}: the same as playing its β");
+                for k in Kernel::ALL {
+                    let Some(sk) = g.sampler().with_kernel(k) else {
+                        not_run.push(k);
+                        continue;
+                    };
+                    assert_eq!(sk.best_response(&budget), s, "{what}, {k:?}");
+                    checked += 1;
+                }
+            }
+        }
+        assert!(checked >= 6, "{checked}");
+        report_not_run(&not_run);
+    }
+
+    #[test]
+    fn a_larger_budget_implies_a_larger_beta() {
+        let g = rich_game(None, Sampling::Iid);
+        let p = straight(&g, 12);
+        let others = p.others(0);
+        let betas: Vec<f64> = [0.25, 1.0, 2.0, 4.0, 6.0]
+            .iter()
+            .map(|&k| {
+                g.sampler()
+                    .best_response(&BestResponseInput { kl_bits: Some(k), ..input(&g, &others, 0.1, 8000, 3) })
+                    .beta
+            })
+            .collect();
+        assert!(betas.windows(2).all(|w| w[0] < w[1]), "{betas:?}");
+        // a budget of 0 bits plays the prior
+        let zero =
+            g.sampler().best_response(&BestResponseInput { kl_bits: Some(0.0), ..input(&g, &others, 0.1, 8000, 3) });
+        assert_eq!((zero.beta, zero.kl_bits), (0.0, 0.0));
     }
 
     /// Says once per missing path "not run: no AVX-512 (n checks)"; fails when
@@ -671,6 +787,7 @@ mod tests {
                 others: &others,
                 key: StreamKey { seed: 21, agent: 2, cycle: 1, iteration: 0 },
                 previous: &[],
+                kl_bits: None,
             };
             let mut acc = WeightAccumulator::new(3);
             for i in 0..n as u32 {
@@ -734,6 +851,7 @@ mod tests {
                 others: &others,
                 key: StreamKey { seed: 2, agent: 0, cycle: 1, iteration: 0 },
                 previous: &[],
+                kl_bits: None,
             };
             let all = g.sampler().without_culling().best_response(&inp);
             assert_eq!(g.sampler().best_response(&inp), all, "β {beta}");

@@ -33,6 +33,10 @@ pub struct EpisodeResult {
     pub metrics: EpisodeMetrics,
     /// Executed steps the obstacle shield cut short (see [`crate::shield`]).
     pub shield_interventions: usize,
+    /// Per cycle, per agent: the β its last best response played and the KL (bits) it
+    /// reached ([`IbrOutcome::rationality`](crate::IbrOutcome::rationality)).
+    #[serde(default)]
+    pub rationality: Vec<Vec<[f64; 2]>>,
 }
 
 impl Game {
@@ -69,6 +73,7 @@ impl Game {
         let mut ibr_iterations = Vec::with_capacity(p.steps);
         let mut ibr_converged = Vec::with_capacity(p.steps);
         let mut shield_interventions = 0;
+        let mut rationality = Vec::with_capacity(p.steps);
         for step in 0..p.steps {
             let ibr = self.ibr_observed(&positions, profile.clone(), step as u64, seed, &mut |e| on_response(step, e));
             let executed: Vec<Vector3<f64>> = ibr
@@ -89,6 +94,7 @@ impl Game {
                 .collect();
             ibr_iterations.push(ibr.iterations);
             ibr_converged.push(ibr.converged());
+            rationality.push(ibr.rationality(self.scenario.len()));
             profile = ibr.profile.shifted(&next, p.dt_s);
             let record = StepRecord { step, positions: positions.clone(), ibr, executed, next_positions: next.clone() };
             on_step(&record);
@@ -96,6 +102,6 @@ impl Game {
             states.push(positions.clone());
         }
         let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
-        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions }
+        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions, rationality }
     }
 }

@@ -57,6 +57,11 @@ impl Game {
             if !(a.beta >= 0.0 && a.beta.is_finite()) {
                 return bad("beta", a.beta.to_string(), "must be finite and >= 0");
             }
+            if let Some(k) = a.kl_bits
+                && !(k >= 0.0 && k.is_finite())
+            {
+                return bad("kl_bits", k.to_string(), "must be finite and >= 0");
+            }
             if a.samples == 0 {
                 return bad("samples", "0".into(), "must be >= 1");
             }

@@ -206,6 +206,13 @@ impl IbrOutcome {
     pub fn last_strategies(&self) -> &[Strategy] {
         self.history.last().map(|h| h.strategies.as_slice()).unwrap_or(&[])
     }
+
+    /// Per agent, the β its last best response played and the KL (bits) it reached
+    /// (`[0, 0]` without one), as a `plan` carries them.
+    pub fn rationality(&self, agents: usize) -> Vec<[f64; 2]> {
+        let last = self.last_strategies();
+        (0..agents).map(|i| last.get(i).map_or([0.0; 2], |s| [s.beta, s.kl_bits])).collect()
+    }
 }
 
 impl Game {
@@ -221,6 +228,7 @@ impl Game {
             others: &others,
             key,
             previous: &profile.actions[i],
+            kl_bits: agent.kl_bits,
         })
     }
 

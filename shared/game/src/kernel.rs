@@ -157,36 +157,80 @@ pub(crate) struct ProposalBox {
     pub corr_out: f32,
 }
 
+/// What a chunk does with each sample's utility (a const parameter of the kernel, so
+/// each mode compiles to its own loop).
+pub(crate) mod mode {
+    /// Compute the utility and weight the sample (the best response).
+    pub const WEIGHT: u8 = 0;
+    /// As [`WEIGHT`], and also store each sample's utility U and correction −log p
+    /// (the information budget's first pass, `crate::kl_budget`).
+    pub const RECORD: u8 = 1;
+    /// Take each sample's utility from the stored ones instead of computing it (the
+    /// budget's re-tilt: the same weights as [`WEIGHT`] bit for bit, without rollouts).
+    pub const GIVEN: u8 = 2;
+}
+
+/// Per-sample utilities of a chunk (index k is sample `first + k`): read from `given` in
+/// [`mode::GIVEN`], written to `u` and `corr` in [`mode::RECORD`].
+#[derive(Debug, Default)]
+pub(crate) struct ChunkUtilities<'a> {
+    /// The stored utilities ([`mode::GIVEN`]).
+    pub given: &'a [f32],
+    /// Utility U of each sample (f32, as the kernel computed it; [`mode::RECORD`]).
+    pub u: &'a mut [f32],
+    /// Log-weight correction −log p of each sample (0 under the prior; [`mode::RECORD`]).
+    pub corr: &'a mut [f32],
+}
+
 /// Samples `first .. first + n` (n ≤ a few thousand) of a best response on `kernel`.
 pub(crate) fn chunk(kernel: Kernel, inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
+    chunk_with::<{ mode::WEIGHT }>(kernel, inp, first, n, ChunkUtilities::default())
+}
+
+/// [`chunk`] in mode `MODE`, with the chunk's utilities `io` (`n` long, or empty in
+/// [`mode::WEIGHT`]).
+pub(crate) fn chunk_with<const MODE: u8>(
+    kernel: Kernel,
+    inp: &KernelInput<'_>,
+    first: u32,
+    n: u32,
+    io: ChunkUtilities<'_>,
+) -> WeightAccumulator {
     debug_assert!(kernel.is_available());
+    debug_assert!(MODE != mode::GIVEN || io.given.len() == n as usize);
+    debug_assert!(MODE != mode::RECORD || (io.u.len() == n as usize && io.corr.len() == n as usize));
     match kernel {
         #[cfg(target_arch = "x86_64")]
         // SAFETY: a `Kernel` reaches the sampler only after `is_available` (Sampler::new / with_kernel).
-        Kernel::Avx512 => unsafe { chunk_avx512(inp, first, n) },
+        Kernel::Avx512 => unsafe { chunk_avx512::<MODE>(inp, first, n, io) },
         #[cfg(target_arch = "x86_64")]
         // SAFETY: as above.
-        Kernel::Avx2 => unsafe { chunk_avx2(inp, first, n) },
-        _ => chunk_lanes::<Scalar>(inp, first, n),
+        Kernel::Avx2 => unsafe { chunk_avx2::<MODE>(inp, first, n, io) },
+        _ => chunk_lanes::<Scalar, MODE>(inp, first, n, io),
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-fn chunk_avx2(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
-    chunk_lanes::<crate::simd::avx2::Avx2>(inp, first, n)
+fn chunk_avx2<const MODE: u8>(inp: &KernelInput<'_>, first: u32, n: u32, io: ChunkUtilities<'_>) -> WeightAccumulator {
+    chunk_lanes::<crate::simd::avx2::Avx2, MODE>(inp, first, n, io)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-fn chunk_avx512(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
-    chunk_lanes::<crate::simd::avx512::Avx512>(inp, first, n)
+fn chunk_avx512<const MODE: u8>(
+    inp: &KernelInput<'_>,
+    first: u32,
+    n: u32,
+    io: ChunkUtilities<'_>,
+) -> WeightAccumulator {
+    chunk_lanes::<crate::simd::avx512::Avx512, MODE>(inp, first, n, io)
 }
 
 /// Samples `first .. first + n` on the counting path (scalar results, every lane
 /// operation tallied in [`crate::simd::counting`]).
 pub(crate) fn chunk_counting(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
-    chunk_lanes::<crate::simd::counting::Counting>(inp, first, n)
+    chunk_lanes::<crate::simd::counting::Counting, { mode::WEIGHT }>(inp, first, n, ChunkUtilities::default())
 }
 
 /// The velocities (m/s, `[block][axis]`) of sample `index`, exactly as the kernel drew them.
@@ -203,7 +247,12 @@ pub(crate) fn sample_utility(inp: &KernelInput<'_>, vel: &[f32]) -> f32 {
 }
 
 #[inline(always)]
-fn chunk_lanes<S: Lanes>(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAccumulator {
+fn chunk_lanes<S: Lanes, const MODE: u8>(
+    inp: &KernelInput<'_>,
+    first: u32,
+    n: u32,
+    io: ChunkUtilities<'_>,
+) -> WeightAccumulator {
     let dim = inp.blocks * 3;
     let zero = S::splat(0.0);
     let floor = S::splat(-200.0);
@@ -220,7 +269,19 @@ fn chunk_lanes<S: Lanes>(inp: &KernelInput<'_>, first: u32, n: u32) -> WeightAcc
         let idx = S::add_u(S::splat_u(first.wrapping_add(base)), lane);
         let in_range = S::lt_i(lane, S::splat_u(n - base));
         let corr = draw::<S>(inp, idx, &mut vel[..dim]);
-        let u = utility::<S>(inp, &vel[..dim]);
+        let live = (n - base).min(LANES as u32) as usize;
+        let at = base as usize;
+        let u = if MODE == mode::GIVEN {
+            let mut given = [0.0f32; LANES];
+            given[..live].copy_from_slice(&io.given[at..at + live]);
+            S::load(&given)
+        } else {
+            utility::<S>(inp, &vel[..dim])
+        };
+        if MODE == mode::RECORD {
+            io.u[at..at + live].copy_from_slice(&S::store(u)[..live]);
+            io.corr[at..at + live].copy_from_slice(&S::store(corr)[..live]);
+        }
         // log-weight βU − log p (p = 1, corr = 0, under the prior)
         let score = S::fma(beta, u, corr);
         let finite = S::and(S::lt(score, S::splat(f32::INFINITY)), S::gt(score, S::splat(f32::NEG_INFINITY)));

@@ -35,6 +35,7 @@ pub mod ibr;
 pub mod ibr_machine;
 pub mod ibr_schedule;
 pub mod kernel;
+pub mod kl_budget;
 pub mod metrics;
 pub mod params;
 pub mod prior;

@@ -15,6 +15,10 @@ pub struct Strategy {
     pub ess: f64,
     /// KL(π̂ ‖ q) of the weighted sample, in bits.
     pub kl_bits: f64,
+    /// The rationality level β the best response played (1/utility units): the agent's β,
+    /// or the β its information budget implied ([`crate::kl_budget`]).
+    #[serde(default)]
+    pub beta: f64,
     /// log Ẑ = log mean e^{βU} (nats).
     pub log_z: f64,
     /// Samples drawn.

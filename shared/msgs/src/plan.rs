@@ -65,6 +65,11 @@ pub struct Plan {
     /// Largest change of any agent's expected trajectory in the last round, metres
     /// (compared with `convergence_tol_m`).
     pub max_move_m: f64,
+    /// Per agent: the rationality level β its committed strategy played (1/utility units):
+    /// its own β, or the one its information budget implied; 0 before its first strategy.
+    pub beta: [f64; MAX_AGENTS],
+    /// Per agent: KL(π̂ ‖ q) its committed strategy reached, bits (0 before its first).
+    pub kl_bits: [f64; MAX_AGENTS],
     /// Per agent: the position the cycle planned from (mocap snapshot), metres, world frame.
     pub position_m: [[f64; 3]; MAX_AGENTS],
     /// Committed expected trajectory per agent, metres.
@@ -93,6 +98,8 @@ impl Plan {
         cycle_start_mono_ns: 0,
         snapshot_mono_ns: 0,
         max_move_m: 0.0,
+        beta: [0.0; MAX_AGENTS],
+        kl_bits: [0.0; MAX_AGENTS],
         position_m: [[0.0; 3]; MAX_AGENTS],
         trajectories: [Trajectory::ZERO; MAX_AGENTS],
         actions: [ActionSequence::ZERO; MAX_AGENTS],

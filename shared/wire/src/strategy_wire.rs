@@ -9,11 +9,12 @@
 //! let s = Strategy {
 //!     actions: vec![Vector3::new(0.5, 0.0, 0.0); 10],
 //!     trajectory: (1..=10).map(|k| Vector3::new(0.1 * k as f64, 0.0, 0.3)).collect(),
-//!     ess: 120.0, kl_bits: 4.5, log_z: -3.0, samples: 20_000,
+//!     ess: 120.0, kl_bits: 4.5, beta: 0.1, log_z: -3.0, samples: 20_000,
 //! };
 //! let header = Header { cycle: 7, ..Header::ZERO };
-//! let msg = strategy_message(&s, header, 2, 3, 0.1, 4_900);
+//! let msg = strategy_message(&s, header, 2, 3, 4_900);
 //! assert_eq!((msg.agent, msg.iteration, msg.horizon, msg.compute_us), (3, 2, 10, 4_900));
+//! assert_eq!((msg.beta, msg.kl_bits), (0.1, 4.5)); // the β played and the KL reached
 //! assert_eq!(strategy_actions(&msg), s.actions);
 //! ```
 
@@ -24,13 +25,13 @@ use nalgebra::Vector3;
 use crate::profile_wire::{actions_from, write_actions, write_trajectory};
 
 /// The `ibr/strategy` message of agent `agent`'s best response `strategy` to round
-/// (`header.cycle`, `iteration`), computed with rationality `beta` in `compute_us` µs.
+/// (`header.cycle`, `iteration`), computed in `compute_us` µs; the message's `beta` is the β
+/// the best response played ([`Strategy::beta`]: the agent's, or its budget's).
 pub fn strategy_message(
     strategy: &Strategy,
     header: Header,
     iteration: u32,
     agent: u32,
-    beta: f64,
     compute_us: u32,
 ) -> IbrStrategy {
     let mut msg = IbrStrategy {
@@ -40,7 +41,7 @@ pub fn strategy_message(
         horizon: u32::try_from(strategy.actions.len()).unwrap_or(u32::MAX),
         compute_us,
         samples: strategy.samples,
-        beta,
+        beta: strategy.beta,
         ess: strategy.ess,
         kl_bits: strategy.kl_bits,
         log_z: strategy.log_z,

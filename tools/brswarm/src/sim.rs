@@ -95,6 +95,7 @@ pub fn run(args: &SimArgs) -> anyhow::Result<Summary> {
     let mut summary =
         Summary::new(&label, seed, &game, &result.metrics, &result.ibr_iterations, &result.ibr_converged, None);
     summary.shield_interventions = result.shield_interventions;
+    summary.set_rationality(&result.rationality);
     print!("{}", summary.table());
     println!("{} steps in {:.1} s", steps, started.elapsed().as_secs_f64());
     if let Some(dir) = &args.trajectory_csv {

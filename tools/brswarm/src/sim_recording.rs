@@ -105,9 +105,7 @@ impl SimRecording {
             self.keep(r);
         }
         let t = self.time();
-        let beta = self.game.scenario.agents[e.agent].beta;
-        let msg =
-            strategy_wire::strategy_message(e.strategy, self.header(t), e.iteration as u32, e.agent as u32, beta, 0);
+        let msg = strategy_wire::strategy_message(e.strategy, self.header(t), e.iteration as u32, e.agent as u32, 0);
         let r = self.run.write_payload(TopicId::IbrStrategy, t, &msg);
         self.keep(r);
     }
@@ -132,9 +130,10 @@ impl SimRecording {
             IbrStop::Budget => StopReason::BudgetExhausted,
             IbrStop::Aborted => StopReason::Aborted,
         });
-        for i in 0..n.min(MAX_AGENTS) {
+        for (i, r) in s.ibr.rationality(n.min(MAX_AGENTS)).into_iter().enumerate() {
             plan.set_status(i, AgentStatus::Ok);
             plan.state_valid[i] = true;
+            [plan.beta[i], plan.kl_bits[i]] = r;
         }
         profile_wire::write_positions(&s.positions, &mut plan.position_m);
         profile_wire::write_profile(&s.ibr.profile, &mut plan.trajectories, &mut plan.actions);

@@ -13,8 +13,20 @@ pub struct AgentSummary {
     pub id: usize,
     /// Agent name (e.g. `cf1`).
     pub name: String,
-    /// Rationality level β.
+    /// Rationality level β of the config (not played when `kl_bits_target` is given).
     pub beta: f64,
+    /// The information budget K (bits) the agent played instead of a β, if any
+    /// (`agent.<i>.kl_bits`, `game.kl_bits`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub kl_bits_target: Option<f64>,
+    /// Mean over the cycles of the β the agent's committed strategy played: its own, or
+    /// the one its budget implied; `null` without a cycle.
+    #[serde(default)]
+    pub beta_played: Option<f64>,
+    /// Mean over the cycles of KL(π̂ ‖ q) its committed strategy reached (bits); `null`
+    /// without a cycle.
+    #[serde(default)]
+    pub kl_bits: Option<f64>,
     /// Samples per best response.
     pub samples: usize,
     /// Path length (m).
@@ -152,6 +164,9 @@ impl Summary {
                 id,
                 name: a.name.clone(),
                 beta: a.beta,
+                kl_bits_target: a.kl_bits,
+                beta_played: None,
+                kl_bits: None,
                 samples: a.samples,
                 travelled_m: m.travelled_m,
                 reached_goal: m.reached_goal,
@@ -206,6 +221,27 @@ impl Summary {
         }
     }
 
+    /// Sets each agent's `beta_played` and `kl_bits` to the means over `cycles`, each a row
+    /// per agent of the β its committed strategy played and the KL (bits) it reached.
+    ///
+    /// # Example
+    /// ```
+    /// # use brswarm::summary::Summary;
+    /// # let mut s: Summary = serde_json::from_str(r#"{"config":"c","seed":1,"steps":2,"dt_s":0.2,"agents":[{"id":0,"name":"cf1","beta":0.1,"samples":100,"travelled_m":1.0,"reached_goal":true,"time_to_goal_s":1.0,"final_goal_error_m":0.0,"min_separation_m":1.0}],"min_separation_m":1.0,"collisions":0,"obstacle_penetrations":0,"bounds_violations":0,"ibr":{"iterations_mean":1.0,"converged_fraction":1.0},"timing":null}"#).unwrap();
+    /// s.set_rationality(&[vec![[0.05, 3.0]], vec![[0.07, 3.2]]]);
+    /// assert!((s.agents[0].beta_played.unwrap() - 0.06).abs() < 1e-12);
+    /// assert!((s.agents[0].kl_bits.unwrap() - 3.1).abs() < 1e-12);
+    /// ```
+    pub fn set_rationality(&mut self, cycles: &[Vec<[f64; 2]>]) {
+        for a in &mut self.agents {
+            let rows: Vec<[f64; 2]> = cycles.iter().filter_map(|c| c.get(a.id).copied()).collect();
+            let mean =
+                |k: usize| (!rows.is_empty()).then(|| rows.iter().map(|r| r[k]).sum::<f64>() / rows.len() as f64);
+            a.beta_played = mean(0);
+            a.kl_bits = mean(1);
+        }
+    }
+
     /// True when every agent reached its goal.
     pub fn all_reached(&self) -> bool {
         self.agents.iter().all(|a| a.reached_goal)
@@ -228,8 +264,18 @@ impl Summary {
         let safety = self.agents.iter().any(|a| a.safety_state.is_some());
         let _ = write!(
             s,
-            "{:>3} {:<8} {:>6} {:>8} {:>10} {:>7} {:>9} {:>10} {:>9}",
-            "id", "name", "beta", "samples", "travel m", "reached", "t_goal s", "goal err m", "min sep m"
+            "{:>3} {:<8} {:>9} {:>8} {:>7} {:>8} {:>10} {:>7} {:>9} {:>10} {:>9}",
+            "id",
+            "name",
+            "beta",
+            "beta play",
+            "KL bits",
+            "samples",
+            "travel m",
+            "reached",
+            "t_goal s",
+            "goal err m",
+            "min sep m"
         );
         if safety {
             let _ = write!(s, "  {:<9} {:>8} reason", "safety", "down at");
@@ -237,12 +283,18 @@ impl Summary {
         s.push('\n');
         for a in &self.agents {
             let t = a.time_to_goal_s.map_or_else(|| "-".to_string(), |t| format!("{t:.1}"));
+            // an agent on an information budget shows its K where the others show β
+            let rationality = a.kl_bits_target.map_or_else(|| format!("{:.3}", a.beta), |k| format!("K={k}"));
+            let played = a.beta_played.map_or_else(|| "-".to_string(), |b| format!("{b:.4}"));
+            let kl = a.kl_bits.map_or_else(|| "-".to_string(), |k| format!("{k:.3}"));
             let _ = write!(
                 s,
-                "{:>3} {:<8} {:>6.3} {:>8} {:>10.3} {:>7} {:>9} {:>10.3} {:>9.3}",
+                "{:>3} {:<8} {:>9} {:>8} {:>7} {:>8} {:>10.3} {:>7} {:>9} {:>10.3} {:>9.3}",
                 a.id,
                 a.name,
-                a.beta,
+                rationality,
+                played,
+                kl,
                 a.samples,
                 a.travelled_m,
                 a.reached_goal,

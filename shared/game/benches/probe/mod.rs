@@ -25,5 +25,6 @@ pub fn input<'a>(game: &Game, others: &'a [&'a [Vector3<f64>]], samples: usize) 
         others,
         key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
         previous: &[],
+        kl_bits: None,
     }
 }

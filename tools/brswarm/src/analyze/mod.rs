@@ -83,6 +83,10 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             let mut s =
                 Summary::new(&run.config_label, run.config.seed(), &game, &metrics, &iterations, &converged, None);
             s.shield_interventions = run.shield_interventions;
+            let n = game.scenario.len().min(brswarm_msgs::MAX_AGENTS);
+            let rationality: Vec<Vec<[f64; 2]>> =
+                plans.iter().map(|p| (0..n).map(|i| [p.beta[i], p.kl_bits[i]]).collect()).collect();
+            s.set_rationality(&rationality);
             let stops: Vec<_> = plans.iter().map(|p| p.stop_reason().ok()).collect();
             s.ibr.cut_by_budget_fraction = crate::summary::IbrSummary::cut_fraction(&stops);
             Ok(s)

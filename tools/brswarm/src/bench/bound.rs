@@ -44,6 +44,7 @@ impl OpCounts {
                 others: &others,
                 key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
                 previous: &profile.actions[0],
+                kl_bits: None,
             };
             let (tally, n, pair_steps) = game.sampler().without_culling().count_lane_ops(&input);
             anyhow::ensure!(pair_steps == (n as usize * h * (agents - 1)) as u64, "dense pairs expected");

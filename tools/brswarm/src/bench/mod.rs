@@ -10,6 +10,7 @@
 //! instead ([`stack`]), and nothing else.
 
 pub mod bound;
+pub mod budget;
 pub mod clock;
 pub mod core_model;
 pub mod effects;
@@ -215,6 +216,9 @@ pub struct BenchReport {
     pub variance: Vec<variance::VarianceReport>,
     /// End-to-end effects of the proposal at β = 0.01, 0.05, 0.1.
     pub effects: Vec<effects::EffectRow>,
+    /// What an information budget costs against a fixed β (6 agents).
+    #[serde(default)]
+    pub budget: Vec<budget::BudgetFigure>,
 }
 
 fn swap_game(n: usize, samples: usize, horizon: usize, sampling: Sampling) -> anyhow::Result<Game> {
@@ -256,6 +260,7 @@ fn throughput(
         others: &others,
         key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
         previous: &profile.actions[0],
+        kl_bits: None,
     };
     let one: Timing = best_of(reps, || {
         std::hint::black_box(sampler.best_response_serial(&input));
@@ -411,6 +416,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         variance.push(variance::run(beta, reference, ns, vreps)?);
     }
     let effects = effects::run(&[0.01, 0.05, 0.1], 20_000, if args.quick { 2 } else { 8 })?;
+    let budget = budget::run(6, h, n, &[1.0, 4.0, 8.0], reps)?;
     let targets = targets(&tp, &cycles, episode.as_ref(), &variance, &bound, threads, load_average, kernel);
     let report = BenchReport {
         cpu: clock::cpu_model().unwrap_or_else(|| "unknown".into()),
@@ -424,6 +430,7 @@ pub fn run(args: &BenchArgs) -> anyhow::Result<BenchReport> {
         episode,
         variance,
         effects,
+        budget,
     };
     print!("{}", report.table());
     if let Some(path) = &args.json {
@@ -654,6 +661,8 @@ impl BenchReport {
         }
         let _ = writeln!(s);
         s.push_str(&effects::table(&self.effects));
+        let _ = writeln!(s);
+        s.push_str(&budget::table(&self.budget));
         s
     }
 }

@@ -120,6 +120,7 @@ impl<'a> Setup<'a> {
             others: self.others,
             key: StreamKey { seed, agent: 0, cycle: 0, iteration: 0 },
             previous,
+            kl_bits: None,
         }
     }
 }

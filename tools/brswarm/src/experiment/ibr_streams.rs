@@ -584,6 +584,7 @@ mod tests {
             ibr_converged: vec![false, true, true],
             metrics,
             shield_interventions: 0,
+            rationality: Vec::new(),
         };
         let job = Job { scenario, params: GameParams { steps: 3, ..GameParams::default() }, seed: 7 };
         let e = EpisodeRow::of("two", IbrStreams::Common, &job, &result);

@@ -9,6 +9,7 @@
 //! | `min-distance` | R2, Figs. 4, 5 | per-step nearest-other distance at β = 0.1, 4/6/10 agents |
 //! | `ibr-streams` | – | common random numbers vs a fresh stream per IBR iteration, swap4–10 |
 //! | `ibr-orders` | – | Gauss-Seidel, wavefront, (damped) Jacobi on swaps and lab configs |
+//! | `kl-budget` | – | every agent on an information budget of K bits: outcome and implied β against K |
 //!
 //! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
 //! reads `configs/*.toml` from the working directory and runs in minutes.
@@ -45,6 +46,7 @@ pub mod convergence;
 pub mod ego_beta;
 pub mod ibr_orders;
 pub mod ibr_streams;
+pub mod kl_budget;
 pub mod min_distance;
 pub mod pipeline;
 pub mod report;
@@ -76,6 +78,8 @@ pub enum ExperimentName {
     IbrStreams,
     /// The IBR orders: Gauss-Seidel, wavefront, damped and plain Jacobi.
     IbrOrders,
+    /// Rationality as an information budget: outcome and implied β against K bits.
+    KlBudget,
 }
 
 impl ExperimentName {
@@ -101,6 +105,7 @@ impl ExperimentName {
             Self::MinDistance => v.visit::<min_distance::Settings>(),
             Self::IbrStreams => v.visit::<ibr_streams::Settings>(),
             Self::IbrOrders => v.visit::<ibr_orders::Settings>(),
+            Self::KlBudget => v.visit::<kl_budget::Settings>(),
         }
     }
 }
@@ -320,7 +325,10 @@ mod tests {
             .iter()
             .map(|v| v.to_possible_value().expect("visible").get_name().to_string())
             .collect();
-        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams", "ibr-orders"]);
+        assert_eq!(
+            names,
+            ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams", "ibr-orders", "kl-budget"]
+        );
         for v in ExperimentName::value_variants() {
             assert_eq!(v.to_possible_value().expect("visible").get_name(), v.as_str());
         }

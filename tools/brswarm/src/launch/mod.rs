@@ -655,6 +655,7 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
     );
     let mut summary = Summary::new(config_label, config.seed(), &game, &metrics, &iterations, &converged, timing);
     summary.ibr.cut_by_budget_fraction = crate::summary::IbrSummary::cut_fraction(&log.stops());
+    summary.set_rationality(&log.rationality());
     summary.dt_s = 1.0 / config.coordinator.cycle_hz;
     let floor = game.scenario.floor_z_m.unwrap_or(0.0);
     for (a, status) in summary.agents.iter_mut().zip(log.statuses(n)) {

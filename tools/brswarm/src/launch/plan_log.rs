@@ -26,6 +26,8 @@ pub struct CycleRecord {
     pub status: Vec<AgentStatus>,
     /// When the cycle started, `CLOCK_MONOTONIC` ns.
     pub start_mono_ns: u64,
+    /// Per agent: the β its committed strategy played and the KL (bits) it reached.
+    pub rationality: Vec<[f64; 2]>,
 }
 
 /// The plans of a run in cycle order (duplicates of a cycle are ignored).
@@ -55,6 +57,7 @@ impl PlanLog {
             finished: p.finished,
             status: (0..n).map(|i| p.status(i).unwrap_or(AgentStatus::Failed)).collect(),
             start_mono_ns: p.cycle_start_mono_ns,
+            rationality: (0..n).map(|i| [p.beta[i], p.kl_bits[i]]).collect(),
         });
     }
 
@@ -85,6 +88,14 @@ impl PlanLog {
             c.iter().map(|r| r.iterations).collect(),
             c.iter().map(|r| r.stop == Some(StopReason::Converged)).collect(),
         )
+    }
+
+    /// Per cycle that played IBR (in cycle order), per agent: the β its committed strategy
+    /// played and the KL (bits) it reached ([`crate::summary::Summary::set_rationality`]).
+    pub fn rationality(&self) -> Vec<Vec<[f64; 2]>> {
+        let mut c: Vec<&CycleRecord> = self.cycles.iter().filter(|r| r.iterations > 0).collect();
+        c.sort_by_key(|r| r.cycle);
+        c.iter().map(|r| r.rationality.clone()).collect()
     }
 
     /// Why IBR stopped, per cycle, in the order of [`episode`](Self::episode).
