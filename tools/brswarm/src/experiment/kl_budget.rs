@@ -205,7 +205,7 @@ pub fn table(rows: &[Row]) -> Table {
             format!("{:.3}", r.kl_reached_bits),
             format!("{:.2} %", 100.0 * r.kl_worst_error),
             r.travelled.to_string(),
-            r.time_to_goal.to_string(),
+            if r.time_to_goal.n == 0 { "– (none reached)".into() } else { r.time_to_goal.to_string() },
             format!("{:.3}", r.min_separation_m),
             format!("{}/{}", r.reached, r.agent_episodes),
         ]);
