@@ -40,6 +40,7 @@
 //! assert!(report.csv_path.exists() && report.plot_path.exists() && report.markdown_path.exists());
 //! ```
 
+pub mod ci;
 pub mod config_runs;
 pub mod convergence;
 pub mod ego_beta;
