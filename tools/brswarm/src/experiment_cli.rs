@@ -22,13 +22,21 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Samples K per best response instead of the setting's (ego-beta, r1-study).
+    #[arg(long)]
+    pub samples: Option<usize>,
 }
 
 /// Runs the experiment and prints where its files went.
 pub fn run(args: &ExperimentArgs) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)?;
-    let opts =
-        ExperimentOptions { quick: args.quick, out_dir: args.out.clone(), seeds: args.seeds, threads: args.threads };
+    let opts = ExperimentOptions {
+        quick: args.quick,
+        out_dir: args.out.clone(),
+        seeds: args.seeds,
+        threads: args.threads,
+        samples: args.samples,
+    };
     let report = crate::experiment::run(args.name, &opts)?;
     println!("{}", report.printable());
     println!("table: {}", report.markdown_path.display());

@@ -397,6 +397,10 @@ fn trajectory_figure(settings: &Settings, jobs: &[Job], results: &[EpisodeResult
 impl Experiment for Settings {
     setting_items!(swap paper);
 
+    fn samples_mut(&mut self) -> Option<&mut usize> {
+        Some(&mut self.samples)
+    }
+
     /// The table by (agents, ego β), the R1 checks, the figure, `ego-beta-episodes.csv`
     /// and `ego-beta-trajectories.png`.
     fn analyse(&self, ctx: &Context, outcome: &Outcome<()>) -> anyhow::Result<Analysis> {

@@ -9,9 +9,11 @@
 //! | `min-distance` | R2, Figs. 4, 5 | per-step nearest-other distance at β = 0.1, 4/6/10 agents |
 //! | `ibr-streams` | – | common random numbers vs a fresh stream per IBR iteration, swap4–10 |
 //! | `ibr-orders` | – | Gauss-Seidel, wavefront, (damped) Jacobi on swaps and lab configs |
+//! | `r1-study` | R1, Fig. 2a | does a high-β ego travel less? 95 % CIs, 40 seeds, swap and crossing |
 //!
 //! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
-//! reads `configs/*.toml` from the working directory and runs in minutes.
+//! reads `configs/*.toml` from the working directory and runs in minutes. `r1-study`
+//! is a study within a budget (K = 1e5, 40 seeds, under an hour; `docs/science.md`).
 //!
 //! Without `--quick` the setting follows the paper (K = 5e5 samples per best response,
 //! 50 runs) — days of CPU on 2 cores; the expected wall time is printed before the
@@ -48,6 +50,7 @@ pub mod ibr_orders;
 pub mod ibr_streams;
 pub mod min_distance;
 pub mod pipeline;
+pub mod r1_study;
 pub mod report;
 pub mod samples_tradeoff;
 pub mod stats;
@@ -77,6 +80,8 @@ pub enum ExperimentName {
     IbrStreams,
     /// The IBR orders: Gauss-Seidel, wavefront, damped and plain Jacobi.
     IbrOrders,
+    /// R1 settled: does a high-β ego travel less than the others? 95 % CIs, two geometries.
+    R1Study,
 }
 
 impl ExperimentName {
@@ -102,6 +107,7 @@ impl ExperimentName {
             Self::MinDistance => v.visit::<min_distance::Settings>(),
             Self::IbrStreams => v.visit::<ibr_streams::Settings>(),
             Self::IbrOrders => v.visit::<ibr_orders::Settings>(),
+            Self::R1Study => v.visit::<r1_study::Settings>(),
         }
     }
 }
@@ -125,6 +131,9 @@ pub struct ExperimentOptions {
     pub seeds: Option<usize>,
     /// Threads (default: one per core). Results do not depend on it.
     pub threads: Option<usize>,
+    /// Samples K per best response instead of the setting's, for the experiments with a
+    /// single K ([`Experiment::samples_mut`]: `ego-beta`, `r1-study`); an error for the others.
+    pub samples: Option<usize>,
 }
 
 /// Runs experiment `name` with a progress bar and the expected wall time on the
@@ -136,6 +145,9 @@ pub fn run(name: ExperimentName, opts: &ExperimentOptions) -> anyhow::Result<Exp
     }
     if opts.threads == Some(0) {
         anyhow::bail!("--threads must be at least 1");
+    }
+    if opts.samples == Some(0) {
+        anyhow::bail!("--samples must be at least 1");
     }
     name.visit(Runner(opts))
 }
@@ -152,7 +164,14 @@ impl Visit for Runner<'_> {
             run: RunContext { threads: opts.threads, progress: true },
             setting: if opts.quick { "quick" } else { E::LONG_SETTING }.into(),
         };
-        pipeline::setting::<E>(opts.quick, opts.seeds).run(&ctx)
+        let mut e = pipeline::setting::<E>(opts.quick, opts.seeds);
+        if let Some(k) = opts.samples {
+            match e.samples_mut() {
+                Some(s) => *s = k,
+                None => anyhow::bail!("{} has no single sample budget: --samples is not for it", E::NAME),
+            }
+        }
+        e.run(&ctx)
     }
 }
 
@@ -321,7 +340,10 @@ mod tests {
             .iter()
             .map(|v| v.to_possible_value().expect("visible").get_name().to_string())
             .collect();
-        assert_eq!(names, ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams", "ibr-orders"]);
+        assert_eq!(
+            names,
+            ["ego-beta", "samples-tradeoff", "convergence", "min-distance", "ibr-streams", "ibr-orders", "r1-study"]
+        );
         for v in ExperimentName::value_variants() {
             assert_eq!(v.to_possible_value().expect("visible").get_name(), v.as_str());
         }
@@ -329,8 +351,59 @@ mod tests {
 
     #[test]
     fn zero_seeds_is_an_error() {
-        let opts = ExperimentOptions { quick: true, out_dir: std::env::temp_dir(), seeds: Some(0), threads: None };
+        let opts = ExperimentOptions {
+            quick: true,
+            out_dir: std::env::temp_dir(),
+            seeds: Some(0),
+            threads: None,
+            samples: None,
+        };
         let err = run(ExperimentName::EgoBeta, &opts).expect_err("0 seeds");
         assert!(err.to_string().contains("--seeds"));
+    }
+
+    #[test]
+    fn samples_only_for_a_single_budget() {
+        let opts = ExperimentOptions {
+            quick: true,
+            out_dir: std::env::temp_dir(),
+            seeds: Some(1),
+            threads: None,
+            samples: Some(100),
+        };
+        let err = run(ExperimentName::SamplesTradeoff, &opts).expect_err("sweeps K");
+        assert!(err.to_string().contains("--samples is not for it"), "{err}");
+        let zero = ExperimentOptions { samples: Some(0), ..opts };
+        assert!(run(ExperimentName::R1Study, &zero).expect_err("0").to_string().contains("--samples"));
+        let mut s: r1_study::Settings = pipeline::setting(true, None);
+        *s.samples_mut().expect("one K") = 100_000;
+        assert_eq!(s.samples, 100_000);
+    }
+
+    #[test]
+    fn tiny_r1_study_end_to_end() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let mut params = GameParams { steps: 3, ..GameParams::default() };
+        params.ibr.iterations = 2;
+        let s = r1_study::Settings {
+            agents: vec![2],
+            ego_betas: vec![0.05, 0.13],
+            samples: 50,
+            seeds: 1,
+            swap: Swap { params, ..Swap::default() },
+            ..r1_study::Settings::quick()
+        };
+        let r = s.run(&ctx(dir.path())).expect("runs");
+        assert_eq!(r.episodes, 2 * 2);
+        assert_files(&r, 1);
+        let csv = std::fs::read_to_string(&r.csv_path).expect("csv");
+        assert_eq!(csv.lines().count(), 1 + 2 * 2, "{csv}");
+        assert!(csv.starts_with("variant,agents,ego_beta,others_beta,samples,seeds,ego_travelled_mean_m"));
+        // one seed: no interval, so no verdict either way
+        assert_eq!(r.notes.len(), 2, "{:?}", r.notes);
+        assert!(r.notes.iter().all(|n| n.contains("not shown")), "{:?}", r.notes);
+        assert!(r.table_markdown.contains("| crossing | 2 "), "{}", r.table_markdown);
+        let episodes = std::fs::read_to_string(&r.extra_paths[0]).expect("episodes csv");
+        assert_eq!(episodes.lines().count(), 1 + 4);
     }
 }

@@ -42,6 +42,12 @@ pub trait Experiment: Sized {
     fn setting(quick: bool) -> Self;
     /// The seeds 1..=S of the setting, to override.
     fn seeds_mut(&mut self) -> &mut usize;
+    /// The samples K per best response of the setting, to override (`--samples`);
+    /// `None` (the default) when the experiment has no single K (it sweeps K, or takes
+    /// it from configs).
+    fn samples_mut(&mut self) -> Option<&mut usize> {
+        None
+    }
     /// The episodes to play, in the order the analysis expects them, each with its label.
     fn plan(&self) -> anyhow::Result<Vec<(Self::Label, Job)>>;
     /// Tables, checks, figures and text of the played sweep.
