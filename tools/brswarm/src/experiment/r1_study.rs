@@ -23,20 +23,20 @@
 //!
 //! Full setting: K = [`FULL_SAMPLES`] samples per best response (`--samples` to change
 //! it), [`FULL_SEEDS`] seeds, both variants: 800 episodes, about 40 minutes on the
-//! shared 2-core machine (`docs/science.md`). Quick: K = 2e3, 2 seeds (about a minute).
+//! shared 2-core machine (`docs/science.md`). Quick: K = 3e4, 3 seeds (under a minute).
 //!
 //! # Example
 //! ```
 //! use brswarm::experiment::r1_study::{Settings, Variant};
 //! let s = Settings::quick();
-//! assert_eq!((s.samples, s.seeds), (2_000, 2));
+//! assert_eq!((s.samples, s.seeds), (30_000, 3));
 //! let jobs = s.jobs();
-//! assert_eq!(jobs.len(), 2 * 2 * 5 * 2);
+//! assert_eq!(jobs.len(), 2 * 2 * 5 * 3);
 //! // ordered by variant, agent count, ego β, seed; the ego is agent 0
 //! let (variant, first) = &jobs[0];
 //! assert_eq!((*variant, first.scenario.len(), first.seed), (Variant::Swap, 6, 1));
 //! assert_eq!((first.scenario.agents[0].beta, first.scenario.agents[1].beta), (0.01, 0.05));
-//! assert_eq!(jobs[20].0, Variant::Crossing);
+//! assert_eq!((jobs[29].0, jobs[30].0), (Variant::Swap, Variant::Crossing));
 //! ```
 
 use std::f64::consts::PI;
@@ -155,9 +155,9 @@ impl Settings {
         }
     }
 
-    /// The quick setting: K = 2e3, 2 seeds.
+    /// The quick setting: K = 3e4, 3 seeds (60 episodes, under a minute on 2 cores).
     pub fn quick() -> Self {
-        Self { samples: 2_000, seeds: 2, ..Self::full() }
+        Self { samples: 30_000, seeds: 3, ..Self::full() }
     }
 
     /// The episodes with their variant, ordered by variant, agent count, ego β, seed.
