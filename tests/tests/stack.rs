@@ -29,7 +29,11 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let _rt = realtime_lock();
     let scratch = Scratch::new();
     let run_id = "e2e-swap4";
-    let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
+    // agent 1 plays an information budget of 6 bits instead of a β: its planner finds the
+    // β, the plans carry it, the summary reports it, and --resim recomputes it bit for bit
+    let mut sets = small_swap(&scratch);
+    sets.push("agent.1.kl_bits=6".into());
+    let child = spawn_launch("configs/swap4.toml", &sets, &[], run_id);
     // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder,
     // and each planner's threads pinned to the cores it was given (Gauss-Seidel: all of them).
     let pinned = |p: &RunProcess| {
@@ -57,6 +61,12 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let s = summary_of(&scratch, run_id);
     assert_all_reached_without_collision(&s);
     assert!(s["timing"]["cycle_ms_p50"].as_f64().is_some(), "{s:#}");
+    let budget = &s["agents"][1];
+    assert_eq!(budget["kl_bits_target"].as_f64(), Some(6.0), "{s:#}");
+    let kl = budget["kl_bits"].as_f64().unwrap_or(f64::NAN);
+    assert!((kl - 6.0).abs() < 0.3, "agent 1 reached {kl} bits of its 6: {s:#}");
+    assert!(budget["beta_played"].as_f64().is_some_and(|b| b > 0.0), "{s:#}");
+    assert!(s["agents"][0]["kl_bits_target"].is_null(), "agent 0 plays its β: {s:#}");
     let mcap = scratch.path("runs").join(run_id).join("run.mcap");
     assert!(stdout.contains(&mcap.display().to_string()), "prints the MCAP path: {stdout}");
     let counts = mcap_counts(&mcap);

@@ -15,7 +15,8 @@
 //! weight on the best sample): a budget of log₂ N bits or more cannot be met by N samples,
 //! and the solve then stops at [`MAX_BETA`]. [`solve_beta`] finds β by Newton's method
 //! on ln β, kept inside a bracket (bisection where Newton leaves it), from the Gaussian
-//! guess KL ≈ β²·Var_q(U)/2. Every sum runs in f64 over fixed blocks summed in order, so
+//! guess KL ≈ β²·Var_q(U)/2 — on a large sample first on a fixed subsample of
+//! [`SUBSAMPLE`] samples, then from that β on all of them. Every sum runs in f64 over fixed blocks summed in order, so
 //! the result depends on the samples only, never on the thread count.
 
 use rayon::prelude::*;
@@ -33,6 +34,10 @@ pub const MAX_SOLVE_STEPS: u32 = 60;
 /// Samples per block of the f64 sums (the unit of parallel work of a pass).
 const BLOCK: usize = 8192;
 
+/// Size of the fixed subsample a large solve starts on (every `N / SUBSAMPLE`-th sample),
+/// used from `4·SUBSAMPLE` samples on.
+pub const SUBSAMPLE: usize = 8192;
+
 /// The β a budget implied and what it reached.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BetaSolve {
@@ -40,7 +45,8 @@ pub struct BetaSolve {
     pub beta: f64,
     /// KL̂(β) in nats, as the f64 solve computed it.
     pub kl_nats: f64,
-    /// Passes over the samples the solve took.
+    /// Passes over all the samples the solve took (the passes over a subsample it
+    /// started on not counted).
     pub steps: u32,
 }
 
@@ -140,18 +146,35 @@ pub fn solve_beta_on(u: &[f32], c: &[f32], target_bits: f64, parallel: bool) -> 
         return zero;
     }
     let samples = Samples { parallel, u, c, u_max, c_max, n: u.len() as f64 };
-    let at_zero = samples.tilt(0.0);
-    let mut steps = 1;
-    if at_zero.var <= 0.0 {
-        // every utility the same: no β moves the strategy off the prior
-        return BetaSolve { kl_nats: at_zero.kl, steps, ..zero };
-    }
+    let cap = MAX_BETA.ln();
+    // A large sample starts from the β of a fixed subsample (every s-th sample; it holds
+    // the same distribution, so its root is near), which a pass or two on all the samples
+    // polish: Newton converges fast near the root. A subsample that finds nothing (all its
+    // utilities equal, or the budget out of its reach) leaves the full solve to start cold.
+    let warm = (u.len() >= 4 * SUBSAMPLE)
+        .then(|| {
+            let s = u.len() / SUBSAMPLE;
+            let us: Vec<f32> = u.iter().step_by(s).copied().collect();
+            let cs: Vec<f32> = c.iter().step_by(s).copied().collect();
+            solve_beta_on(&us, &cs, target_bits, parallel).beta
+        })
+        .filter(|&b| b > 0.0 && b.ln() < cap);
+    let (mut x, mut steps, kl0) = match warm {
+        Some(b) => (b.ln(), 0, 0.0),
+        None => {
+            let at_zero = samples.tilt(0.0);
+            if at_zero.var <= 0.0 {
+                // every utility the same: no β moves the strategy off the prior
+                return BetaSolve { kl_nats: at_zero.kl, steps: 1, ..zero };
+            }
+            // the Gaussian guess KL ≈ β²·Var_q(U)/2
+            ((2.0 * target / at_zero.var).sqrt().min(MAX_BETA).ln(), 1, at_zero.kl)
+        }
+    };
     // Newton on x = ln β: g(x) = KL̂(e^x) − K, g'(x) = β²·Var_ŵ(U), inside [lo, hi]; until
     // some β overshoots the budget, hi is the cap and the bracket grows towards it
-    let cap = MAX_BETA.ln();
-    let mut x = (2.0 * target / at_zero.var).sqrt().min(MAX_BETA).ln();
     let (mut lo, mut hi, mut overshot) = (f64::NEG_INFINITY, cap, false);
-    let mut best = BetaSolve { beta: 0.0, kl_nats: at_zero.kl, steps };
+    let mut best = BetaSolve { beta: 0.0, kl_nats: kl0, steps };
     while steps < MAX_SOLVE_STEPS {
         let beta = f64::from(x.exp() as f32);
         let t = samples.tilt(beta);
@@ -221,6 +244,25 @@ mod tests {
             // the analytic KL at the β found is the budget too (the sample is fine enough)
             assert!((kl_uniform(s.beta) - want).abs() < 2e-3 * want + 1e-4, "{bits} bits: β {}", s.beta);
             assert!(s.steps <= 12, "{bits} bits: {} steps", s.steps);
+        }
+    }
+
+    #[test]
+    fn a_large_sample_is_solved_from_its_subsample_in_few_passes() {
+        // 2e5 utilities of a skewed, discrete-looking distribution (a hash of k), with
+        // corrections: the budget is met on all samples, in at most 4 passes over them
+        let n = 200_000u64;
+        let u: Vec<f32> =
+            (0..n).map(|k| ((k.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 40) % 1000) as f32 * -0.05).collect();
+        let c: Vec<f32> = (0..n).map(|k| if k % 3 == 0 { 0.3 } else { -0.1 }).collect();
+        for bits in [0.5, 4.0, 8.0] {
+            for corr in [&[][..], &c[..]] {
+                let s = solve_beta(&u, corr, bits);
+                let want = bits * std::f64::consts::LN_2;
+                assert!((s.kl_nats - want).abs() <= KL_TOLERANCE * want, "{bits} bits: {s:?}");
+                assert!(s.steps <= 4, "{bits} bits: {s:?}");
+                assert_eq!(solve_beta_on(&u, corr, bits, false), s, "serial = parallel");
+            }
         }
     }
 
