@@ -2,8 +2,7 @@
 //! solved, the same samples re-weighted) against the same best response at a fixed β, on
 //! one thread (`brswarm_game::kl_budget`, `docs/sampler.md`, "Information budget").
 
-use anyhow::Context as _;
-use brswarm_game::{BestResponseInput, Game, GameParams, Profile, Scenario, StreamKey};
+use brswarm_game::BestResponseInput;
 use serde::{Deserialize, Serialize};
 
 use super::clock::best_of;
@@ -38,25 +37,13 @@ pub fn run(
     bits: &[f64],
     reps: usize,
 ) -> anyhow::Result<Vec<BudgetFigure>> {
-    let params = GameParams { horizon, ..GameParams::default() };
-    let game = Game::new(Scenario::swap(agents, 6.0, 0.3, 0.1, samples), params).context("bench game")?;
-    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
-    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
-    let profile = Profile::straight_to_goals(&starts, &goals, horizon, game.params.dt_s, 1.0);
+    let game = super::swap_game(agents, samples, horizon, brswarm_game::Sampling::Iid)?;
+    let profile = super::straight_profile(&game, horizon);
     let others = profile.others(0);
     let sampler = game.sampler();
     let mut out = Vec::new();
     for &k in bits {
-        let budget = BestResponseInput {
-            start: starts[0],
-            goal: goals[0],
-            beta: 0.1,
-            samples,
-            others: &others,
-            key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
-            previous: &profile.actions[0],
-            kl_bits: Some(k),
-        };
+        let budget = BestResponseInput { kl_bits: Some(k), ..super::agent0_input(&game, &profile, &others, samples) };
         let s = sampler.best_response_serial(&budget);
         let fixed = BestResponseInput { beta: s.beta, kl_bits: None, ..budget };
         let t_budget = best_of(reps, || {

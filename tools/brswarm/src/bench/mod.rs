@@ -226,6 +226,35 @@ fn swap_game(n: usize, samples: usize, horizon: usize, sampling: Sampling) -> an
     Game::new(Scenario::swap(n, 6.0, 0.3, 0.1, samples), params).context("bench game")
 }
 
+/// The profile the bench's best responses answer: every agent of `game` straight to its
+/// goal at 1 m/s over `horizon` steps (cycle 0 of the swap).
+fn straight_profile(game: &Game, horizon: usize) -> Profile {
+    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
+    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
+    Profile::straight_to_goals(&starts, &goals, horizon, game.params.dt_s, 1.0)
+}
+
+/// Agent 0's best response at β = 0.1 with `samples` samples against `others` (the other
+/// agents of `profile`), stream (seed 1, agent 0, cycle 0, iteration 0).
+fn agent0_input<'a>(
+    game: &Game,
+    profile: &'a Profile,
+    others: &'a [&'a [nalgebra::Vector3<f64>]],
+    samples: usize,
+) -> BestResponseInput<'a> {
+    let agent = &game.scenario.agents[0];
+    BestResponseInput {
+        start: agent.start,
+        goal: agent.goal,
+        beta: 0.1,
+        samples,
+        others,
+        key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
+        previous: &profile.actions[0],
+        kl_bits: None,
+    }
+}
+
 /// Implied wall time on `cores` cores of work that takes `t1` on one thread and `t2` on
 /// two: the measured two-core efficiency e = t1 / (2·t2) applied to the chunk-limited
 /// parallelism min(cores, chunks)-style c_eff = chunks / ceil(chunks / cores) of one
@@ -248,20 +277,9 @@ fn throughput(
     let game = Game::new(game.scenario.clone(), game.params.clone())?;
     let sampler = game.sampler().with_kernel(st.kernel).context("kernel not available on this CPU")?;
     let sampler = if st.culled { sampler } else { sampler.without_culling() };
-    let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
-    let goals: Vec<_> = game.scenario.agents.iter().map(|a| a.goal).collect();
-    let profile = Profile::straight_to_goals(&starts, &goals, horizon, game.params.dt_s, 1.0);
+    let profile = straight_profile(&game, horizon);
     let others = profile.others(0);
-    let input = BestResponseInput {
-        start: starts[0],
-        goal: goals[0],
-        beta: 0.1,
-        samples,
-        others: &others,
-        key: StreamKey { seed: 1, agent: 0, cycle: 0, iteration: 0 },
-        previous: &profile.actions[0],
-        kl_bits: None,
-    };
+    let input = agent0_input(&game, &profile, &others, samples);
     let one: Timing = best_of(reps, || {
         std::hint::black_box(sampler.best_response_serial(&input));
     });
