@@ -185,6 +185,7 @@ impl RunConfig {
                         beta: self.game.beta,
                         samples: self.game.samples,
                         kl_bits: None,
+                        others_beta: Default::default(),
                     })
                     .collect(),
                 ..Scenario::swap(0, s.diameter_m, s.altitude_m, self.game.beta, self.game.samples)

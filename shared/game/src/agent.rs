@@ -3,6 +3,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
+use crate::OthersBeta;
+
 /// One agent: its name, start and goal positions, rationality level β (or information
 /// budget in bits) and sample budget.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -22,4 +24,9 @@ pub struct AgentSpec {
     /// Default `None` (play `beta`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub kl_bits: Option<f64>,
+    /// Where the agent's picture of the other agents comes from: their announced plans, or
+    /// its own predictions at their known or estimated β ([`crate::others_beta`]).
+    /// Default [`OthersBeta::Announced`].
+    #[serde(default)]
+    pub others_beta: OthersBeta,
 }

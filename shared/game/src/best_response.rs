@@ -400,6 +400,49 @@ impl Sampler {
             .collect()
     }
 
+    /// The expected block velocities (m/s, `[block][axis]`) of π*_β ∝ q·exp(β·U) for every
+    /// β in `betas`, all from the one set of samples `input` draws (`input.beta` and
+    /// `input.kl_bits` are not used): the samples are scored once and re-tilted for each
+    /// β, with no new rollouts. Serial and deterministic; for predicting and estimating
+    /// other agents ([`crate::beta_estimate`]).
+    pub fn means_over_beta(&self, input: &BestResponseInput<'_>, betas: &[f64]) -> Vec<Vec<[f64; 3]>> {
+        let prep = self.prepare(input);
+        let (u, corr) = self.utilities(&prep, false);
+        let vel = kernel::samples_velocities(&self.kernel_input(&prep), 0, prep.samples);
+        let per = self.blocks * 3;
+        let with_corr = prep.proposal.is_some();
+        let mut log_w = vec![0.0f64; u.len()];
+        betas
+            .iter()
+            .map(|&beta| {
+                for (s, lw) in log_w.iter_mut().enumerate() {
+                    let c = if with_corr { f64::from(corr[s]) } else { 0.0 };
+                    *lw = beta * f64::from(u[s]) + c;
+                }
+                let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                let mut sum = vec![0.0f64; per];
+                let mut total = 0.0;
+                for (s, lw) in log_w.iter().enumerate() {
+                    let w = (lw - top).exp();
+                    if !(w > 0.0) {
+                        continue;
+                    }
+                    total += w;
+                    for (acc, v) in sum.iter_mut().zip(&vel[s * per..(s + 1) * per]) {
+                        *acc += w * f64::from(*v);
+                    }
+                }
+                let norm = if total > 0.0 { 1.0 / total } else { 0.0 };
+                sum.chunks_exact(3).map(|b| [b[0] * norm, b[1] * norm, b[2] * norm]).collect()
+            })
+            .collect()
+    }
+
+    /// The prior hold: actions per velocity block (step k plays block k / hold).
+    pub fn hold(&self) -> usize {
+        self.hold
+    }
+
     /// Sample `index`'s action sequence (m/s) and its utility as the kernel computes it
     /// (f32), for tests and analysis.
     pub fn sample(&self, input: &BestResponseInput<'_>, index: u32) -> (Vec<Vector3<f64>>, f32) {

@@ -215,11 +215,43 @@ impl IbrOutcome {
     }
 }
 
+/// What an agent believes beyond the profile it answers: the other agents' rationality
+/// when it predicts them itself, and the predicted trajectories of bodies nobody plans for.
+/// The default believes nothing beyond the profile (the paper's IBR).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Beliefs<'a> {
+    /// The others' positions and assumed rationality when this agent predicts them as best
+    /// responses of its own, replacing their plans in the profile
+    /// ([`crate::others_beta`]); `None`: the others' plans as the profile has them.
+    pub others: Option<crate::others_beta::OthersPrediction<'a>>,
+    /// Predicted trajectories of uncontrolled bodies (position after step k at index k,
+    /// m), added to the others of the collision term.
+    pub uncontrolled: &'a [&'a [Vector3<f64>]],
+}
+
 impl Game {
     /// Agent `i`'s best response against the others in `profile`, from `position`.
     pub fn best_response(&self, i: usize, position: Vector3<f64>, profile: &Profile, key: StreamKey) -> Strategy {
+        self.best_response_believing(i, position, profile, key, &Beliefs::default())
+    }
+
+    /// Agent `i`'s best response against the others in `profile` as `beliefs` revise them,
+    /// from `position`.
+    pub fn best_response_believing(
+        &self,
+        i: usize,
+        position: Vector3<f64>,
+        profile: &Profile,
+        key: StreamKey,
+        beliefs: &Beliefs<'_>,
+    ) -> Strategy {
         let agent = &self.scenario.agents[i];
-        let others = profile.others(i);
+        let predicted = beliefs.others.map(|o| self.predict_others(i, profile, key, &o));
+        let mut others = match &predicted {
+            Some(p) => p.others(i),
+            None => profile.others(i),
+        };
+        others.extend_from_slice(beliefs.uncontrolled);
         self.sampler().best_response(&BestResponseInput {
             start: position,
             goal: agent.goal,

@@ -240,6 +240,25 @@ pub(crate) fn sample_velocities(inp: &KernelInput<'_>, index: u32) -> Vec<f32> {
     vel[..inp.blocks * 3].iter().map(|v| v[0]).collect()
 }
 
+/// The velocities (m/s, `[sample][block][axis]`, flattened) of samples `first..first + n`,
+/// exactly as the kernel drew them, [`LANES`] samples at a time.
+pub(crate) fn samples_velocities(inp: &KernelInput<'_>, first: u32, n: u32) -> Vec<f32> {
+    let per = inp.blocks * 3;
+    let mut out = Vec::with_capacity(n as usize * per);
+    let mut vel = [[0.0f32; LANES]; 3 * MAX_HORIZON];
+    let mut at = first;
+    while at < first + n {
+        let idx: [u32; LANES] = std::array::from_fn(|l| at.saturating_add(l as u32));
+        draw::<Scalar>(inp, idx, &mut vel[..per]);
+        let lanes = ((first + n - at) as usize).min(LANES);
+        for l in 0..lanes {
+            out.extend(vel[..per].iter().map(|v| v[l]));
+        }
+        at = at.saturating_add(LANES as u32);
+    }
+    out
+}
+
 /// The utility (f32, as the kernel computes it) of the velocities `vel` (m/s, `[block][axis]`).
 pub(crate) fn sample_utility(inp: &KernelInput<'_>, vel: &[f32]) -> f32 {
     let lanes: Vec<[f32; LANES]> = vel.iter().map(|&v| [v; LANES]).collect();

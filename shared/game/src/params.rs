@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::beta_estimate::EstimateParams;
 use crate::{IbrParams, Kernel, PriorParams, ProposalParams, RewardParams, Sampling};
 
 /// Largest number of agents a game may have (the stack's fixed message capacity).
@@ -52,6 +53,10 @@ pub struct GameParams {
     /// widest this CPU runs ([`Kernel::detect`]). Default `None`.
     #[serde(default)]
     pub kernel: Option<Kernel>,
+    /// How agents that predict the others themselves draw and estimate them
+    /// (`[game.others]`, [`crate::beta_estimate`]). Default [`EstimateParams::default`].
+    #[serde(default)]
+    pub others: EstimateParams,
 }
 
 impl Default for GameParams {
@@ -70,6 +75,7 @@ impl Default for GameParams {
             sampling: Sampling::Iid,
             proposal: ProposalParams::default(),
             kernel: None,
+            others: EstimateParams::default(),
         }
     }
 }

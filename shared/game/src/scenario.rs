@@ -45,7 +45,15 @@ impl Scenario {
                 let phi = 2.0 * std::f64::consts::PI * i as f64 / n.max(1) as f64;
                 let start = Vector3::new(r * phi.cos(), r * phi.sin(), altitude_m);
                 let goal = Vector3::new(-start.x, -start.y, altitude_m);
-                AgentSpec { name: format!("cf{}", i + 1), start, goal, beta, samples, kl_bits: None }
+                AgentSpec {
+                    name: format!("cf{}", i + 1),
+                    start,
+                    goal,
+                    beta,
+                    samples,
+                    kl_bits: None,
+                    others_beta: Default::default(),
+                }
             })
             .collect();
         Self { agents, obstacles: Vec::new(), bounds: None, floor_z_m: Some(0.0), agent_size_m: 0.125 }
