@@ -31,8 +31,12 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let run_id = "e2e-swap4";
     // agent 1 plays an information budget of 6 bits instead of a β: its planner finds the
     // β, the plans carry it, the summary reports it, and --resim recomputes it bit for bit
+    // agent 2 predicts the others itself at the β it estimates from their plans: its
+    // replies record the β it assumed and --resim recomputes them from that
     let mut sets = small_swap(&scratch);
     sets.push("agent.1.kl_bits=6".into());
+    sets.push("agent.2.others_beta=estimated".into());
+    sets.push("game.others_samples=1024".into());
     let child = spawn_launch("configs/swap4.toml", &sets, &[], run_id);
     // While it runs: one OS process per planner, plus mocap, coordinator, bridge, recorder,
     // and each planner's threads pinned to the cores it was given (Gauss-Seidel: all of them).
@@ -80,10 +84,33 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let an_json = scratch.path("an.json");
     let plots = scratch.path("plots");
     let p = |p: &std::path::Path| p.display().to_string();
-    let analyzed =
-        brswarm_ok(&["analyze", &p(&mcap), "--json", &p(&an_json), "--plot", &p(&plots), "--resim", "5:0:1"]);
+    let analyzed = brswarm_ok(&[
+        "analyze",
+        &p(&mcap),
+        "--json",
+        &p(&an_json),
+        "--plot",
+        &p(&plots),
+        "--resim",
+        "5:0:1",
+        "--resim",
+        "12:0:2",
+    ]);
     assert_eq!(read_json(&an_json), s, "analyze == launch summary");
-    assert!(String::from_utf8_lossy(&analyzed.stdout).contains("bit-identical"));
+    let report = String::from_utf8_lossy(&analyzed.stdout);
+    assert_eq!(report.matches("bit-identical").count(), 2, "{report}");
+    assert!(!report.contains("DIFFERENT"), "{report}");
+    // by cycle 12 agent 2 has observed the others and predicts them at its estimates: a
+    // β for each (agent 1's budget as NaN), none of them the prior's 10^-1.5 any more
+    let line = report.lines().find(|l| l.contains("predicted the others at β")).unwrap_or_else(|| panic!("{report}"));
+    let betas: Vec<f64> =
+        line.split(['[', ']']).nth(1).unwrap_or("").split(", ").filter_map(|b| b.trim().parse().ok()).collect();
+    assert_eq!(betas.len(), 4, "{line}");
+    assert_eq!(betas[2], 0.0, "its own entry: {line}");
+    assert!(betas[1].is_nan(), "agent 1 on a budget is predicted at its K: {line}");
+    for j in [0, 3] {
+        assert!(betas[j] > 1e-3 && betas[j] <= 1.0 && (betas[j] - 0.0316).abs() > 1e-3, "agent {j}: {line}");
+    }
     for f in ["trajectories.png", "min_distance.png", "cycle_time.png", "ibr.png"] {
         assert!(plots.join(f).exists(), "{f} written");
     }

@@ -3,8 +3,11 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
-use brswarm_game::Game;
+use std::sync::Mutex;
+
+use brswarm_game::{Assumed, Beliefs, Game, OthersPrediction, OthersTracker, Profile};
 use brswarm_msgs::{IbrRound, IbrStrategy};
+use nalgebra::Vector3;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
 use brswarm_service::affinity::{self, AffinityError};
@@ -82,6 +85,9 @@ pub struct Planner {
     seed: u64,
     pool: ThreadPool,
     options: PlannerOptions,
+    /// This agent's model of the others' rationality and the last cycle it observed, when
+    /// it predicts the others itself (`agent.<i>.others_beta`).
+    others: Mutex<Option<(OthersTracker, Option<u64>)>>,
 }
 
 impl Planner {
@@ -121,7 +127,8 @@ impl Planner {
                 result?;
             }
         }
-        Ok(Self { game, agent, seed, pool, options })
+        let others = Mutex::new(OthersTracker::new(&game, agent).map(|t| (t, None)));
+        Ok(Self { game, agent, seed, pool, options, others })
     }
 
     /// The agent this planner serves.
@@ -185,14 +192,86 @@ impl Planner {
     /// agent's snapshot position, with stream key (seed, agent, cycle, iteration). The
     /// reply's header carries the round's run and cycle; re-stamp it before publishing.
     /// `compute_us` is the wall time of the computation (without the injected delay).
+    ///
+    /// An agent that predicts the others itself (`agent.<i>.others_beta = "known"` or
+    /// `"estimated"`) first observes, once per cycle, the others' plans in the first round
+    /// it answers of that cycle (updating its β estimates), then predicts each other at the
+    /// β it assumes; the reply's `others_beta` carries those β, so
+    /// [`respond_assuming`](Self::respond_assuming) recomputes it.
     pub fn respond(&self, round: &IbrRound) -> Result<IbrStrategy, RoundError> {
         self.check(round)?;
         let start = Instant::now();
         let (positions, profile) = profile_wire::round_profile(round);
+        let assumed = {
+            let mut others = self.others.lock().unwrap_or_else(|e| e.into_inner());
+            others.as_mut().map(|(tracker, last)| {
+                let cycle = round.header.cycle;
+                if last.is_none_or(|c| c < cycle) {
+                    self.pool.install(|| tracker.observe(&self.game, self.seed, cycle, &positions, &profile));
+                    *last = Some(cycle);
+                }
+                tracker.assumed(&self.game)
+            })
+        };
+        self.answer(round, &positions, &profile, assumed.as_deref(), start)
+    }
+
+    /// The best response to `round` as [`respond`](Self::respond) gives it, with the others
+    /// predicted at `assumed` (per agent id; `None`: their plans as announced) instead of
+    /// what this planner's own estimates are now; for re-simulating a recorded reply.
+    pub fn respond_assuming(&self, round: &IbrRound, assumed: Option<&[Assumed]>) -> Result<IbrStrategy, RoundError> {
+        self.check(round)?;
+        let start = Instant::now();
+        let (positions, profile) = profile_wire::round_profile(round);
+        self.answer(round, &positions, &profile, assumed, start)
+    }
+
+    /// The rationality a recorded reply `reply` of this agent predicted the others at: its
+    /// `others_beta`, an information budget (NaN) taken from the config; `None` when this
+    /// agent takes the others' plans as announced.
+    pub fn assumed_in(&self, reply: &IbrStrategy) -> Option<Vec<Assumed>> {
+        let tracker = self.others.lock().unwrap_or_else(|e| e.into_inner());
+        let (tracker, _) = tracker.as_ref()?;
+        let config = tracker.assumed(&self.game);
+        Some(
+            config
+                .iter()
+                .enumerate()
+                .map(|(j, a)| match (a, reply.others_beta.get(j)) {
+                    (_, Some(b)) if j != self.agent && b.is_finite() => Assumed::Beta(*b),
+                    _ => *a,
+                })
+                .collect(),
+        )
+    }
+
+    fn answer(
+        &self,
+        round: &IbrRound,
+        positions: &[Vector3<f64>],
+        profile: &Profile,
+        assumed: Option<&[Assumed]>,
+        start: Instant,
+    ) -> Result<IbrStrategy, RoundError> {
         let key = self.game.params.ibr.stream_key(self.seed, self.agent, round.header.cycle, round.iteration);
-        let strategy = self.pool.install(|| self.game.best_response(self.agent, positions[self.agent], &profile, key));
+        let beliefs =
+            Beliefs { others: assumed.map(|assumed| OthersPrediction { positions, assumed }), ..Beliefs::default() };
+        let strategy = self
+            .pool
+            .install(|| self.game.best_response_believing(self.agent, positions[self.agent], profile, key, &beliefs));
         let compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
-        Ok(strategy_wire::strategy_message(&strategy, round.header, round.iteration, self.agent as u32, compute_us))
+        let mut msg =
+            strategy_wire::strategy_message(&strategy, round.header, round.iteration, self.agent as u32, compute_us);
+        if let Some(assumed) = assumed {
+            for (j, (slot, a)) in msg.others_beta.iter_mut().zip(assumed).enumerate() {
+                *slot = match a {
+                    _ if j == self.agent => 0.0,
+                    Assumed::Beta(b) => *b,
+                    Assumed::Bits(_) => f64::NAN,
+                };
+            }
+        }
+        Ok(msg)
     }
 }
 

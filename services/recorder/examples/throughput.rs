@@ -230,6 +230,7 @@ impl Mix {
                         log_z: -self.noise.next() * 100.0,
                         actions: self.actions(),
                         trajectory: self.trajectory(),
+                        others_beta: [0.0; brswarm_msgs::MAX_AGENTS],
                     };
                     round.trajectories[a] = s.trajectory;
                     round.actions[a] = s.actions;

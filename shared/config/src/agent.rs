@@ -4,6 +4,8 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
+use brswarm_game::OthersBeta;
+
 use crate::ConfigError;
 use crate::check::{beta, finite3, kl_bits, num, samples, vec3};
 
@@ -20,6 +22,7 @@ use crate::check::{beta, finite3, kl_bits, num, samples, vec3};
 /// assert_eq!(a.beta, None); // absent: game.beta
 /// assert_eq!(a.kl_bits, None); // absent: game.kl_bits, or the agent's β
 /// assert_eq!(a.samples, None); // absent: game.samples
+/// assert_eq!(a.others_beta, None); // absent: "announced"
 /// assert_eq!(a.start_m, None);
 /// assert_eq!(a.goal_m, None);
 /// ```
@@ -42,6 +45,13 @@ pub struct AgentConfig {
     /// Default `game.samples`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub samples: Option<usize>,
+    /// `agent.<i>.others_beta`: where this agent's picture of the other agents comes
+    /// from: `"announced"` (their plans as they announce them, the paper's IBR), `"known"`
+    /// (its own predictions of each as a best response at its true β) or `"estimated"`
+    /// (the same at the β it estimates online from their plans;
+    /// `brswarm_game::beta_estimate`). Default `"announced"`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub others_beta: Option<OthersBeta>,
     /// `agent.<i>.start_m`: start position `[x, y, z]` (m). Default: on the swap circle;
     /// required for `explicit`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -54,13 +64,14 @@ pub struct AgentConfig {
 
 impl AgentConfig {
     /// The keys this table sets with their values as TOML text, in schema order
-    /// (`name`, `beta`, `kl_bits`, `samples`, `start_m`, `goal_m`).
+    /// (`name`, `beta`, `kl_bits`, `samples`, `others_beta`, `start_m`, `goal_m`).
     pub fn given(&self) -> Vec<(&'static str, String)> {
         [
             ("name", self.name.as_ref().map(|n| format!("{n:?}"))),
             ("beta", self.beta.map(num)),
             ("kl_bits", self.kl_bits.map(num)),
             ("samples", self.samples.map(|s| s.to_string())),
+            ("others_beta", self.others_beta.map(|m| format!("{:?}", m.as_str()))),
             ("start_m", self.start_m.as_ref().map(vec3)),
             ("goal_m", self.goal_m.as_ref().map(vec3)),
         ]
@@ -176,5 +187,16 @@ mod tests {
         let s = load(&["game.kl_bits=2", "agent.1.beta=0.03", "agent.2.kl_bits=6"]);
         assert_eq!(s.agents.iter().map(|a| a.kl_bits).collect::<Vec<_>>(), [Some(2.0), None, Some(6.0)]);
         assert_eq!(s.agents[1].beta, 0.03);
+    }
+
+    #[test]
+    fn how_an_agent_models_the_others_reaches_the_scenario() {
+        let sets = ["agent.2.others_beta=estimated".to_string(), "game.others_samples=512".to_string()];
+        let c = crate::RunConfig::from_toml_str_with_sets("[scenario]\nagents = 3\n", "inline", &sets).expect("valid");
+        let modes: Vec<OthersBeta> = c.scenario().agents.iter().map(|a| a.others_beta).collect();
+        assert_eq!(modes, [OthersBeta::Announced, OthersBeta::Announced, OthersBeta::Estimated]);
+        assert_eq!(c.game_params().others.samples, 512);
+        let e = crate::test_support::rejects(&["agent.0.others_beta=guessed"], "agent.0.others_beta");
+        assert!(e.to_string().contains("estimated"), "names the choices: {e}");
     }
 }

@@ -164,6 +164,14 @@ pub struct GameConfig {
     /// or forced: `"scalar"`, `"avx2"` or `"avx512"` (an error when the CPU lacks it).
     /// Every path gives bit-identical results. Default `"auto"`.
     pub kernel: KernelChoice,
+    /// `game.others_samples`: samples an agent that predicts the others itself
+    /// (`agent.<i>.others_beta = "known"` or `"estimated"`) draws of each other's problem,
+    /// per prediction and per observation, ≥ 1. Default 4096.
+    pub others_samples: usize,
+    /// `game.others_sigma_mps`: σ of the β estimate's observation model (m/s, per axis and
+    /// step), beyond both sides' Monte-Carlo error, > 0 (`brswarm_game::beta_estimate`).
+    /// Default 0.05.
+    pub others_sigma_mps: f64,
 }
 
 impl Default for GameConfig {
@@ -190,6 +198,8 @@ impl Default for GameConfig {
             proposal_width: 0.1,
             proposal_prior_weight: 0.2,
             kernel: KernelChoice::Auto,
+            others_samples: 4096,
+            others_sigma_mps: 0.05,
         }
     }
 }
@@ -227,6 +237,8 @@ impl GameConfig {
                 format!("must be <= game.speed_max_mps = {:?}", self.speed_max_mps),
             ));
         }
+        samples("game.others_samples", self.others_samples)?;
+        positive("game.others_sigma_mps", self.others_sigma_mps)?;
         check(
             "game.proposal_width",
             self.proposal_width,
@@ -267,6 +279,8 @@ mod tests {
             ("game.sampling=sobol", "game.sampling"),
             ("game.proposal=box", "game.proposal"),
             ("game.proposal_width=0", "game.proposal_width"),
+            ("game.others_samples=0", "game.others_samples"),
+            ("game.others_sigma_mps=0", "game.others_sigma_mps"),
             ("game.proposal_width=0.6", "game.proposal_width"),
             ("game.proposal_prior_weight=0", "game.proposal_prior_weight"),
             ("game.proposal_prior_weight=1.5", "game.proposal_prior_weight"),

@@ -3,6 +3,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use brswarm_game::beta_estimate::EstimateParams;
 use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, ProposalParams, RewardParams, Scenario};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -207,6 +208,9 @@ impl RunConfig {
             if let Some(samples) = a.samples {
                 spec.samples = samples;
             }
+            if let Some(mode) = a.others_beta {
+                spec.others_beta = mode;
+            }
             if let Some(start) = a.start_m {
                 spec.start = Vector3::from(start);
             }
@@ -248,6 +252,11 @@ impl RunConfig {
                 prior_weight: g.proposal_prior_weight,
             },
             kernel: g.kernel.kernel(),
+            others: EstimateParams {
+                samples: g.others_samples,
+                sigma_mps: g.others_sigma_mps,
+                grid: EstimateParams::default().grid,
+            },
         }
     }
 
@@ -368,6 +377,7 @@ mod tests {
                     beta: (i == 1).then_some(0.01),
                     kl_bits: (i == 2).then_some(3.5),
                     samples: (i == 2).then_some(123),
+                    others_beta: (i == 1).then_some(brswarm_game::OthersBeta::Estimated),
                     start_m: Some([-1.0 + i as f64, -2.0, 0.5]),
                     goal_m: Some([1.0 - i as f64, 2.0, 0.5]),
                 },

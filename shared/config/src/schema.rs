@@ -86,6 +86,8 @@ pub const IBR_STREAM_NAMES: &[&str] = &["common", "per-iteration"];
 pub const SAMPLING_NAMES: &[&str] = &["iid", "antithetic", "rqmc"];
 /// Allowed `game.proposal` strings.
 pub const PROPOSAL_NAMES: &[&str] = &["prior", "adaptive"];
+/// Allowed `agent.<i>.others_beta` strings.
+pub const OTHERS_BETA_NAMES: &[&str] = &["announced", "known", "estimated"];
 /// Allowed `game.kernel` strings.
 pub const KERNEL_NAMES: &[&str] = &["auto", "scalar", "avx2", "avx512"];
 /// Allowed `bridge.backend` strings.
@@ -128,6 +130,8 @@ pub const KEYS: &[KeySpec] = &[
     key("game.proposal_width", Float),
     key("game.proposal_prior_weight", Float),
     key("game.kernel", Enum(KERNEL_NAMES)),
+    key("game.others_samples", Count),
+    key("game.others_sigma_mps", Float),
     key("reward.goal_weight", Float),
     key("reward.collision_penalty", Float),
     key("reward.collision_radius_m", Float),
@@ -146,6 +150,7 @@ pub const KEYS: &[KeySpec] = &[
     key("agent.<i>.beta", Float),
     key("agent.<i>.kl_bits", Float),
     key("agent.<i>.samples", Count),
+    key("agent.<i>.others_beta", Enum(OTHERS_BETA_NAMES)),
     key("agent.<i>.start_m", Vec3),
     key("agent.<i>.goal_m", Vec3),
     key("coordinator.cycle_hz", Float),
@@ -524,6 +529,7 @@ mod tests {
                 beta: Some(0.1),
                 kl_bits: Some(2.0),
                 samples: Some(1),
+                others_beta: Some(brswarm_game::OthersBeta::Known),
                 start_m: Some([0.0; 3]),
                 goal_m: Some([0.0; 3]),
             },
@@ -554,6 +560,7 @@ mod tests {
         spelled::<IbrStreams>(IBR_STREAM_NAMES, &game::IBR_STREAMS, |k| k.as_str());
         spelled::<Sampling>(SAMPLING_NAMES, &game::SAMPLINGS, |k| k.as_str());
         spelled::<brswarm_game::Proposal>(PROPOSAL_NAMES, &game::PROPOSALS, |k| k.as_str());
+        spelled::<brswarm_game::OthersBeta>(OTHERS_BETA_NAMES, &brswarm_game::OthersBeta::ALL, |k| k.as_str());
         spelled::<game::KernelChoice>(KERNEL_NAMES, &game::KernelChoice::ALL, |k| k.as_str());
         spelled::<BridgeBackend>(BRIDGE_BACKENDS, &BridgeBackend::ALL, |k| k.as_str());
         spelled::<MocapSource>(MOCAP_SOURCES, &MocapSource::ALL, |k| k.as_str());

@@ -400,18 +400,23 @@ impl Sampler {
             .collect()
     }
 
-    /// The expected block velocities (m/s, `[block][axis]`) of π*_β ∝ q·exp(β·U) for every
-    /// β in `betas`, all from the one set of samples `input` draws (`input.beta` and
-    /// `input.kl_bits` are not used): the samples are scored once and re-tilted for each
-    /// β, with no new rollouts. Serial and deterministic; for predicting and estimating
-    /// other agents ([`crate::beta_estimate`]).
-    pub fn means_over_beta(&self, input: &BestResponseInput<'_>, betas: &[f64]) -> Vec<Vec<[f64; 3]>> {
+    /// The tilted moments of π*_β ∝ q·exp(β·U) for every β in `betas`, all from the one
+    /// set of samples `input` draws (`input.beta` and `input.kl_bits` are not used): the
+    /// samples are scored once and re-tilted for each β, with no new rollouts. Serial and
+    /// deterministic; for predicting and estimating other agents
+    /// ([`crate::beta_estimate`]).
+    pub fn tilted_moments(&self, input: &BestResponseInput<'_>, betas: &[f64]) -> Vec<TiltedMoments> {
         let prep = self.prepare(input);
         let (u, corr) = self.utilities(&prep, false);
         let vel = kernel::samples_velocities(&self.kernel_input(&prep), 0, prep.samples);
         let per = self.blocks * 3;
+        let n = u.len();
         let with_corr = prep.proposal.is_some();
-        let mut log_w = vec![0.0f64; u.len()];
+        let mut log_w = vec![0.0f64; n];
+        // batch means: the samples split into BATCHES contiguous batches, the spread of the
+        // batches' means gives the Monte-Carlo error of the whole mean
+        let batches = BATCHES.min(n.max(1));
+        let batch_of = |s: usize| s * batches / n.max(1);
         betas
             .iter()
             .map(|&beta| {
@@ -420,20 +425,42 @@ impl Sampler {
                     *lw = beta * f64::from(u[s]) + c;
                 }
                 let top = log_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                let mut sum = vec![0.0f64; per];
-                let mut total = 0.0;
+                let mut sums = vec![vec![0.0f64; per]; batches];
+                let mut totals = vec![0.0f64; batches];
+                let mut total2 = 0.0;
                 for (s, lw) in log_w.iter().enumerate() {
                     let w = (lw - top).exp();
-                    if !(w > 0.0) {
+                    if w.is_nan() || w <= 0.0 {
                         continue;
                     }
-                    total += w;
-                    for (acc, v) in sum.iter_mut().zip(&vel[s * per..(s + 1) * per]) {
+                    let b = batch_of(s);
+                    totals[b] += w;
+                    total2 += w * w;
+                    for (acc, v) in sums[b].iter_mut().zip(&vel[s * per..(s + 1) * per]) {
                         *acc += w * f64::from(*v);
                     }
                 }
+                let total: f64 = totals.iter().sum();
                 let norm = if total > 0.0 { 1.0 / total } else { 0.0 };
-                sum.chunks_exact(3).map(|b| [b[0] * norm, b[1] * norm, b[2] * norm]).collect()
+                let mean: Vec<f64> = (0..per).map(|d| sums.iter().map(|x| x[d]).sum::<f64>() * norm).collect();
+                // each batch's own self-normalised mean (a batch without weight left out)
+                let live: Vec<usize> = (0..batches).filter(|&b| totals[b] > 0.0).collect();
+                let mc_var: Vec<f64> = (0..per)
+                    .map(|d| {
+                        if live.len() < 2 {
+                            return 0.0;
+                        }
+                        let m: Vec<f64> = live.iter().map(|&b| sums[b][d] / totals[b]).collect();
+                        let avg = m.iter().sum::<f64>() / m.len() as f64;
+                        let s2 = m.iter().map(|x| (x - avg).powi(2)).sum::<f64>() / (m.len() - 1) as f64;
+                        s2 / m.len() as f64
+                    })
+                    .collect();
+                TiltedMoments {
+                    mean: mean.chunks_exact(3).map(|b| [b[0], b[1], b[2]]).collect(),
+                    mc_var: mc_var.chunks_exact(3).map(|b| [b[0], b[1], b[2]]).collect(),
+                    ess: if total2 > 0.0 { total * total / total2 } else { 0.0 },
+                }
             })
             .collect()
     }
@@ -458,6 +485,22 @@ impl Sampler {
             .collect();
         (actions, u)
     }
+}
+
+/// Batches of [`Sampler::tilted_moments`]'s batch-means error estimate.
+pub const BATCHES: usize = 8;
+
+/// π*_β's expected block velocities from one sample set, with what their Monte-Carlo
+/// error depends on ([`Sampler::tilted_moments`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TiltedMoments {
+    /// Expected velocity per block and axis (m/s).
+    pub mean: Vec<[f64; 3]>,
+    /// The Monte-Carlo variance of `mean` per block and axis ((m/s)²), from the spread of
+    /// the means of [`BATCHES`] contiguous batches of the samples (0 with fewer than two).
+    pub mc_var: Vec<[f64; 3]>,
+    /// Effective sample size of the weights at this β, in [1, samples].
+    pub ess: f64,
 }
 
 fn chunks(prep: &Prepared) -> usize {

@@ -5,7 +5,7 @@
 //! at large β the best sample's (straight to the goal around the others). An observer who
 //! knows the other's goal and what it faced (its position and the others' plans) draws its
 //! own samples of the other's problem once, re-tilts them for every β of a grid
-//! ([`Sampler::means_over_beta`]) and scores the plan it saw against each: the
+//! ([`Sampler::tilted_moments`]) and scores the plan it saw against each: the
 //! log-likelihood of an observed plan o under β is −Σ_k ‖m_k(β) − o_k‖² / (2σ²), σ
 //! covering both agents' Monte-Carlo noise and the observation's. The posterior over the
 //! grid (uniform prior in ln β) takes one such update per cycle ([`BetaPosterior`]).
@@ -62,7 +62,7 @@ impl BetaGrid {
 /// ```
 /// let p = brswarm_game::beta_estimate::EstimateParams::default();
 /// assert_eq!(p.samples, 4096);
-/// assert_eq!(p.sigma_mps, 0.2);
+/// assert_eq!(p.sigma_mps, 0.05);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -70,8 +70,9 @@ pub struct EstimateParams {
     /// Samples the observer draws of the other's problem per update and per prediction
     /// (≥ 1). Default 4096.
     pub samples: usize,
-    /// σ of the observation model (m/s, per axis and step): the spread of an observed plan
-    /// around the expected plan at the true β. Default 0.2.
+    /// σ of the observation model (m/s, per axis and step) beyond both sides' Monte-Carlo
+    /// error ([`plan_log_likelihood`]): how far an observed plan may stray from the expected
+    /// plan at the true β for other reasons (tracking noise, model error). Default 0.05.
     pub sigma_mps: f64,
     /// The β grid. Default [`BetaGrid::default`].
     pub grid: BetaGrid,
@@ -79,20 +80,26 @@ pub struct EstimateParams {
 
 impl Default for EstimateParams {
     fn default() -> Self {
-        Self { samples: 4096, sigma_mps: 0.2, grid: BetaGrid::default() }
+        Self { samples: 4096, sigma_mps: 0.05, grid: BetaGrid::default() }
     }
 }
 
 /// The log-likelihood of the observed actions `observed` (m/s, step k at index k, the first
 /// `observed.len()` ≤ H steps) under every β of `grid`, for the best response `input`
-/// describes (the other's position, goal, samples, stream and the others it faced):
-/// −Σ_k ‖m_k(β) − o_k‖² / (2σ²) with m(β) from one set of samples.
+/// describes (the other's position, goal, samples, stream and the others it faced).
+///
+/// The model: the observed action of step k, per axis, is Gaussian around m_k(β), the
+/// expected action of π*_β from the observer's N samples, with variance
+/// σ² + v_k(β)·(1 + N/N'): the observation's own σ (`sigma_mps`) plus the Monte-Carlo
+/// error of both estimates of the mean, v_k(β) being the batch-means variance of the
+/// observer's ([`crate::TiltedMoments::mc_var`]) and N' the samples the observed agent
+/// draws per best response (`observed_samples`; `None` for a body whose motion is not an
+/// estimate: then only the observer's error counts).
 ///
 /// # Example
 /// ```
 /// use brswarm_game::beta_estimate::{BetaGrid, plan_log_likelihood};
 /// use brswarm_game::{BestResponseInput, Game, GameParams, Scenario, StreamKey};
-/// use nalgebra::Vector3;
 /// let game = Game::new(Scenario::swap(1, 6.0, 0.3, 0.1, 4096), GameParams::default()).unwrap();
 /// let a = &game.scenario.agents[0];
 /// let mut input = BestResponseInput {
@@ -103,33 +110,41 @@ impl Default for EstimateParams {
 /// let seen = game.sampler().best_response(&input).actions;
 /// input.key.seed = 2;
 /// let grid = BetaGrid::log_spaced(0.003, 3.0, 7);
-/// let ll = plan_log_likelihood(game.sampler(), &input, &seen, 0.2, &grid);
+/// let ll = plan_log_likelihood(game.sampler(), &input, &seen, Some(4096), 0.05, &grid);
 /// let best = (0..7).max_by(|&i, &j| ll[i].total_cmp(&ll[j])).unwrap();
-/// assert!((grid.betas()[best] - 0.3).abs() < 0.3 * 0.5, "{ll:?}");
+/// assert!(grid.betas()[best] >= 0.03, "{ll:?}");
 /// ```
 pub fn plan_log_likelihood(
     sampler: &Sampler,
     input: &BestResponseInput<'_>,
     observed: &[Vector3<f64>],
+    observed_samples: Option<usize>,
     sigma_mps: f64,
     grid: &BetaGrid,
 ) -> Vec<f64> {
-    let means = sampler.means_over_beta(input, grid.betas());
+    let moments = sampler.tilted_moments(input, grid.betas());
     let hold = sampler.hold().max(1);
     let steps = observed.len().min(sampler.horizon());
-    let scale = 1.0 / (2.0 * sigma_mps * sigma_mps);
-    means
+    let ratio = observed_samples.map_or(0.0, |n| input.samples.max(1) as f64 / n.max(1) as f64);
+    moments
         .iter()
         .map(|m| {
-            -scale
-                * (0..steps)
-                    .map(|k| {
-                        let b = m[(k / hold).min(m.len() - 1)];
-                        let o = observed[k];
-                        let (dx, dy, dz) = (b[0] - o.x, b[1] - o.y, b[2] - o.z);
-                        dx * dx + dy * dy + dz * dz
-                    })
-                    .sum::<f64>()
+            if m.mean.is_empty() {
+                return f64::NEG_INFINITY;
+            }
+            (0..steps)
+                .map(|k| {
+                    let b = (k / hold).min(m.mean.len() - 1);
+                    let o = [observed[k].x, observed[k].y, observed[k].z];
+                    (0..3)
+                        .map(|d| {
+                            let var = sigma_mps * sigma_mps + m.mc_var[b][d] * (1.0 + ratio);
+                            let e = m.mean[b][d] - o[d];
+                            -0.5 * (e * e / var + var.ln())
+                        })
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
         })
         .collect()
 }
@@ -222,7 +237,7 @@ mod tests {
     }
 
     #[test]
-    fn means_over_beta_at_the_agents_beta_are_its_best_response() {
+    fn tilted_moments_at_the_agents_beta_are_its_best_response() {
         // the re-tilted mean at β equals the streamed best response at β (f32 kernel vs
         // f64 re-weighting: equal to float noise)
         let g = game();
@@ -243,9 +258,10 @@ mod tests {
                 previous: &[],
             };
             let br = g.sampler().best_response_serial(&input);
-            let m = &g.sampler().means_over_beta(&input, &[beta])[0];
+            let m = &g.sampler().tilted_moments(&input, &[beta])[0];
+            assert!((m.ess - br.ess).abs() < 1e-3 * br.ess, "{beta}: {} vs {}", m.ess, br.ess);
             for (k, act) in br.actions.iter().enumerate() {
-                let b = m[k / g.sampler().hold()];
+                let b = m.mean[k / g.sampler().hold()];
                 assert!((act.x - b[0]).abs() < 1e-4 && (act.y - b[1]).abs() < 1e-4, "{beta} {k}: {act:?} {b:?}");
             }
         }
@@ -254,7 +270,7 @@ mod tests {
     #[test]
     fn the_posterior_finds_the_beta_that_made_the_plans() {
         // an agent of β 0.01 or 0.13 commits plans over several cycles; an observer with its
-        // own samples puts its estimate within a factor 2.5 of the truth
+        // own samples brackets the truth
         let g = game();
         let grid = BetaGrid::default();
         let starts: Vec<_> = g.scenario.agents.iter().map(|a| a.start).collect();
@@ -276,11 +292,19 @@ mod tests {
                 };
                 let seen = g.sampler().best_response(&input).actions;
                 input.key.seed = 1000 + cycle;
-                post.update(&plan_log_likelihood(g.sampler(), &input, &seen, 0.2, &grid));
+                post.update(&plan_log_likelihood(g.sampler(), &input, &seen, Some(4096), 0.05, &grid));
             }
             let est = post.estimate(&grid);
-            assert!(est / truth < 2.5 && truth / est < 2.5, "truth {truth}, estimate {est}");
-            assert!(post.quantile(&grid, 0.05) <= truth * 1.3 && post.quantile(&grid, 0.95) >= truth / 1.3);
+            let (lo, hi) = (post.quantile(&grid, 0.05), post.quantile(&grid, 0.95));
+            if truth < 0.02 {
+                // a hesitant agent's plans pin β down
+                assert!(est / truth < 2.0 && truth / est < 2.0, "truth {truth}, estimate {est}");
+                assert!(lo <= truth * 1.3 && hi >= truth / 1.3, "truth {truth}: 90 % interval [{lo}, {hi}]");
+            } else {
+                // a decisive one's only bound it below: its plan is close to the best
+                // sample's at any β beyond ≈ 0.03 (docs/science.md)
+                assert!(est > 0.03 && hi >= truth, "truth {truth}, estimate {est}, 90 % interval [{lo}, {hi}]");
+            }
         }
     }
 

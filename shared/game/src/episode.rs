@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::{EpisodeMetrics, Game, IbrOutcome, Profile, dynamics};
+use crate::others_beta::OthersPrediction;
+use crate::{Beliefs, EpisodeMetrics, Game, IbrOutcome, OthersTracker, Profile, dynamics};
 
 /// What happened in one executed step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,6 +38,11 @@ pub struct EpisodeResult {
     /// reached ([`IbrOutcome::rationality`](crate::IbrOutcome::rationality)).
     #[serde(default)]
     pub rationality: Vec<Vec<[f64; 2]>>,
+    /// Per cycle, per agent: the β it took every agent to play when it planned that cycle
+    /// (its [`OthersTracker`]'s estimates before the cycle's observation; its own entry its
+    /// own β), empty for an agent taking the others' plans as announced.
+    #[serde(default)]
+    pub others_beta: Vec<Vec<Vec<f64>>>,
 }
 
 impl Game {
@@ -74,8 +80,27 @@ impl Game {
         let mut ibr_converged = Vec::with_capacity(p.steps);
         let mut shield_interventions = 0;
         let mut rationality = Vec::with_capacity(p.steps);
+        let n = self.scenario.len();
+        let mut trackers: Vec<Option<OthersTracker>> = (0..n).map(|i| OthersTracker::new(self, i)).collect();
+        let mut others_beta = Vec::with_capacity(p.steps);
         for step in 0..p.steps {
-            let ibr = self.ibr_observed(&positions, profile.clone(), step as u64, seed, &mut |e| on_response(step, e));
+            let assumed: Vec<Option<Vec<crate::Assumed>>> =
+                trackers.iter().map(|t| t.as_ref().map(|t| t.assumed(self))).collect();
+            others_beta
+                .push(trackers.iter().map(|t| t.as_ref().map_or_else(Vec::new, |t| t.estimates(self))).collect());
+            let beliefs: Vec<Beliefs<'_>> = assumed
+                .iter()
+                .map(|a| Beliefs {
+                    others: a.as_ref().map(|assumed| OthersPrediction { positions: &positions, assumed }),
+                    ..Beliefs::default()
+                })
+                .collect();
+            let ibr = self
+                .ibr_believing(&positions, profile.clone(), step as u64, seed, &beliefs, &mut |e| on_response(step, e));
+            drop(beliefs);
+            for t in trackers.iter_mut().flatten() {
+                t.observe(self, seed, step as u64, &positions, &ibr.profile);
+            }
             let executed: Vec<Vector3<f64>> = ibr
                 .profile
                 .actions
@@ -102,6 +127,6 @@ impl Game {
             states.push(positions.clone());
         }
         let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
-        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions, rationality }
+        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions, rationality, others_beta }
     }
 }

@@ -284,6 +284,22 @@ impl Game {
         seed: u64,
         on_response: &mut dyn FnMut(&ResponseEvent<'_>),
     ) -> IbrOutcome {
+        self.ibr_believing(positions, initial, cycle, seed, &[], on_response)
+    }
+
+    /// As [`ibr_observed`](Self::ibr_observed), agent `i` answering with `beliefs[i]`
+    /// ([`Game::best_response_believing`]; an agent without an entry believes nothing
+    /// beyond the profile).
+    pub fn ibr_believing(
+        &self,
+        positions: &[Vector3<f64>],
+        initial: Profile,
+        cycle: u64,
+        seed: u64,
+        beliefs: &[Beliefs<'_>],
+        on_response: &mut dyn FnMut(&ResponseEvent<'_>),
+    ) -> IbrOutcome {
+        let none = Beliefs::default();
         let n = self.scenario.len();
         let mut machine = IbrMachine::new(self, cycle, seed, positions.to_vec(), initial, vec![true; n]);
         let mut history: Vec<IterationRecord> = Vec::with_capacity(self.params.ibr.iterations);
@@ -293,8 +309,10 @@ impl Game {
         while let Some(round) = machine.next_round(|_| true) {
             let agents = mask_agents(round.mask);
             let input = machine.profile().clone();
-            let answer =
-                |&i: &usize| self.best_response(i, positions[i], &input, machine.stream_key(i, round.iteration));
+            let answer = |&i: &usize| {
+                let key = machine.stream_key(i, round.iteration);
+                self.best_response_believing(i, positions[i], &input, key, beliefs.get(i).unwrap_or(&none))
+            };
             let replies: Vec<Strategy> = if agents.len() == 1 {
                 agents.iter().map(answer).collect()
             } else {

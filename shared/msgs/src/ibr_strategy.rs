@@ -5,7 +5,7 @@ use postcard_schema::Schema;
 use serde::{Deserialize, Serialize};
 
 use crate::payload::impl_payload;
-use crate::{ActionSequence, Header, Trajectory, topic};
+use crate::{ActionSequence, Header, MAX_AGENTS, Trajectory, topic};
 
 /// Agent `agent`'s bounded-rational best response to round (`header.cycle`, `iteration`):
 /// the expected action sequence, the trajectory it induces and the sampler's diagnostics.
@@ -37,6 +37,11 @@ pub struct IbrStrategy {
     pub actions: ActionSequence,
     /// Trajectory the expected actions induce from the round's snapshot, metres.
     pub trajectory: Trajectory,
+    /// Per agent id, the β (1/utility units) at which this agent predicted that other agent
+    /// itself (`agent.<i>.others_beta = "known"` or `"estimated"`): NaN for an other
+    /// predicted at its information budget, 0 in its own entry, all 0 when it took the
+    /// others' plans as announced.
+    pub others_beta: [f64; MAX_AGENTS],
 }
 
 impl IbrStrategy {
@@ -54,6 +59,7 @@ impl IbrStrategy {
         log_z: 0.0,
         actions: ActionSequence::ZERO,
         trajectory: Trajectory::ZERO,
+        others_beta: [0.0; MAX_AGENTS],
     };
 }
 

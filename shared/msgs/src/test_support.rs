@@ -114,6 +114,7 @@ pub fn ibr_strategy(cycle: u64) -> IbrStrategy {
         log_z: -17.75,
         actions: actions(5),
         trajectory: trajectory(5),
+        others_beta: std::array::from_fn(|j| if j == 5 { 0.0 } else { 0.01 * j as f64 }),
     }
 }
 

@@ -70,6 +70,10 @@ pub struct ResimReport {
     pub comparisons: Vec<Comparison>,
     /// Wall time of the recomputation, ms.
     pub compute_ms: f64,
+    /// The β (1/utility units) the recorded reply predicted each other agent at, per agent
+    /// id (`agent.<i>.others_beta`; NaN: at its budget), or empty when it took the others'
+    /// plans as announced.
+    pub others_beta: Vec<f64>,
 }
 
 impl ResimReport {
@@ -89,6 +93,10 @@ impl ResimReport {
             if self.identical() { "bit-identical" } else { "DIFFERENT" },
             self.compute_ms
         );
+        if !self.others_beta.is_empty() {
+            let b: Vec<String> = self.others_beta.iter().map(|b| format!("{b:.4}")).collect();
+            let _ = writeln!(s, "  predicted the others at β = [{}]", b.join(", "));
+        }
         for c in &self.comparisons {
             let _ = writeln!(
                 s,
@@ -140,7 +148,9 @@ pub fn resim(run: &RunFile, key: ResimKey) -> anyhow::Result<ResimReport> {
     let game = run.config.game()?;
     let planner = Planner::from_game(game, run.config.seed(), key.agent as usize, PlannerOptions::default())?;
     let started = std::time::Instant::now();
-    let again = planner.respond(&round)?;
+    // an agent that predicted the others did so at the β its reply recorded
+    let assumed = planner.assumed_in(&recorded);
+    let again = planner.respond_assuming(&round, assumed.as_deref())?;
     let compute_ms = started.elapsed().as_secs_f64() * 1e3;
     let h = recorded.horizon_steps();
     let flat = |x: &[[f64; 3]]| x.iter().flatten().copied().collect::<Vec<f64>>();
@@ -160,6 +170,9 @@ pub fn resim(run: &RunFile, key: ResimKey) -> anyhow::Result<ResimReport> {
         compare("log_z", &[recorded.log_z], &[again.log_z]),
         compare("samples", &[recorded.samples as f64], &[again.samples as f64]),
         compare("beta", &[recorded.beta], &[again.beta]),
+        compare("others_beta", &recorded.others_beta, &again.others_beta),
     ];
-    Ok(ResimReport { key, comparisons, compute_ms })
+    let n = run.config.agent_count().min(recorded.others_beta.len());
+    let others_beta = if assumed.is_some() { recorded.others_beta[..n].to_vec() } else { Vec::new() };
+    Ok(ResimReport { key, comparisons, compute_ms, others_beta })
 }

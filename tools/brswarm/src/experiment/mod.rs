@@ -11,6 +11,7 @@
 //! | `ibr-orders` | – | Gauss-Seidel, wavefront, (damped) Jacobi on swaps and lab configs |
 //! | `kl-budget` | – | every agent on an information budget of K bits: outcome and implied β against K |
 //! | `r1-study` | R1, Fig. 2a | does a high-β ego travel less? 95 % CIs, 40 seeds, swap and crossing |
+//! | `beta-estimate` | – | an ego estimating another agent's β online: error against time, ego's outcome |
 //!
 //! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
 //! reads `configs/*.toml` from the working directory and runs in minutes. `r1-study`
@@ -43,6 +44,7 @@
 //! assert!(report.csv_path.exists() && report.plot_path.exists() && report.markdown_path.exists());
 //! ```
 
+pub mod beta_estimate;
 pub mod ci;
 pub mod config_runs;
 pub mod convergence;
@@ -86,6 +88,8 @@ pub enum ExperimentName {
     KlBudget,
     /// R1 settled: does a high-β ego travel less than the others? 95 % CIs, two geometries.
     R1Study,
+    /// Estimating another agent's β online, and planning against the estimate.
+    BetaEstimate,
 }
 
 impl ExperimentName {
@@ -113,6 +117,7 @@ impl ExperimentName {
             Self::IbrOrders => v.visit::<ibr_orders::Settings>(),
             Self::KlBudget => v.visit::<kl_budget::Settings>(),
             Self::R1Study => v.visit::<r1_study::Settings>(),
+            Self::BetaEstimate => v.visit::<beta_estimate::Settings>(),
         }
     }
 }
@@ -137,7 +142,7 @@ pub struct ExperimentOptions {
     /// Threads (default: one per core). Results do not depend on it.
     pub threads: Option<usize>,
     /// Samples K per best response instead of the setting's, for the experiments with a
-    /// single K ([`Experiment::samples_mut`]: `ego-beta`, `r1-study`); an error for the others.
+    /// single K ([`Experiment::samples_mut`]: `ego-beta`, `r1-study`, `beta-estimate`); an error for the others.
     pub samples: Option<usize>,
 }
 
@@ -355,7 +360,8 @@ mod tests {
                 "ibr-streams",
                 "ibr-orders",
                 "kl-budget",
-                "r1-study"
+                "r1-study",
+                "beta-estimate"
             ]
         );
         for v in ExperimentName::value_variants() {
