@@ -113,7 +113,9 @@ impl OthersTracker {
     /// One cycle's observation: every other agent `j` committed `plans.actions[j]` from
     /// `positions[j]` against the others of `plans` (its announced plan; m/s, m). The
     /// observer scores it under every β of the grid from samples of its own (cycle
-    /// `cycle`, run seed `seed`) and updates its posterior. Does nothing unless estimating.
+    /// `cycle`, run seed `seed`) and updates its posterior. An agent within the goal
+    /// tolerance of its goal is not observed (it holds still at any β). Does nothing
+    /// unless estimating.
     pub fn observe(&mut self, game: &Game, seed: u64, cycle: u64, positions: &[Vector3<f64>], plans: &Profile) {
         if self.mode != OthersBeta::Estimated {
             return;
@@ -125,6 +127,11 @@ impl OthersTracker {
             .into_par_iter()
             .map(|j| {
                 if j == observer || plans.actions[j].is_empty() {
+                    return None;
+                }
+                // an agent that has arrived holds still whatever its β: its plan would only
+                // add each side's Monte-Carlo noise (docs/science.md, "Estimating the others' β")
+                if (positions[j] - game.scenario.agents[j].goal).norm() <= game.params.goal_tolerance_m {
                     return None;
                 }
                 let others = plans.others(j);
