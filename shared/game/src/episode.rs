@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::{EpisodeMetrics, Game, IbrOutcome, Profile, dynamics};
+use crate::{EpisodeMetrics, Game, IbrOutcome, Profile, UncontrolledBodies, dynamics};
 
 /// What happened in one executed step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -18,6 +18,13 @@ pub struct StepRecord {
     pub executed: Vec<Vector3<f64>>,
     /// Positions after the step (m).
     pub next_positions: Vec<Vector3<f64>>,
+    /// The uncontrolled bodies' positions before the step (m), in scenario order.
+    #[serde(default)]
+    pub uncontrolled: Vec<Vector3<f64>>,
+    /// Their predicted trajectories the agents kept clear of in this cycle (m; `None`
+    /// for an ignored body).
+    #[serde(default)]
+    pub uncontrolled_predicted: Vec<Option<Vec<Vector3<f64>>>>,
 }
 
 /// Summary of a whole episode.
@@ -37,6 +44,10 @@ pub struct EpisodeResult {
     /// reached ([`IbrOutcome::rationality`](crate::IbrOutcome::rationality)).
     #[serde(default)]
     pub rationality: Vec<Vec<[f64; 2]>>,
+    /// `uncontrolled_states[t][b]`: uncontrolled body b's scripted position at step t,
+    /// t = 0..=T (m); rows are empty without bodies.
+    #[serde(default)]
+    pub uncontrolled_states: Vec<Vec<Vector3<f64>>>,
 }
 
 impl Game {
@@ -74,8 +85,19 @@ impl Game {
         let mut ibr_converged = Vec::with_capacity(p.steps);
         let mut shield_interventions = 0;
         let mut rationality = Vec::with_capacity(p.steps);
+        let mut bodies = UncontrolledBodies::new(self);
+        let body_seen = |step: usize| -> Vec<_> {
+            self.scenario.uncontrolled.iter().map(|b| b.observation_at(step as f64 * p.dt_s, p.dt_s)).collect()
+        };
+        let mut uncontrolled_states = vec![body_seen(0).iter().map(|o| o.position).collect::<Vec<_>>()];
         for step in 0..p.steps {
-            let ibr = self.ibr_observed(&positions, profile.clone(), step as u64, seed, &mut |e| on_response(step, e));
+            let seen = body_seen(step);
+            let predicted = bodies.cycle(self, step as u64, seed, &seen, &profile);
+            let believed: Vec<&[Vector3<f64>]> = predicted.iter().flatten().map(Vec::as_slice).collect();
+            let ibr =
+                self.ibr_observed_believing(&positions, profile.clone(), step as u64, seed, &believed, &mut |e| {
+                    on_response(step, e)
+                });
             let executed: Vec<Vector3<f64>> = ibr
                 .profile
                 .actions
@@ -96,12 +118,30 @@ impl Game {
             ibr_converged.push(ibr.converged());
             rationality.push(ibr.rationality(self.scenario.len()));
             profile = ibr.profile.shifted(&next, p.dt_s);
-            let record = StepRecord { step, positions: positions.clone(), ibr, executed, next_positions: next.clone() };
+            let record = StepRecord {
+                step,
+                positions: positions.clone(),
+                ibr,
+                executed,
+                next_positions: next.clone(),
+                uncontrolled: seen.iter().map(|o| o.position).collect(),
+                uncontrolled_predicted: predicted,
+            };
             on_step(&record);
             positions = next;
             states.push(positions.clone());
+            uncontrolled_states.push(body_seen(step + 1).iter().map(|o| o.position).collect());
         }
-        let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
-        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions, rationality }
+        let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m)
+            .with_uncontrolled(&states, &uncontrolled_states, p.safety_distance_m);
+        EpisodeResult {
+            states,
+            ibr_iterations,
+            ibr_converged,
+            metrics,
+            shield_interventions,
+            rationality,
+            uncontrolled_states,
+        }
     }
 }

@@ -69,6 +69,19 @@ impl Game {
                 return bad("samples", a.samples.to_string(), "must be <= 4294967295");
             }
         }
+        for b in &scenario.uncontrolled {
+            if scenario.agents.iter().any(|a| a.name == b.name) {
+                return bad("uncontrolled.name", b.name.clone(), "must differ from every agent's name");
+            }
+            if let Some(p) = &b.path {
+                if p.waypoints_m.is_empty() {
+                    return bad("uncontrolled.path_m", "[]".into(), "must give at least one waypoint");
+                }
+                if !(p.speed_mps.is_finite() && p.speed_mps > 0.0) {
+                    return bad("uncontrolled.speed_mps", p.speed_mps.to_string(), "must be finite and > 0");
+                }
+            }
+        }
         let sampler = Sampler::new(&scenario, &params);
         Ok(Self { scenario, params, sampler })
     }

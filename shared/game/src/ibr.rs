@@ -284,6 +284,23 @@ impl Game {
         seed: u64,
         on_response: &mut dyn FnMut(&ResponseEvent<'_>),
     ) -> IbrOutcome {
+        self.ibr_observed_believing(positions, initial, cycle, seed, &[], on_response)
+    }
+
+    /// As [`ibr_observed`](Self::ibr_observed), every best response also keeping clear of
+    /// the predicted trajectories of uncontrolled bodies `uncontrolled` (m, position after
+    /// step k at index k; [`Beliefs::uncontrolled`]), the same for every agent and
+    /// iteration of the cycle.
+    pub fn ibr_observed_believing(
+        &self,
+        positions: &[Vector3<f64>],
+        initial: Profile,
+        cycle: u64,
+        seed: u64,
+        uncontrolled: &[&[Vector3<f64>]],
+        on_response: &mut dyn FnMut(&ResponseEvent<'_>),
+    ) -> IbrOutcome {
+        let beliefs = Beliefs { others: None, uncontrolled };
         let n = self.scenario.len();
         let mut machine = IbrMachine::new(self, cycle, seed, positions.to_vec(), initial, vec![true; n]);
         let mut history: Vec<IterationRecord> = Vec::with_capacity(self.params.ibr.iterations);
@@ -293,8 +310,9 @@ impl Game {
         while let Some(round) = machine.next_round(|_| true) {
             let agents = mask_agents(round.mask);
             let input = machine.profile().clone();
-            let answer =
-                |&i: &usize| self.best_response(i, positions[i], &input, machine.stream_key(i, round.iteration));
+            let answer = |&i: &usize| {
+                self.best_response_believing(i, positions[i], &input, machine.stream_key(i, round.iteration), &beliefs)
+            };
             let replies: Vec<Strategy> = if agents.len() == 1 {
                 agents.iter().map(answer).collect()
             } else {

@@ -18,6 +18,10 @@ pub struct AgentMetrics {
     pub final_goal_error_m: f64,
     /// Smallest centre distance to any other agent over the episode (m).
     pub min_separation_m: f64,
+    /// Smallest centre distance to any uncontrolled body over the episode (m); `None`
+    /// without bodies ([`EpisodeMetrics::with_uncontrolled`]).
+    #[serde(default)]
+    pub min_separation_uncontrolled_m: Option<f64>,
 }
 
 /// Outcome of an episode.
@@ -35,6 +39,13 @@ pub struct EpisodeMetrics {
     pub bounds_violations: usize,
     /// `min_distance_per_step[t][i]`: agent i's distance to its nearest other at step t (m).
     pub min_distance_per_step: Vec<Vec<f64>>,
+    /// Smallest centre distance between any agent and any uncontrolled body at any step
+    /// (m); `None` without bodies.
+    #[serde(default)]
+    pub min_separation_uncontrolled_m: Option<f64>,
+    /// Number of (step, agent, body) with centre distance below the safety distance.
+    #[serde(default)]
+    pub uncontrolled_violations: usize,
 }
 
 impl EpisodeMetrics {
@@ -86,11 +97,62 @@ impl EpisodeMetrics {
                     time_to_goal_s: reached_goal.then_some(arrive as f64 * dt_s),
                     final_goal_error_m,
                     min_separation_m,
+                    min_separation_uncontrolled_m: None,
                 }
             })
             .collect();
         let min_separation_m = agents.iter().map(|a| a.min_separation_m).fold(f64::INFINITY, f64::min);
-        Self { agents, min_separation_m, collisions, obstacle_penetrations, bounds_violations, min_distance_per_step }
+        Self {
+            agents,
+            min_separation_m,
+            collisions,
+            obstacle_penetrations,
+            bounds_violations,
+            min_distance_per_step,
+            min_separation_uncontrolled_m: None,
+            uncontrolled_violations: 0,
+        }
+    }
+
+    /// These metrics with the agents' distances to uncontrolled bodies: `states[t][i]` the
+    /// agents' and `bodies[t][b]` the bodies' positions at the same times (m; the shorter
+    /// of the two counts). Without bodies (every row empty) the figures stay `None` / 0.
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm_game::{EpisodeMetrics, Scenario};
+    /// use nalgebra::Vector3;
+    /// let s = Scenario::swap(1, 2.0, 0.3, 0.1, 10);
+    /// let states = vec![vec![Vector3::new(0.0, 0.0, 0.3)]; 2];
+    /// let bodies = vec![vec![Vector3::new(1.0, 0.0, 0.3)], vec![Vector3::new(0.2, 0.0, 0.3)]];
+    /// let m = EpisodeMetrics::compute(&s, &states, 0.2, 0.25, 0.1).with_uncontrolled(&states, &bodies, 0.25);
+    /// assert!((m.min_separation_uncontrolled_m.unwrap() - 0.2).abs() < 1e-12);
+    /// assert_eq!(m.uncontrolled_violations, 1);
+    /// ```
+    pub fn with_uncontrolled(
+        mut self,
+        states: &[Vec<Vector3<f64>>],
+        bodies: &[Vec<Vector3<f64>>],
+        safety_distance_m: f64,
+    ) -> Self {
+        if bodies.iter().all(Vec::is_empty) {
+            return self;
+        }
+        let mut per_agent = vec![f64::INFINITY; self.agents.len()];
+        for (s, b) in states.iter().zip(bodies) {
+            for (i, p) in s.iter().enumerate().take(per_agent.len()) {
+                for q in b {
+                    let d = (p - q).norm();
+                    per_agent[i] = per_agent[i].min(d);
+                    self.uncontrolled_violations += usize::from(d < safety_distance_m);
+                }
+            }
+        }
+        for (a, d) in self.agents.iter_mut().zip(&per_agent) {
+            a.min_separation_uncontrolled_m = Some(*d);
+        }
+        self.min_separation_uncontrolled_m = Some(per_agent.iter().copied().fold(f64::INFINITY, f64::min));
+        self
     }
 }
 

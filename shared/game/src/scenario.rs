@@ -3,7 +3,7 @@
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
-use crate::{Aabb, AgentSpec};
+use crate::{Aabb, AgentSpec, UncontrolledSpec};
 
 /// Default altitude of the start circle of a swap (m): `docs/architecture.md`, "Defaults".
 pub const DEFAULT_SWAP_ALTITUDE_M: f64 = 0.3;
@@ -32,6 +32,10 @@ pub struct Scenario {
     pub floor_z_m: Option<f64>,
     /// Edge length of an agent's cubic collision box (m). Default 0.125 (paper).
     pub agent_size_m: f64,
+    /// Bodies nobody plans for but every agent predicts and keeps clear of
+    /// ([`crate::uncontrolled`]). Default none.
+    #[serde(default)]
+    pub uncontrolled: Vec<UncontrolledSpec>,
 }
 
 impl Scenario {
@@ -56,7 +60,14 @@ impl Scenario {
                 }
             })
             .collect();
-        Self { agents, obstacles: Vec::new(), bounds: None, floor_z_m: Some(0.0), agent_size_m: 0.125 }
+        Self {
+            agents,
+            obstacles: Vec::new(),
+            bounds: None,
+            floor_z_m: Some(0.0),
+            agent_size_m: 0.125,
+            uncontrolled: Vec::new(),
+        }
     }
 
     /// Number of agents.

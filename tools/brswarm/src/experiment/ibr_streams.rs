@@ -585,6 +585,7 @@ mod tests {
             metrics,
             shield_interventions: 0,
             rationality: Vec::new(),
+            uncontrolled_states: Vec::new(),
         };
         let job = Job { scenario, params: GameParams { steps: 3, ..GameParams::default() }, seed: 7 };
         let e = EpisodeRow::of("two", IbrStreams::Common, &job, &result);
