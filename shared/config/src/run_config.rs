@@ -248,6 +248,7 @@ impl RunConfig {
                 prior_weight: g.proposal_prior_weight,
             },
             kernel: g.kernel.kernel(),
+            others: Default::default(),
         }
     }
 
