@@ -9,7 +9,7 @@
 //! ([`WorkspaceConfig`]), `[[obstacles]]` ([`ObstacleConfig`]), `[agent.<i>]`
 //! ([`AgentConfig`]), `[coordinator]` ([`CoordinatorConfig`]), `[bridge]`
 //! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]), `[safety]` ([`SafetyConfig`]) and
-//! `[launch]` ([`LaunchConfig`]).
+//! `[launch]` ([`LaunchConfig`]), and `[[uncontrolled]]` bodies ([`UncontrolledConfig`]).
 //! [`schema::KEYS`] lists every key.
 //!
 //! # Example
@@ -51,6 +51,7 @@ pub mod schema;
 pub mod set;
 #[cfg(test)]
 mod test_support;
+pub mod uncontrolled;
 pub mod validate;
 pub mod workspace;
 
@@ -67,4 +68,5 @@ pub use prior::PriorConfig;
 pub use run_config::RunConfig;
 pub use safety::SafetyConfig;
 pub use scenario::{ScenarioConfig, ScenarioKind};
+pub use uncontrolled::{MAX_UNCONTROLLED, UncontrolledConfig};
 pub use workspace::WorkspaceConfig;

@@ -10,7 +10,8 @@ use toml::Table;
 
 use crate::{
     AgentConfig, BridgeConfig, ConfigError, CoordinatorConfig, GameConfig, LaunchConfig, MocapConfig, ObstacleConfig,
-    PriorConfig, SafetyConfig, ScenarioConfig, ScenarioKind, WorkspaceConfig, schema, set::apply_set,
+    PriorConfig, SafetyConfig, ScenarioConfig, ScenarioKind, UncontrolledConfig, WorkspaceConfig, schema,
+    set::apply_set,
 };
 
 /// One run's configuration: the TOML file, after `--set` overrides.
@@ -64,6 +65,10 @@ pub struct RunConfig {
     pub safety: SafetyConfig,
     /// `[launch]`: core pinning, the run directory, the watchdog and restarts.
     pub launch: LaunchConfig,
+    /// `[[uncontrolled]]`: bodies nobody plans for but every planner predicts,
+    /// `uncontrolled.<n>` in file order. Default none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub uncontrolled: Vec<UncontrolledConfig>,
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `text`.
@@ -218,6 +223,7 @@ impl RunConfig {
         scenario.bounds = self.workspace.bounds();
         scenario.floor_z_m = self.workspace.floor();
         scenario.agent_size_m = s.agent_size_m;
+        scenario.uncontrolled = self.uncontrolled.iter().map(UncontrolledConfig::spec).collect();
         scenario
     }
 

@@ -31,6 +31,8 @@ pub enum KeyKind {
     Str,
     /// An array of three numbers `[x, y, z]`.
     Vec3,
+    /// An array of `[x, y, z]` arrays (waypoints, candidate goals).
+    Vec3List,
     /// An array of non-negative integers.
     CountList,
     /// One of the listed strings.
@@ -46,6 +48,7 @@ impl KeyKind {
             Self::Bool => "true or false".into(),
             Self::Str => "a string".into(),
             Self::Vec3 => "an array of 3 numbers [x, y, z]".into(),
+            Self::Vec3List => "an array of [x, y, z] arrays of 3 numbers".into(),
             Self::CountList => "an array of non-negative integers".into(),
             Self::Enum(allowed) => {
                 format!("one of {}", allowed.iter().map(|a| format!("{a:?}")).collect::<Vec<_>>().join(", "))
@@ -74,7 +77,7 @@ const fn required(key: &'static str, kind: KeyKind) -> KeySpec {
     KeySpec { key, kind, required: true }
 }
 
-use KeyKind::{Bool, Count, CountList, Enum, Float, Str, Vec3};
+use KeyKind::{Bool, Count, CountList, Enum, Float, Str, Vec3, Vec3List};
 
 /// Allowed `scenario.kind` strings.
 pub const SCENARIO_KINDS: &[&str] = &["swap", "explicit"];
@@ -88,6 +91,8 @@ pub const SAMPLING_NAMES: &[&str] = &["iid", "antithetic", "rqmc"];
 pub const PROPOSAL_NAMES: &[&str] = &["prior", "adaptive"];
 /// Allowed `game.kernel` strings.
 pub const KERNEL_NAMES: &[&str] = &["auto", "scalar", "avx2", "avx512"];
+/// Allowed `uncontrolled.<n>.model` strings.
+pub const UNCONTROLLED_MODELS: &[&str] = &["ignored", "constant-velocity", "bounded-rational"];
 /// Allowed `bridge.backend` strings.
 pub const BRIDGE_BACKENDS: &[&str] = &["sim", "crazyswarm2"];
 /// Allowed `bridge.service_mapping` strings.
@@ -142,6 +147,12 @@ pub const KEYS: &[KeySpec] = &[
     key("obstacles.<n>.name", Str),
     required("obstacles.<n>.min_m", Vec3),
     required("obstacles.<n>.max_m", Vec3),
+    required("uncontrolled.<n>.name", Str),
+    key("uncontrolled.<n>.model", Enum(UNCONTROLLED_MODELS)),
+    key("uncontrolled.<n>.candidate_goals_m", Vec3List),
+    required("uncontrolled.<n>.path_m", Vec3List),
+    key("uncontrolled.<n>.speed_mps", Float),
+    key("uncontrolled.<n>.start_s", Float),
     key("agent.<i>.name", Str),
     key("agent.<i>.beta", Float),
     key("agent.<i>.kl_bits", Float),
@@ -441,6 +452,9 @@ fn check_leaf(value: &mut Value, kind: KeyKind, key: &str, origin: &dyn Fn(&str)
         (KeyKind::Vec3, Value::Array(a)) => {
             a.len() == 3 && a.iter().all(|v| matches!(v, Value::Float(_) | Value::Integer(_)))
         }
+        (KeyKind::Vec3List, Value::Array(a)) => a.iter().all(|p| {
+            matches!(p, Value::Array(p) if p.len() == 3 && p.iter().all(|v| matches!(v, Value::Float(_) | Value::Integer(_))))
+        }),
         (KeyKind::CountList, Value::Array(a)) => {
             let counts: Option<Vec<i64>> = a.iter().map(as_count).collect();
             match counts {
@@ -496,9 +510,9 @@ mod tests {
                     leaf_patterns(v, &key, out);
                 }
             }
-            Value::Array(a) if pattern == "obstacles" => {
+            Value::Array(a) if pattern == "obstacles" || pattern == "uncontrolled" => {
                 for v in a {
-                    leaf_patterns(v, "obstacles.<n>", out);
+                    leaf_patterns(v, &format!("{pattern}.<n>"), out);
                 }
             }
             _ => {
@@ -517,6 +531,14 @@ mod tests {
         c.workspace.min_m = Some([-1.0; 3]);
         c.workspace.max_m = Some([1.0; 3]);
         c.obstacles.push(ObstacleConfig { name: Some("o".into()), min_m: [0.0; 3], max_m: [0.1; 3] });
+        c.uncontrolled.push(crate::UncontrolledConfig {
+            name: "u".into(),
+            model: brswarm_game::UncontrolledModel::BoundedRational,
+            candidate_goals_m: vec![[1.0; 3]],
+            path_m: vec![[0.0; 3]],
+            speed_mps: 0.5,
+            start_s: 0.0,
+        });
         c.agent.insert(
             0,
             AgentConfig {
@@ -559,6 +581,8 @@ mod tests {
         spelled::<MocapSource>(MOCAP_SOURCES, &MocapSource::ALL, |k| k.as_str());
         spelled::<RestartPolicy>(RESTART_POLICIES, &RestartPolicy::ALL, |k| k.as_str());
         spelled::<NatnetConnection>(NATNET_CONNECTIONS, &NatnetConnection::ALL, |k| k.as_str());
+        use brswarm_game::UncontrolledModel;
+        spelled::<UncontrolledModel>(UNCONTROLLED_MODELS, &UncontrolledModel::ALL, |k| k.as_str());
     }
 
     #[test]
@@ -566,6 +590,7 @@ mod tests {
         assert_eq!(lookup(&["game", "beta"]), Some(KeyKind::Float));
         assert_eq!(lookup(&["agent", "0", "name"]), Some(KeyKind::Str));
         assert_eq!(lookup(&["obstacles", "2", "min_m"]), Some(KeyKind::Vec3));
+        assert_eq!(lookup(&["uncontrolled", "0", "path_m"]), Some(KeyKind::Vec3List));
         assert_eq!(lookup(&["agent", "x", "name"]), None);
         assert_eq!(lookup(&["agent", "01", "name"]), None);
         assert_eq!(lookup(&["game"]), None);

@@ -32,6 +32,7 @@ impl RunConfig {
             o.validate(n)?;
         }
         self.validate_agents()?;
+        self.validate_uncontrolled()?;
         self.validate_geometry()?;
         self.coordinator.validate()?;
         self.bridge.validate()?;
@@ -114,6 +115,38 @@ impl RunConfig {
                     key,
                     format!("{:?}", spec.name),
                     format!("agent {j} already has this name (names are the drones' and mocap bodies' names)"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every `[[uncontrolled]]` body, at most [`crate::MAX_UNCONTROLLED`] of them, each
+    /// named apart from every agent and every other body.
+    fn validate_uncontrolled(&self) -> Result<(), ConfigError> {
+        if self.uncontrolled.len() > crate::MAX_UNCONTROLLED {
+            return Err(ConfigError::invalid(
+                "uncontrolled",
+                format!("{} bodies", self.uncontrolled.len()),
+                format!("at most {} uncontrolled bodies are supported", crate::MAX_UNCONTROLLED),
+            ));
+        }
+        let agents: Vec<String> = self.scenario().agents.iter().map(|a| a.name.clone()).collect();
+        for (n, b) in self.uncontrolled.iter().enumerate() {
+            b.validate(n)?;
+            let key = format!("uncontrolled.{n}.name");
+            if let Some(i) = agents.iter().position(|a| *a == b.name) {
+                return Err(ConfigError::invalid(
+                    key,
+                    format!("{:?}", b.name),
+                    format!("agent {i} has this name (mocap bodies are matched by name)"),
+                ));
+            }
+            if let Some(m) = self.uncontrolled[..n].iter().position(|o| o.name == b.name) {
+                return Err(ConfigError::invalid(
+                    key,
+                    format!("{:?}", b.name),
+                    format!("uncontrolled.{m} already has this name (mocap bodies are matched by name)"),
                 ));
             }
         }

@@ -70,7 +70,7 @@ pub use ibr_schedule::gauss_seidel_order;
 pub use kernel::Kernel;
 pub use metrics::{AgentMetrics, EpisodeMetrics};
 pub use others_beta::{Assumed, OthersBeta, OthersPrediction};
-pub use params::{GameParams, MAX_AGENTS, MAX_HORIZON};
+pub use params::{GameParams, MAX_AGENTS, MAX_HORIZON, MAX_UNCONTROLLED};
 pub use prior::PriorParams;
 pub use profile::Profile;
 pub use proposal::{Proposal, ProposalParams};

@@ -9,6 +9,8 @@ use crate::{IbrParams, Kernel, PriorParams, ProposalParams, RewardParams, Sampli
 pub const MAX_AGENTS: usize = 16;
 /// Largest planning horizon in steps (the stack's fixed message capacity).
 pub const MAX_HORIZON: usize = 64;
+/// Largest number of uncontrolled bodies of a game (the stack's fixed message capacity).
+pub const MAX_UNCONTROLLED: usize = 4;
 
 /// All numeric parameters of a game. Every field has the default of `docs/architecture.md`, "Defaults".
 ///
