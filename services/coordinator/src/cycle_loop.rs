@@ -8,7 +8,7 @@
 use std::time::Duration;
 
 use brswarm_config::CoordinatorConfig;
-use brswarm_game::{Game, Profile, dynamics};
+use brswarm_game::{Game, Profile, UncontrolledBodies, dynamics};
 use brswarm_msgs::{
     AgentStatus, Bus, Health, IbrRound, IbrStrategy, MocapState, NodeLiveness, Plan, ProcessKind, Publisher,
     StopReason, Subscriber, monotonic_ns,
@@ -60,6 +60,12 @@ pub(crate) struct RunState {
     pub rationality: Vec<[f64; 2]>,
     /// Every cycle played.
     pub stats: Vec<CycleStats>,
+    /// The uncontrolled bodies' predictors (their posteriors live across cycles), made
+    /// at the first cycle.
+    pub bodies: Option<UncontrolledBodies>,
+    /// This cycle's predicted trajectories of the uncontrolled bodies (m; `None`: ignored
+    /// or not seen), sent with every round.
+    pub predicted: Vec<Option<Vec<Vector3<f64>>>>,
 }
 
 impl RunState {
@@ -81,6 +87,8 @@ impl RunState {
             misses: 0,
             rationality: vec![[0.0; 2]; n],
             stats: Vec::new(),
+            bodies: None,
+            predicted: Vec::new(),
         }
     }
 
@@ -182,6 +190,8 @@ impl<'a> CycleLoop<'a> {
         let positions = state.snapshot.positions.clone();
         let (h, dt, vmax) = (params.horizon, params.dt_s, params.speed_max_mps);
         let initial = initial_profile(prev, &positions, &self.goals, &active, h, dt, vmax);
+        let bodies = state.bodies.get_or_insert_with(|| UncontrolledBodies::new(self.game));
+        state.predicted = bodies.cycle(self.game, k, self.seed, &state.snapshot.bodies, &initial);
         let budget = CycleBudget::from_config(start, &self.cfg);
         let cycle = IbrCycle::new(self.game, k, self.seed, budget, positions, initial, active);
         Ok(Begun::Cycle { cycle: Box::new(cycle), start_ns: start })
@@ -195,7 +205,8 @@ impl<'a> CycleLoop<'a> {
         loop {
             let now = monotonic_ns();
             if let Some(req) = cycle.next_round(now, |mask| state.timing.predict_ns(mask)) {
-                let msg = round_message(self.ctx.bus.header(k), &req, &state.snapshot, cycle.profile());
+                let msg =
+                    round_message(self.ctx.bus.header(k), &req, &state.snapshot, cycle.profile(), &state.predicted);
                 // wake only the planners asked (the others keep sleeping)
                 self.ports.rounds.publish_to(&msg, req.mask)?;
                 state.book.asked(req.mask);

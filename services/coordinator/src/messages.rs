@@ -2,7 +2,8 @@
 
 use brswarm_game::Profile;
 use brswarm_msgs::{AgentStatus, Header, IbrRound, MAX_AGENTS, Plan, StopReason};
-use brswarm_wire::profile_wire::{write_positions, write_profile};
+use brswarm_wire::profile_wire::{write_positions, write_profile, write_uncontrolled};
+use nalgebra::Vector3;
 
 use crate::{RoundRequest, Snapshot};
 
@@ -17,12 +18,18 @@ use crate::{RoundRequest, Snapshot};
 /// let snapshot = Snapshot { valid: vec![true, false], ..Snapshot::new(2) };
 /// let profile = Profile::straight_to_goals(&snapshot.positions, &[Vector3::x(), Vector3::y()], 10, 0.2, 1.0);
 /// let req = RoundRequest { iteration: 2, mask: 0b10, deadline_ns: 123 };
-/// let m = round_message(Header { cycle: 4, ..Header::ZERO }, &req, &snapshot, &profile);
+/// let m = round_message(Header { cycle: 4, ..Header::ZERO }, &req, &snapshot, &profile, &[]);
 /// assert_eq!((m.header.cycle, m.iteration, m.n_agents, m.horizon, m.deadline_mono_ns), (4, 2, 2, 10, 123));
 /// assert!(m.should_respond(1) && !m.should_respond(0));
 /// assert_eq!(m.state_valid[..2], [true, false]);
 /// ```
-pub fn round_message(header: Header, request: &RoundRequest, snapshot: &Snapshot, profile: &Profile) -> IbrRound {
+pub fn round_message(
+    header: Header,
+    request: &RoundRequest,
+    snapshot: &Snapshot,
+    profile: &Profile,
+    uncontrolled: &[Option<Vec<Vector3<f64>>>],
+) -> IbrRound {
     let mut m = IbrRound {
         header,
         iteration: request.iteration,
@@ -38,6 +45,7 @@ pub fn round_message(header: Header, request: &RoundRequest, snapshot: &Snapshot
         *slot = *v;
     }
     write_profile(profile, &mut m.trajectories, &mut m.actions);
+    write_uncontrolled(uncontrolled, &mut m);
     m
 }
 
@@ -119,6 +127,13 @@ pub fn plan_message(header: Header, snapshot: &Snapshot, profile: &Profile, repo
     }
     write_positions(&snapshot.positions, &mut plan.position_m);
     write_profile(profile, &mut plan.trajectories, &mut plan.actions);
+    plan.n_uncontrolled = count(snapshot.bodies.len().min(brswarm_msgs::MAX_UNCONTROLLED));
+    for (b, seen) in snapshot.bodies.iter().take(brswarm_msgs::MAX_UNCONTROLLED).enumerate() {
+        if let Some(o) = seen {
+            plan.uncontrolled_valid[b] = true;
+            plan.uncontrolled_position_m[b] = o.position.into();
+        }
+    }
     plan
 }
 

@@ -1,5 +1,6 @@
 //! The mocap state a cycle plans from.
 
+use brswarm_game::BodyObservation;
 use brswarm_msgs::{MAX_AGENTS, MocapState};
 use nalgebra::Vector3;
 
@@ -30,6 +31,9 @@ pub struct Snapshot {
     pub valid: Vec<bool>,
     /// Publication time of the latest state, `CLOCK_MONOTONIC` ns (0: none yet).
     pub mono_ns: u64,
+    /// What is seen of every uncontrolled body (config order): `None` when it is not
+    /// tracked, stale or not finite.
+    pub bodies: Vec<Option<BodyObservation>>,
 }
 
 impl Snapshot {
@@ -40,6 +44,7 @@ impl Snapshot {
             velocities: vec![Vector3::zeros(); n],
             valid: vec![false; n],
             mono_ns: 0,
+            bodies: Vec::new(),
         }
     }
 
@@ -47,6 +52,14 @@ impl Snapshot {
     /// position and velocity; the others keep their last position and are marked invalid.
     pub fn update(&mut self, m: &MocapState) {
         self.mono_ns = m.header.mono_ns;
+        self.bodies = (0..m.uncontrolled_count())
+            .map(|b| {
+                let p = Vector3::from(m.uncontrolled_position_m[b]);
+                let v = Vector3::from(m.uncontrolled_velocity_m_s[b]);
+                let finite = p.iter().chain(v.iter()).all(|x| x.is_finite());
+                (m.uncontrolled_valid[b] && finite).then_some(BodyObservation { position: p, velocity: Some(v) })
+            })
+            .collect();
         let n = m.agent_count();
         for i in 0..self.positions.len().min(MAX_AGENTS) {
             let p = Vector3::from(m.position_m[i]);
@@ -78,6 +91,7 @@ impl Snapshot {
         }
         self.valid.iter_mut().for_each(|v| *v = false);
         self.velocities.iter_mut().for_each(|v| *v = Vector3::zeros());
+        self.bodies.iter_mut().for_each(|b| *b = None);
         true
     }
 }

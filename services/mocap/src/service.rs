@@ -51,7 +51,8 @@ pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
 /// [`run`] with a given source (tests, other sources).
 pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<(), MocapError> {
     let names = ctx.config.scenario().agents.into_iter().map(|a| a.name).collect();
-    let mut tracker = Tracker::new(names, FilterParams::from_config(&ctx.config.mocap));
+    let bodies = ctx.config.uncontrolled.iter().map(|b| b.name.clone()).collect();
+    let mut tracker = Tracker::new(names, FilterParams::from_config(&ctx.config.mocap)).with_uncontrolled(bodies);
     tracker.set_body_names(source.body_names());
 
     let truth_sub = if source.wants_sim_truth() { Some(ctx.bus.subscriber(topic::SIM_TRUTH)?) } else { None };
@@ -71,7 +72,10 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
         if let Some(sub) = &truth_sub {
             sub.drain_with(|t: &SimTruth| source.on_sim_truth(t))?;
         }
-        plan_sub.drain_with(|p: &Plan| cycle = p.header.cycle)?;
+        plan_sub.drain_with(|p: &Plan| {
+            cycle = p.header.cycle;
+            source.on_plan(p);
+        })?;
         if source.poll_frame(now, &mut frame)? {
             tracker.set_body_names(source.body_names());
             tracker.process(&frame, &mut state);

@@ -3,7 +3,8 @@
 use std::collections::VecDeque;
 
 use brswarm_config::RunConfig;
-use brswarm_msgs::SimTruth;
+use brswarm_game::ScriptedPath;
+use brswarm_msgs::{Plan, SimTruth};
 use nalgebra::Vector3;
 use rand::rngs::ChaCha8Rng;
 use rand::{RngExt as _, SeedableRng};
@@ -100,6 +101,11 @@ pub struct SimSource {
     period_ns: u64,
     next_due_ns: Option<u64>,
     frame_number: u64,
+    /// The uncontrolled bodies' scripts; their bodies follow the agents' in `names`.
+    scripts: Vec<ScriptedPath>,
+    /// The first cycle's start (`CLOCK_MONOTONIC` ns), from the first `plan`: time 0 of
+    /// the scripts. Before it the bodies wait at their first waypoints.
+    t0_ns: Option<u64>,
 }
 
 impl SimSource {
@@ -136,13 +142,38 @@ impl SimSource {
             period_ns: ((1e9 / params.rate_hz).round() as u64).max(1),
             next_due_ns: None,
             frame_number: 0,
+            scripts: Vec::new(),
+            t0_ns: None,
         })
+    }
+
+    /// The same source also showing the uncontrolled bodies `bodies` (name, script; config
+    /// order), driven on their scripts from the first cycle's start, with the same noise
+    /// and dropouts as the drones.
+    pub fn with_scripted(mut self, bodies: Vec<(String, ScriptedPath)>) -> Self {
+        for (name, script) in bodies {
+            self.names.push(name);
+            self.scripts.push(script);
+        }
+        self
+    }
+
+    /// Where scripted body `b` is at capture time `t_ns` (m).
+    pub fn scripted_at(&self, b: usize, t_ns: u64) -> Option<Vector3<f64>> {
+        let t_s = self.t0_ns.map_or(0.0, |t0| t_ns.saturating_sub(t0) as f64 * 1e-9);
+        self.scripts.get(b).map(|s| s.position_at(t_s))
     }
 
     /// The source of a run config: bodies named after the scenario's agents.
     pub fn from_config(config: &RunConfig) -> Result<Self, SourceError> {
-        let names = config.scenario().agents.into_iter().map(|a| a.name).collect();
-        Self::new(SimSourceParams::from_config(config), names)
+        let scenario = config.scenario();
+        let names = scenario.agents.into_iter().map(|a| a.name).collect();
+        let scripted = scenario
+            .uncontrolled
+            .into_iter()
+            .filter_map(|b| Some((b.name, b.path?)))
+            .take(brswarm_msgs::MAX_UNCONTROLLED);
+        Ok(Self::new(SimSourceParams::from_config(config), names)?.with_scripted(scripted.collect()))
     }
 
     /// The parameters.
@@ -207,7 +238,12 @@ impl Source for SimSource {
         frame.bodies.clear();
         for body in 0..self.names.len() {
             let seen = self.params.dropout <= 0.0 || self.rng.random::<f64>() >= self.params.dropout;
-            let truth = if seen { self.truth_at(body, capture) } else { None };
+            let agents = self.names.len() - self.scripts.len();
+            let truth = match (seen, body.checked_sub(agents)) {
+                (false, _) => None,
+                (true, Some(b)) => self.scripted_at(b, capture),
+                (true, None) => self.truth_at(body, capture),
+            };
             let position_m = match (truth, &self.noise) {
                 (Some(p), Some(n)) => {
                     p + Vector3::new(n.sample(&mut self.rng), n.sample(&mut self.rng), n.sample(&mut self.rng))
@@ -226,6 +262,12 @@ impl Source for SimSource {
 
     /// Queues a truth sample (stamped by its `header.mono_ns`); older-than-newest samples
     /// are dropped, and so is history no frame can need any more.
+    fn on_plan(&mut self, plan: &Plan) {
+        if self.t0_ns.is_none() && plan.cycle_start_mono_ns > 0 {
+            self.t0_ns = Some(plan.cycle_start_mono_ns);
+        }
+    }
+
     fn on_sim_truth(&mut self, truth: &SimTruth) {
         if self.truths.back().is_some_and(|last| truth.header.mono_ns <= last.header.mono_ns) {
             return;

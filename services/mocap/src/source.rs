@@ -2,7 +2,7 @@
 
 use std::time::Duration;
 
-use brswarm_msgs::SimTruth;
+use brswarm_msgs::{Plan, SimTruth};
 
 use crate::{Frame, SourceError};
 
@@ -45,6 +45,12 @@ pub trait Source {
         let _ = truth;
     }
 
+    /// A committed `plan` was published (the sim source times its scripted bodies from the
+    /// first cycle's start). Default: nothing.
+    fn on_plan(&mut self, plan: &Plan) {
+        let _ = plan;
+    }
+
     /// Waits at most `timeout` for input (the service calls it between polls). The
     /// default sleeps; network sources return as soon as a datagram is readable.
     fn wait(&mut self, timeout: Duration) {
@@ -82,6 +88,9 @@ impl<S: Source + ?Sized> Source for Box<S> {
     }
     fn on_sim_truth(&mut self, truth: &SimTruth) {
         (**self).on_sim_truth(truth)
+    }
+    fn on_plan(&mut self, plan: &Plan) {
+        (**self).on_plan(plan)
     }
     fn wait(&mut self, timeout: Duration) {
         (**self).wait(timeout)

@@ -1,6 +1,6 @@
 //! Frames in, `mocap/state` out: the body map and one filter per agent.
 
-use brswarm_msgs::{MAX_AGENTS, MocapState};
+use brswarm_msgs::{MAX_AGENTS, MAX_UNCONTROLLED, MocapState};
 
 use crate::{BodyFilter, BodyMap, FilterParams, Frame, Update};
 
@@ -41,9 +41,17 @@ pub struct TrackerStats {
 /// assert_eq!(state.position_m[1], [1.0, 2.0, 0.3]);
 /// assert!(!state.valid[0] && state.stale[0]);
 /// ```
+///
+/// Uncontrolled bodies ([`Tracker::with_uncontrolled`]) are tracked the same way, by name,
+/// and written to the state's `uncontrolled_*` arrays.
 #[derive(Debug, Clone)]
 pub struct Tracker {
+    /// The agents' names, then the uncontrolled bodies' (the tracks, in that order).
     agent_names: Vec<String>,
+    /// How many of the tracks are agents.
+    agents: usize,
+    /// Every track's filter parameters.
+    params: FilterParams,
     body_names: Vec<String>,
     map: BodyMap,
     filters: Vec<BodyFilter>,
@@ -60,12 +68,45 @@ impl Tracker {
         let n = agent_names.len();
         Self {
             map: BodyMap::new(&agent_names, &[]),
+            agents: n,
+            params,
             agent_names,
             body_names: Vec::new(),
             filters: vec![BodyFilter::new(params); n],
             seen: vec![false; n],
             stats: TrackerStats::default(),
         }
+    }
+
+    /// The same tracker also following the uncontrolled bodies `names` (config order; at
+    /// most [`MAX_UNCONTROLLED`] are used), by name like the agents.
+    ///
+    /// # Example
+    /// ```
+    /// use brswarm_mocap::{BodySample, FilterParams, Frame, Tracker};
+    /// use brswarm_msgs::MocapState;
+    /// use nalgebra::Vector3;
+    /// let mut tracker =
+    ///     Tracker::new(vec!["cf1".into()], FilterParams::new(100.0)).with_uncontrolled(vec!["person".into()]);
+    /// tracker.set_body_names(&["person".into(), "cf1".into()]);
+    /// let p = |body, x| BodySample { body, position_m: Vector3::new(x, 0.0, 0.3), tracked: true };
+    /// let mut state = MocapState::ZERO;
+    /// tracker.process(&Frame { number: 1, capture_mono_ns: 1_000, bodies: vec![p(0, 2.0), p(1, 1.0)] }, &mut state);
+    /// assert_eq!((state.n_agents, state.n_uncontrolled), (1, 1));
+    /// assert_eq!(state.position_m[0], [1.0, 0.0, 0.3]);
+    /// assert_eq!(state.uncontrolled_position_m[0], [2.0, 0.0, 0.3]);
+    /// assert!(state.uncontrolled_valid[0]);
+    /// assert_eq!(tracker.agent_count(), 1);
+    /// ```
+    pub fn with_uncontrolled(mut self, mut names: Vec<String>) -> Self {
+        names.truncate(MAX_UNCONTROLLED);
+        self.agent_names.truncate(self.agents);
+        self.agent_names.extend(names);
+        let n = self.agent_names.len();
+        self.filters = vec![BodyFilter::new(self.params); n];
+        self.seen = vec![false; n];
+        self.map = BodyMap::new(&self.agent_names, &self.body_names);
+        self
     }
 
     /// Maps the source's bodies (by name) to agents; a no-op when the names did not change.
@@ -93,7 +134,7 @@ impl Tracker {
 
     /// Number of agents.
     pub fn agent_count(&self) -> usize {
-        self.filters.len()
+        self.agents
     }
 
     /// Updates every track with `frame` and writes the result into `state` (all but
@@ -143,9 +184,22 @@ impl Tracker {
 
     fn write(&self, frame_number: u64, now_ns: u64, state: &mut MocapState) {
         let header = state.header;
-        *state = MocapState { header, frame: frame_number, n_agents: self.filters.len() as u32, ..MocapState::ZERO };
+        let bodies = self.filters.len() - self.agents;
+        *state = MocapState {
+            header,
+            frame: frame_number,
+            n_agents: self.agents as u32,
+            n_uncontrolled: bodies as u32,
+            ..MocapState::ZERO
+        };
         for (i, f) in self.filters.iter().enumerate() {
             let s = f.state(now_ns);
+            if let Some(b) = i.checked_sub(self.agents) {
+                state.uncontrolled_position_m[b] = s.position_m.into();
+                state.uncontrolled_velocity_m_s[b] = s.velocity_m_s.into();
+                state.uncontrolled_valid[b] = s.valid && !s.stale;
+                continue;
+            }
             state.position_m[i] = s.position_m.into();
             state.velocity_m_s[i] = s.velocity_m_s.into();
             state.stamp_mono_ns[i] = s.stamp_mono_ns;
@@ -156,12 +210,12 @@ impl Tracker {
 
     /// Agents valid and not stale in the last processed frame.
     pub fn tracked_count(&self, now_ns: u64) -> usize {
-        self.filters.iter().filter(|f| f.state(now_ns).valid).count()
+        self.filters[..self.agents].iter().filter(|f| f.state(now_ns).valid).count()
     }
 
     /// Agents stale at `now_ns`.
     pub fn stale_count(&self, now_ns: u64) -> usize {
-        self.filters.iter().filter(|f| f.is_stale(now_ns)).count()
+        self.filters[..self.agents].iter().filter(|f| f.is_stale(now_ns)).count()
     }
 }
 

@@ -3,8 +3,9 @@
 use std::time::{Duration, Instant};
 
 use brswarm_config::RunConfig;
-use brswarm_game::Game;
+use brswarm_game::{Beliefs, Game};
 use brswarm_msgs::{IbrRound, IbrStrategy};
+use nalgebra::Vector3;
 use rayon::{ThreadPool, ThreadPoolBuilder};
 
 use brswarm_service::affinity::{self, AffinityError};
@@ -178,6 +179,12 @@ impl Planner {
                 return Err(RoundError::NotFinite { cycle, iteration, of: j, what: "trajectory" });
             }
         }
+        let bodies = (round.n_uncontrolled as usize).min(brswarm_msgs::MAX_UNCONTROLLED);
+        for b in (0..bodies).filter(|&b| round.uncontrolled_predicted[b]) {
+            if !round.uncontrolled[b].points[..h].iter().all(finite) {
+                return Err(RoundError::NotFinite { cycle, iteration, of: b, what: "uncontrolled body's trajectory" });
+            }
+        }
         Ok(())
     }
 
@@ -190,7 +197,12 @@ impl Planner {
         let start = Instant::now();
         let (positions, profile) = profile_wire::round_profile(round);
         let key = self.game.params.ibr.stream_key(self.seed, self.agent, round.header.cycle, round.iteration);
-        let strategy = self.pool.install(|| self.game.best_response(self.agent, positions[self.agent], &profile, key));
+        let bodies = profile_wire::round_uncontrolled(round);
+        let uncontrolled: Vec<&[Vector3<f64>]> = bodies.iter().map(Vec::as_slice).collect();
+        let beliefs = Beliefs { others: None, uncontrolled: &uncontrolled };
+        let strategy = self
+            .pool
+            .install(|| self.game.best_response_believing(self.agent, positions[self.agent], &profile, key, &beliefs));
         let compute_us = u32::try_from(start.elapsed().as_micros()).unwrap_or(u32::MAX);
         Ok(strategy_wire::strategy_message(&strategy, round.header, round.iteration, self.agent as u32, compute_us))
     }

@@ -92,7 +92,8 @@ impl Game {
         let mut uncontrolled_states = vec![body_seen(0).iter().map(|o| o.position).collect::<Vec<_>>()];
         for step in 0..p.steps {
             let seen = body_seen(step);
-            let predicted = bodies.cycle(self, step as u64, seed, &seen, &profile);
+            let seen_some: Vec<_> = seen.iter().copied().map(Some).collect();
+            let predicted = bodies.cycle(self, step as u64, seed, &seen_some, &profile);
             let believed: Vec<&[Vector3<f64>]> = predicted.iter().flatten().map(Vec::as_slice).collect();
             let ibr =
                 self.ibr_observed_believing(&positions, profile.clone(), step as u64, seed, &believed, &mut |e| {

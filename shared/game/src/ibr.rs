@@ -178,6 +178,8 @@ pub struct ResponseEvent<'a> {
     pub input: &'a Profile,
     /// Its best response.
     pub strategy: &'a Strategy,
+    /// The uncontrolled bodies' predicted trajectories it kept clear of (m).
+    pub uncontrolled: &'a [&'a [Vector3<f64>]],
 }
 
 /// The result of IBR for one cycle.
@@ -327,6 +329,7 @@ impl Game {
                     first_in_round: k == 0,
                     input: &input,
                     strategy: &st,
+                    uncontrolled,
                 });
                 machine.on_reply(i, cycle, round.iteration, &st.actions);
                 order.push(i);

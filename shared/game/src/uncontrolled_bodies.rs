@@ -30,7 +30,7 @@ use crate::{Game, Profile};
 /// let seen = game.scenario.uncontrolled[0].observation_at(1.0, 0.2);
 /// let starts: Vec<_> = game.scenario.agents.iter().map(|a| a.start).collect();
 /// let profile = Profile::straight_to_goals(&starts, &starts, 10, 0.2, 1.0);
-/// let predicted = bodies.cycle(&game, 5, 1, &[seen], &profile);
+/// let predicted = bodies.cycle(&game, 5, 1, &[Some(seen)], &profile);
 /// let p = predicted[0].as_ref().unwrap();
 /// assert!((p[9].y - (seen.position.y - 1.0)).abs() < 1e-9); // 0.5 m/s for 2 s
 /// ```
@@ -63,8 +63,8 @@ impl UncontrolledBodies {
         self.predictors.get(b)
     }
 
-    /// Cycle `cycle` under run seed `seed`: takes `seen[b]` (what is seen of body b; a
-    /// missing entry: the body is not seen and not predicted this cycle) into body b's
+    /// Cycle `cycle` under run seed `seed`: takes `seen[b]` (what is seen of body b; `None`
+    /// or a missing entry: the body is not seen and not predicted this cycle) into body b's
     /// posterior and predicts it against the agents' plans in `profile`. Returns per body
     /// its predicted trajectory (m, position after step k at index k), `None` when it is
     /// ignored or not seen.
@@ -73,7 +73,7 @@ impl UncontrolledBodies {
         game: &Game,
         cycle: u64,
         seed: u64,
-        seen: &[BodyObservation],
+        seen: &[Option<BodyObservation>],
         profile: &Profile,
     ) -> Vec<Option<Vec<Vector3<f64>>>> {
         let others: Vec<&[Vector3<f64>]> = profile.trajectories.iter().map(Vec::as_slice).collect();
@@ -81,7 +81,7 @@ impl UncontrolledBodies {
             .iter_mut()
             .enumerate()
             .map(|(b, pred)| {
-                let seen = seen.get(b)?;
+                let seen = seen.get(b)?.as_ref()?;
                 pred.observe(game, seen, &others, body_key(seed, b, cycle, 0));
                 pred.predict(game, seen, &others, body_key(seed, b, cycle, 1))
             })

@@ -38,6 +38,14 @@ pub struct IbrRound {
     pub trajectories: [Trajectory; MAX_AGENTS],
     /// Profile: every agent's current expected action sequence, m/s.
     pub actions: [ActionSequence; MAX_AGENTS],
+    /// Number of uncontrolled bodies the coordinator predicted this cycle
+    /// (≤ [`MAX_UNCONTROLLED`](crate::MAX_UNCONTROLLED)).
+    pub n_uncontrolled: u32,
+    /// Whether body b's slot holds a prediction (false: ignored or not seen this cycle).
+    pub uncontrolled_predicted: [bool; crate::MAX_UNCONTROLLED],
+    /// Every uncontrolled body's predicted trajectory for this cycle (metres, position
+    /// after step k at index k), which every best response keeps clear of.
+    pub uncontrolled: [Trajectory; crate::MAX_UNCONTROLLED],
 }
 
 impl IbrRound {
@@ -54,6 +62,9 @@ impl IbrRound {
         state_valid: [false; MAX_AGENTS],
         trajectories: [Trajectory::ZERO; MAX_AGENTS],
         actions: [ActionSequence::ZERO; MAX_AGENTS],
+        n_uncontrolled: 0,
+        uncontrolled_predicted: [false; crate::MAX_UNCONTROLLED],
+        uncontrolled: [Trajectory::ZERO; crate::MAX_UNCONTROLLED],
     };
 
     /// Whether `agent` must best-respond in this round (false for agents ≥ 32).

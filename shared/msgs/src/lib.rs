@@ -126,5 +126,9 @@ pub const MAX_AGENTS: usize = 16;
 /// Longest planning horizon, steps: the capacity of every trajectory and action sequence.
 pub const MAX_HORIZON: usize = 64;
 
+/// Most uncontrolled bodies (`[[uncontrolled]]`) a run can have: the capacity of every
+/// per-body array.
+pub const MAX_UNCONTROLLED: usize = 4;
+
 // Agent bitmasks (`IbrRound::respond_mask`, `Control::agents_mask`) are u32.
 const _: () = assert!(MAX_AGENTS <= 32);

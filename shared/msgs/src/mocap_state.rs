@@ -5,12 +5,14 @@ use postcard_schema::Schema;
 use serde::{Deserialize, Serialize};
 
 use crate::payload::impl_payload;
-use crate::{Header, MAX_AGENTS, topic};
+use crate::{Header, MAX_AGENTS, MAX_UNCONTROLLED, topic};
 
 /// Tracked state of every agent, published by the mocap service once per mocap frame
 /// (sources `sim`, `natnet`, `poses`, `replay`; mocap names are mapped to agents by config).
 ///
-/// Slots `n_agents..MAX_AGENTS` are zero.
+/// Slots `n_agents..MAX_AGENTS` are zero. The uncontrolled bodies (`[[uncontrolled]]`,
+/// config order) follow in their own arrays; slots `n_uncontrolled..MAX_UNCONTROLLED` are
+/// zero.
 #[repr(C)]
 #[derive(ZeroCopySend, Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 #[type_name("brswarm::MocapState")]
@@ -32,6 +34,14 @@ pub struct MocapState {
     pub valid: [bool; MAX_AGENTS],
     /// No fresh pose for longer than the configured stale time; `position_m` is old.
     pub stale: [bool; MAX_AGENTS],
+    /// Number of uncontrolled bodies in the run (≤ [`MAX_UNCONTROLLED`]).
+    pub n_uncontrolled: u32,
+    /// Position per uncontrolled body, metres, world frame (the last good one when not valid).
+    pub uncontrolled_position_m: [[f64; 3]; MAX_UNCONTROLLED],
+    /// Velocity estimate per uncontrolled body, m/s, world frame.
+    pub uncontrolled_velocity_m_s: [[f64; 3]; MAX_UNCONTROLLED],
+    /// The body was tracked, passed outlier rejection and is not stale.
+    pub uncontrolled_valid: [bool; MAX_UNCONTROLLED],
 }
 
 impl MocapState {
@@ -45,7 +55,16 @@ impl MocapState {
         stamp_mono_ns: [0; MAX_AGENTS],
         valid: [false; MAX_AGENTS],
         stale: [false; MAX_AGENTS],
+        n_uncontrolled: 0,
+        uncontrolled_position_m: [[0.0; 3]; MAX_UNCONTROLLED],
+        uncontrolled_velocity_m_s: [[0.0; 3]; MAX_UNCONTROLLED],
+        uncontrolled_valid: [false; MAX_UNCONTROLLED],
     };
+
+    /// `n_uncontrolled` clamped to [`MAX_UNCONTROLLED`] (safe to index with).
+    pub fn uncontrolled_count(&self) -> usize {
+        (self.n_uncontrolled as usize).min(MAX_UNCONTROLLED)
+    }
 }
 
 impl_payload!(MocapState, topic::MOCAP_STATE; agents);

@@ -76,6 +76,12 @@ pub struct Plan {
     pub trajectories: [Trajectory; MAX_AGENTS],
     /// Committed expected action sequence per agent, m/s.
     pub actions: [ActionSequence; MAX_AGENTS],
+    /// Number of uncontrolled bodies in the run (≤ [`MAX_UNCONTROLLED`](crate::MAX_UNCONTROLLED)).
+    pub n_uncontrolled: u32,
+    /// Per uncontrolled body: whether the snapshot the cycle planned from saw it.
+    pub uncontrolled_valid: [bool; crate::MAX_UNCONTROLLED],
+    /// Per uncontrolled body: its position in that snapshot, metres, world frame.
+    pub uncontrolled_position_m: [[f64; 3]; crate::MAX_UNCONTROLLED],
 }
 
 impl Plan {
@@ -103,6 +109,9 @@ impl Plan {
         position_m: [[0.0; 3]; MAX_AGENTS],
         trajectories: [Trajectory::ZERO; MAX_AGENTS],
         actions: [ActionSequence::ZERO; MAX_AGENTS],
+        n_uncontrolled: 0,
+        uncontrolled_valid: [false; crate::MAX_UNCONTROLLED],
+        uncontrolled_position_m: [[0.0; 3]; crate::MAX_UNCONTROLLED],
     };
 
     /// The decoded stop reason.

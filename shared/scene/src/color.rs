@@ -22,6 +22,11 @@ pub(crate) fn agent(i: usize, alpha: f64) -> Color {
     Color { r, g, b, a: alpha }
 }
 
+/// The hazard yellow of uncontrolled bodies (no agent has it), opacity `alpha`.
+pub(crate) fn uncontrolled(alpha: f64) -> Color {
+    Color { r: 1.0, g: 0.84, b: 0.0, a: alpha }
+}
+
 /// A neutral grey with opacity `alpha`.
 pub(crate) fn grey(level: f64, alpha: f64) -> Color {
     Color { r: level, g: level, b: level, a: alpha }

@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use brswarm_game::{Aabb, Game};
 use brswarm_msgs::{IbrStrategy, MocapState, Plan, SafetyReport, TopicId};
 use foxglove::messages::{
-    FrameTransform, FrameTransforms, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, Vector3,
-    scene_entity_deletion,
+    FrameTransform, FrameTransforms, Pose, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, TextPrimitive,
+    Vector3, scene_entity_deletion,
 };
 
 use crate::encode::{duration, protobuf, timestamp};
@@ -45,6 +45,8 @@ struct Response {
 #[derive(Debug, Clone)]
 pub struct RunView {
     names: Vec<String>,
+    /// The uncontrolled bodies' names (their `/tf` frames), config order.
+    uncontrolled: Vec<String>,
     goals: Vec<[f64; 3]>,
     obstacles: Vec<Aabb>,
     bounds: Option<Aabb>,
@@ -63,6 +65,7 @@ impl RunView {
         let s = &game.scenario;
         Self {
             names: s.agents.iter().map(|a| a.name.clone()).collect(),
+            uncontrolled: s.uncontrolled.iter().map(|b| b.name.clone()).collect(),
             goals: s.agents.iter().map(|a| [a.goal.x, a.goal.y, a.goal.z]).collect(),
             obstacles: s.obstacles.clone(),
             bounds: s.bounds,
@@ -117,22 +120,27 @@ impl RunView {
         }
     }
 
-    /// `/tf` from a mocap frame (valid bodies only), plus the static scene once a second.
+    /// `/tf` from a mocap frame (valid bodies only, uncontrolled bodies after the agents),
+    /// plus the static scene once a second.
     pub fn mocap(&mut self, m: &MocapState, log_time_ns: u64) -> Vec<ViewMessage> {
         let mut out = self.repeat_static(log_time_ns);
         let n = m.agent_count().min(self.names.len());
+        let frame = |name: &str, p: [f64; 3]| FrameTransform {
+            timestamp: Some(timestamp(log_time_ns)),
+            parent_frame_id: WORLD_FRAME.into(),
+            child_frame_id: name.to_string(),
+            translation: Some(Vector3 { x: p[0], y: p[1], z: p[2] }),
+            rotation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+        };
+        let bodies = m.uncontrolled_count().min(self.uncontrolled.len());
         let transforms = (0..n)
             .filter(|&i| m.valid[i])
-            .map(|i| {
-                let p = m.position_m[i];
-                FrameTransform {
-                    timestamp: Some(timestamp(log_time_ns)),
-                    parent_frame_id: WORLD_FRAME.into(),
-                    child_frame_id: self.names[i].clone(),
-                    translation: Some(Vector3 { x: p[0], y: p[1], z: p[2] }),
-                    rotation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
-                }
-            })
+            .map(|i| frame(&self.names[i], m.position_m[i]))
+            .chain(
+                (0..bodies)
+                    .filter(|&b| m.uncontrolled_valid[b])
+                    .map(|b| frame(&self.uncontrolled[b], m.uncontrolled_position_m[b])),
+            )
             .collect();
         out.push(ViewMessage { topic: SceneTopic::Tf, log_time_ns, data: protobuf(&FrameTransforms { transforms }) });
         out
@@ -353,6 +361,30 @@ impl RunView {
                 spheres: vec![sphere([0.0; 3], self.safety_distance_m, color::agent(i, 0.12))],
                 ..SceneEntity::default()
             })
+            .chain(self.uncontrolled.iter().map(|name| SceneEntity {
+                // an uncontrolled body: a hazard-yellow ball (agents are cubes), its
+                // safety sphere and a label
+                timestamp: stamp,
+                frame_id: name.clone(),
+                id: format!("uncontrolled/{name}"),
+                frame_locked: true,
+                spheres: vec![
+                    sphere([0.0; 3], s, color::uncontrolled(1.0)),
+                    sphere([0.0; 3], self.safety_distance_m, color::uncontrolled(0.15)),
+                ],
+                texts: vec![TextPrimitive {
+                    pose: Some(Pose {
+                        position: Some(Vector3 { x: 0.0, y: 0.0, z: s + 0.1 }),
+                        orientation: Some(Quaternion { x: 0.0, y: 0.0, z: 0.0, w: 1.0 }),
+                    }),
+                    billboard: true,
+                    font_size: 14.0,
+                    scale_invariant: true,
+                    color: Some(color::uncontrolled(1.0)),
+                    text: format!("{name} (uncontrolled)"),
+                }],
+                ..SceneEntity::default()
+            }))
             .collect();
         SceneUpdate { deletions: Vec::new(), entities }
     }
@@ -427,6 +459,32 @@ mod tests {
         assert_eq!(tf.transforms[1].child_frame_id, "cf3");
         assert_eq!(tf.transforms[1].translation.as_ref().map(|t| t.y), Some(0.25));
         assert_eq!(v.mocap(&m, 1_500_000_000).len(), 3, "static scene again after a second");
+    }
+
+    #[test]
+    fn an_uncontrolled_body_gets_its_frame_and_a_marked_entity() {
+        let mut s = brswarm_game::Scenario::swap(2, 4.0, 0.3, 0.1, 100);
+        s.uncontrolled.push(brswarm_game::UncontrolledSpec {
+            name: "person".into(),
+            model: Default::default(),
+            candidate_goals_m: vec![],
+            path: None,
+        });
+        let mut v = RunView::new(&Game::new(s, brswarm_game::GameParams::default()).expect("valid"), 0.0);
+        let start = v.start(0);
+        let drones = SceneUpdate::decode(start[1].data.as_slice()).expect("protobuf");
+        let body = drones.entities.iter().find(|e| e.id == "uncontrolled/person").expect("the body's entity");
+        assert_eq!((body.frame_id.as_str(), body.cubes.len(), body.spheres.len()), ("person", 0, 2));
+        assert_eq!(body.texts[0].text, "person (uncontrolled)");
+        let mut m = MocapState { n_agents: 2, n_uncontrolled: 1, ..MocapState::ZERO };
+        m.uncontrolled_valid[0] = true;
+        m.uncontrolled_position_m[0] = [1.0, -1.0, 0.3];
+        let tf = FrameTransforms::decode(v.mocap(&m, 10)[0].data.as_slice()).expect("protobuf");
+        assert_eq!(tf.transforms.len(), 1);
+        assert_eq!(tf.transforms[0].child_frame_id, "person");
+        m.uncontrolled_valid[0] = false;
+        let tf = FrameTransforms::decode(v.mocap(&m, 20)[0].data.as_slice()).expect("protobuf");
+        assert!(tf.transforms.is_empty(), "an unseen body has no frame");
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! ```
 
 use brswarm_game::Profile;
-use brswarm_msgs::{ActionSequence, IbrRound, MAX_AGENTS, MAX_HORIZON, Trajectory};
+use brswarm_msgs::{ActionSequence, IbrRound, MAX_AGENTS, MAX_HORIZON, MAX_UNCONTROLLED, Trajectory};
 use nalgebra::Vector3;
 
 /// The first `h` (≤ [`MAX_HORIZON`]) actions of a sequence, m/s.
@@ -94,6 +94,42 @@ pub fn write_profile(
 pub fn round_profile(round: &IbrRound) -> (Vec<Vector3<f64>>, Profile) {
     let (n, h) = (round.agent_count(), round.horizon_steps());
     (positions_from(&round.position_m, n), profile_from(&round.trajectories, &round.actions, n, h))
+}
+
+/// Writes the uncontrolled bodies' predicted trajectories of a cycle (m; `None`: not
+/// predicted) into `round` (at most [`MAX_UNCONTROLLED`] bodies, [`MAX_HORIZON`] points).
+///
+/// # Example
+/// ```
+/// use brswarm_msgs::IbrRound;
+/// use brswarm_wire::profile_wire::{round_uncontrolled, write_uncontrolled};
+/// use nalgebra::Vector3;
+/// let mut round = IbrRound { horizon: 2, ..IbrRound::ZERO };
+/// let body = vec![Vector3::new(1.0, 0.0, 0.3), Vector3::new(1.2, 0.0, 0.3)];
+/// write_uncontrolled(&[None, Some(body.clone())], &mut round);
+/// assert_eq!((round.n_uncontrolled, round.uncontrolled_predicted[..2].to_vec()), (2, vec![false, true]));
+/// assert_eq!(round_uncontrolled(&round), vec![body]);
+/// ```
+pub fn write_uncontrolled(predicted: &[Option<Vec<Vector3<f64>>>], round: &mut IbrRound) {
+    let n = predicted.len().min(MAX_UNCONTROLLED);
+    round.n_uncontrolled = n as u32;
+    round.uncontrolled_predicted = [false; MAX_UNCONTROLLED];
+    round.uncontrolled = [Trajectory::ZERO; MAX_UNCONTROLLED];
+    for (b, p) in predicted.iter().take(n).enumerate() {
+        if let Some(points) = p {
+            round.uncontrolled_predicted[b] = true;
+            write_trajectory(points, &mut round.uncontrolled[b]);
+        }
+    }
+}
+
+/// The predicted trajectories of the uncontrolled bodies a round carries (m, `horizon`
+/// points each), in body order, those without a prediction left out: what every best
+/// response of the round keeps clear of.
+pub fn round_uncontrolled(round: &IbrRound) -> Vec<Vec<Vector3<f64>>> {
+    let h = round.horizon_steps();
+    let n = (round.n_uncontrolled as usize).min(MAX_UNCONTROLLED);
+    (0..n).filter(|&b| round.uncontrolled_predicted[b]).map(|b| trajectory_from(&round.uncontrolled[b], h)).collect()
 }
 
 #[cfg(test)]

@@ -101,6 +101,8 @@ impl SimRecording {
             }
             profile_wire::write_positions(&self.positions, &mut round.position_m);
             profile_wire::write_profile(e.input, &mut round.trajectories, &mut round.actions);
+            let predicted: Vec<Option<Vec<Vector3<f64>>>> = e.uncontrolled.iter().map(|t| Some(t.to_vec())).collect();
+            profile_wire::write_uncontrolled(&predicted, &mut round);
             let r = self.run.write_payload(TopicId::IbrRound, t, &round);
             self.keep(r);
         }
@@ -138,6 +140,12 @@ impl SimRecording {
         profile_wire::write_positions(&s.positions, &mut plan.position_m);
         profile_wire::write_profile(&s.ibr.profile, &mut plan.trajectories, &mut plan.actions);
         plan.max_move_m = s.ibr.history.last().map_or(0.0, |h| h.max_change_m);
+        let bodies = s.uncontrolled.len().min(brswarm_msgs::MAX_UNCONTROLLED);
+        plan.n_uncontrolled = bodies as u32;
+        for (b, p) in s.uncontrolled.iter().take(bodies).enumerate() {
+            plan.uncontrolled_valid[b] = true;
+            plan.uncontrolled_position_m[b] = (*p).into();
+        }
         self.state(&s.positions, s.step as u64, t);
         let r = self.run.write_payload(TopicId::Plan, t, &plan);
         self.keep(r);
@@ -161,6 +169,15 @@ impl SimRecording {
             truth.valid[i] = true;
             mocap.valid[i] = true;
             mocap.stamp_mono_ns[i] = t;
+        }
+        let dt = self.game.params.dt_s;
+        let bodies = self.game.scenario.uncontrolled.len().min(brswarm_msgs::MAX_UNCONTROLLED);
+        mocap.n_uncontrolled = bodies as u32;
+        for (b, spec) in self.game.scenario.uncontrolled.iter().take(bodies).enumerate() {
+            let seen = spec.observation_at(step as f64 * dt, dt);
+            mocap.uncontrolled_position_m[b] = seen.position.into();
+            mocap.uncontrolled_velocity_m_s[b] = seen.velocity.unwrap_or_default().into();
+            mocap.uncontrolled_valid[b] = true;
         }
         let r = self.run.write_payload(TopicId::SimTruth, t, &truth);
         self.keep(r);

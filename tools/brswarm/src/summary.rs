@@ -39,6 +39,9 @@ pub struct AgentSummary {
     pub final_goal_error_m: f64,
     /// Smallest distance to any other agent (m).
     pub min_separation_m: f64,
+    /// Smallest distance to any uncontrolled body (m); absent without `[[uncontrolled]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_separation_uncontrolled_m: Option<f64>,
     /// `launch` only: the coordinator's last status of the agent's planner (`ok`, `late`, `failed`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub status: Option<String>,
@@ -130,6 +133,14 @@ pub struct Summary {
     pub min_separation_m: f64,
     /// (step, pair) with centre distance below the safety distance.
     pub collisions: usize,
+    /// Smallest distance between any agent and any uncontrolled body at any step (m;
+    /// `launch`: at the cycles' snapshots); absent without `[[uncontrolled]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_separation_uncontrolled_m: Option<f64>,
+    /// (step, agent, body) with centre distance below the safety distance; absent without
+    /// `[[uncontrolled]]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub uncontrolled_violations: Option<usize>,
     /// (step, agent) with the agent's box inside an obstacle.
     pub obstacle_penetrations: usize,
     /// (step, agent) with the agent's box outside the workspace.
@@ -173,6 +184,7 @@ impl Summary {
                 time_to_goal_s: m.time_to_goal_s,
                 final_goal_error_m: m.final_goal_error_m,
                 min_separation_m: m.min_separation_m,
+                min_separation_uncontrolled_m: m.min_separation_uncontrolled_m,
                 status: None,
                 final_state: None,
                 safety_state: None,
@@ -190,6 +202,8 @@ impl Summary {
             agents,
             min_separation_m: metrics.min_separation_m,
             collisions: metrics.collisions,
+            min_separation_uncontrolled_m: metrics.min_separation_uncontrolled_m,
+            uncontrolled_violations: metrics.min_separation_uncontrolled_m.map(|_| metrics.uncontrolled_violations),
             obstacle_penetrations: metrics.obstacle_penetrations,
             bounds_violations: metrics.bounds_violations,
             shield_interventions: 0,
@@ -213,6 +227,8 @@ impl Summary {
             agents: Vec::new(),
             min_separation_m: 0.0,
             collisions: 0,
+            min_separation_uncontrolled_m: None,
+            uncontrolled_violations: None,
             obstacle_penetrations: 0,
             bounds_violations: 0,
             shield_interventions: 0,
@@ -321,6 +337,9 @@ impl Summary {
             100.0 * self.ibr.converged_fraction,
             100.0 * self.ibr.cut_by_budget_fraction
         );
+        if let (Some(d), Some(v)) = (self.min_separation_uncontrolled_m, self.uncontrolled_violations) {
+            let _ = writeln!(s, "min distance to uncontrolled bodies {d:.3} m, below the safety distance {v} times");
+        }
         if let Some(t) = &self.timing {
             let _ = writeln!(
                 s,

@@ -78,8 +78,20 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             let converged: Vec<bool> =
                 plans.iter().map(|p| p.stop_reason() == Ok(brswarm_msgs::StopReason::Converged)).collect();
             let p = &game.params;
+            let bodies: Vec<Vec<Vector3<f64>>> = run
+                .load::<brswarm_msgs::MocapState>(brswarm_msgs::TopicId::MocapState)?
+                .iter()
+                .map(|m| {
+                    let m = &m.value;
+                    (0..m.uncontrolled_count())
+                        .filter(|&b| m.uncontrolled_valid[b])
+                        .map(|b| Vector3::from(m.uncontrolled_position_m[b]))
+                        .collect()
+                })
+                .collect();
             let metrics =
-                EpisodeMetrics::compute(&game.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
+                EpisodeMetrics::compute(&game.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m)
+                    .with_uncontrolled(&states, &bodies, p.safety_distance_m);
             let mut s =
                 Summary::new(&run.config_label, run.config.seed(), &game, &metrics, &iterations, &converged, None);
             s.shield_interventions = run.shield_interventions;

@@ -652,7 +652,8 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
         1.0 / config.coordinator.cycle_hz,
         game.params.safety_distance_m,
         game.params.goal_tolerance_m,
-    );
+    )
+    .with_uncontrolled(&states, &log.uncontrolled(), game.params.safety_distance_m);
     let mut summary = Summary::new(config_label, config.seed(), &game, &metrics, &iterations, &converged, timing);
     summary.ibr.cut_by_budget_fraction = crate::summary::IbrSummary::cut_fraction(&log.stops());
     summary.set_rationality(&log.rationality());

@@ -28,6 +28,8 @@ pub struct CycleRecord {
     pub start_mono_ns: u64,
     /// Per agent: the β its committed strategy played and the KL (bits) it reached.
     pub rationality: Vec<[f64; 2]>,
+    /// The uncontrolled bodies the cycle's snapshot saw, positions (m), in body order.
+    pub uncontrolled: Vec<Vector3<f64>>,
 }
 
 /// The plans of a run in cycle order (duplicates of a cycle are ignored).
@@ -58,6 +60,10 @@ impl PlanLog {
             status: (0..n).map(|i| p.status(i).unwrap_or(AgentStatus::Failed)).collect(),
             start_mono_ns: p.cycle_start_mono_ns,
             rationality: (0..n).map(|i| [p.beta[i], p.kl_bits[i]]).collect(),
+            uncontrolled: (0..(p.n_uncontrolled as usize).min(brswarm_msgs::MAX_UNCONTROLLED))
+                .filter(|&b| p.uncontrolled_valid[b])
+                .map(|b| Vector3::from(p.uncontrolled_position_m[b]))
+                .collect(),
         });
     }
 
@@ -96,6 +102,14 @@ impl PlanLog {
         let mut c: Vec<&CycleRecord> = self.cycles.iter().filter(|r| r.iterations > 0).collect();
         c.sort_by_key(|r| r.cycle);
         c.iter().map(|r| r.rationality.clone()).collect()
+    }
+
+    /// Per cycle, in the order of [`episode`](Self::episode): the uncontrolled bodies its
+    /// snapshot saw (m).
+    pub fn uncontrolled(&self) -> Vec<Vec<Vector3<f64>>> {
+        let mut c: Vec<&CycleRecord> = self.cycles.iter().collect();
+        c.sort_by_key(|r| r.cycle);
+        c.iter().map(|r| r.uncontrolled.clone()).collect()
     }
 
     /// Why IBR stopped, per cycle, in the order of [`episode`](Self::episode).
