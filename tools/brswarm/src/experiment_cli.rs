@@ -22,7 +22,7 @@ pub struct ExperimentArgs {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
-    /// Samples K per best response instead of the setting's (ego-beta, r1-study).
+    /// Samples K per best response instead of the setting's (ego-beta, r1-study, intruder).
     #[arg(long)]
     pub samples: Option<usize>,
 }

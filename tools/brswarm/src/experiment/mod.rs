@@ -11,6 +11,7 @@
 //! | `ibr-orders` | – | Gauss-Seidel, wavefront, (damped) Jacobi on swaps and lab configs |
 //! | `kl-budget` | – | every agent on an information budget of K bits: outcome and implied β against K |
 //! | `r1-study` | R1, Fig. 2a | does a high-β ego travel less? 95 % CIs, 40 seeds, swap and crossing |
+//! | `intruder` | – | an uncontrolled body crossing a 4-agent swap: ignored, constant-velocity, bounded-rational |
 //!
 //! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
 //! reads `configs/*.toml` from the working directory and runs in minutes. `r1-study`
@@ -49,6 +50,7 @@ pub mod convergence;
 pub mod ego_beta;
 pub mod ibr_orders;
 pub mod ibr_streams;
+pub mod intruder;
 pub mod kl_budget;
 pub mod min_distance;
 pub mod pipeline;
@@ -86,6 +88,9 @@ pub enum ExperimentName {
     KlBudget,
     /// R1 settled: does a high-β ego travel less than the others? 95 % CIs, two geometries.
     R1Study,
+    /// An uncontrolled intruder crossing a 4-agent swap: ignored, constant-velocity and
+    /// bounded-rational prediction.
+    Intruder,
 }
 
 impl ExperimentName {
@@ -113,6 +118,7 @@ impl ExperimentName {
             Self::IbrOrders => v.visit::<ibr_orders::Settings>(),
             Self::KlBudget => v.visit::<kl_budget::Settings>(),
             Self::R1Study => v.visit::<r1_study::Settings>(),
+            Self::Intruder => v.visit::<intruder::Settings>(),
         }
     }
 }
@@ -355,7 +361,8 @@ mod tests {
                 "ibr-streams",
                 "ibr-orders",
                 "kl-budget",
-                "r1-study"
+                "r1-study",
+                "intruder"
             ]
         );
         for v in ExperimentName::value_variants() {
