@@ -155,3 +155,32 @@ fn bad_parameters_name_their_key() {
     bad(params(-0.1, 0.0, 1), "mocap.noise_m");
     bad(params(f64::INFINITY, 0.0, 1), "mocap.noise_m");
 }
+
+#[test]
+fn scripted_bodies_wait_for_the_first_cycle_then_follow_their_script() {
+    use brswarm_game::ScriptedPath;
+    let script = ScriptedPath {
+        waypoints_m: vec![Vector3::new(0.0, 0.0, 0.3), Vector3::new(2.0, 0.0, 0.3)],
+        speed_mps: 1.0,
+        start_s: 0.0,
+    };
+    let p = SimSourceParams { latency_ms: 0.0, ..params(0.0, 0.0, 1) };
+    let mut source = SimSource::new(p, names(1)).expect("valid").with_scripted(vec![("person".into(), script)]);
+    assert_eq!(source.body_names(), ["cf1".to_string(), "person".to_string()]);
+    source.on_sim_truth(&truth(1000 * MS, &[[1.0, 1.0, 0.3]]));
+    let mut f = Frame::default();
+    assert!(source.poll_frame(1000 * MS, &mut f).expect("sim"));
+    let person = f.bodies.iter().find(|b| b.body == 1).expect("the body is in the frame");
+    assert!(person.tracked && person.position_m == Vector3::new(0.0, 0.0, 0.3), "waits before the first plan");
+    // the first cycle starts at 1.5 s; 0.5 s later the body is 0.5 m along
+    let mut plan = Plan::ZERO;
+    plan.cycle_start_mono_ns = 1500 * MS;
+    source.on_plan(&plan);
+    plan.cycle_start_mono_ns = 1900 * MS; // later plans do not move time 0
+    source.on_plan(&plan);
+    assert!(source.poll_frame(2000 * MS, &mut f).expect("sim"));
+    let person = f.bodies.iter().find(|b| b.body == 1).expect("the body is in the frame");
+    assert!((person.position_m - Vector3::new(0.5, 0.0, 0.3)).norm() < 1e-9, "{person:?}");
+    let drone = f.bodies.iter().find(|b| b.body == 0).expect("the drone");
+    assert_eq!(drone.position_m, Vector3::new(1.0, 1.0, 0.3));
+}
