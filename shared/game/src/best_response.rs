@@ -424,7 +424,7 @@ impl Sampler {
                 let mut total = 0.0;
                 for (s, lw) in log_w.iter().enumerate() {
                     let w = (lw - top).exp();
-                    if !(w > 0.0) {
+                    if w.is_nan() || w <= 0.0 {
                         continue;
                     }
                     total += w;
