@@ -178,6 +178,7 @@ fn scripted_bodies_wait_for_the_first_cycle_then_follow_their_script() {
     source.on_plan(&plan);
     plan.cycle_start_mono_ns = 1900 * MS; // later plans do not move time 0
     source.on_plan(&plan);
+    source.on_sim_truth(&truth(2000 * MS, &[[1.0, 1.0, 0.3]]));
     assert!(source.poll_frame(2000 * MS, &mut f).expect("sim"));
     let person = f.bodies.iter().find(|b| b.body == 1).expect("the body is in the frame");
     assert!((person.position_m - Vector3::new(0.5, 0.0, 0.3)).norm() < 1e-9, "{person:?}");
