@@ -185,6 +185,12 @@ impl Planner {
                 return Err(RoundError::NotFinite { cycle, iteration, of: j, what: "trajectory" });
             }
         }
+        let bodies = (round.n_uncontrolled as usize).min(brswarm_msgs::MAX_UNCONTROLLED);
+        for b in (0..bodies).filter(|&b| round.uncontrolled_predicted[b]) {
+            if !round.uncontrolled[b].points[..h].iter().all(finite) {
+                return Err(RoundError::NotFinite { cycle, iteration, of: b, what: "uncontrolled body's trajectory" });
+            }
+        }
         Ok(())
     }
 
@@ -254,8 +260,12 @@ impl Planner {
         start: Instant,
     ) -> Result<IbrStrategy, RoundError> {
         let key = self.game.params.ibr.stream_key(self.seed, self.agent, round.header.cycle, round.iteration);
-        let beliefs =
-            Beliefs { others: assumed.map(|assumed| OthersPrediction { positions, assumed }), ..Beliefs::default() };
+        let bodies = profile_wire::round_uncontrolled(round);
+        let uncontrolled: Vec<&[Vector3<f64>]> = bodies.iter().map(Vec::as_slice).collect();
+        let beliefs = Beliefs {
+            others: assumed.map(|assumed| OthersPrediction { positions, assumed }),
+            uncontrolled: &uncontrolled,
+        };
         let strategy = self
             .pool
             .install(|| self.game.best_response_believing(self.agent, positions[self.agent], profile, key, &beliefs));

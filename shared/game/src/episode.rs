@@ -4,7 +4,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::others_beta::OthersPrediction;
-use crate::{Beliefs, EpisodeMetrics, Game, IbrOutcome, OthersTracker, Profile, dynamics};
+use crate::{Beliefs, EpisodeMetrics, Game, IbrOutcome, OthersTracker, Profile, UncontrolledBodies, dynamics};
 
 /// What happened in one executed step.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -19,6 +19,13 @@ pub struct StepRecord {
     pub executed: Vec<Vector3<f64>>,
     /// Positions after the step (m).
     pub next_positions: Vec<Vector3<f64>>,
+    /// The uncontrolled bodies' positions before the step (m), in scenario order.
+    #[serde(default)]
+    pub uncontrolled: Vec<Vector3<f64>>,
+    /// Their predicted trajectories the agents kept clear of in this cycle (m; `None`
+    /// for an ignored body).
+    #[serde(default)]
+    pub uncontrolled_predicted: Vec<Option<Vec<Vector3<f64>>>>,
 }
 
 /// Summary of a whole episode.
@@ -43,6 +50,10 @@ pub struct EpisodeResult {
     /// own β), empty for an agent taking the others' plans as announced.
     #[serde(default)]
     pub others_beta: Vec<Vec<Vec<f64>>>,
+    /// `uncontrolled_states[t][b]`: uncontrolled body b's scripted position at step t,
+    /// t = 0..=T (m); rows are empty without bodies.
+    #[serde(default)]
+    pub uncontrolled_states: Vec<Vec<Vector3<f64>>>,
 }
 
 impl Game {
@@ -83,7 +94,16 @@ impl Game {
         let n = self.scenario.len();
         let mut trackers: Vec<Option<OthersTracker>> = (0..n).map(|i| OthersTracker::new(self, i)).collect();
         let mut others_beta = Vec::with_capacity(p.steps);
+        let mut bodies = UncontrolledBodies::new(self);
+        let body_seen = |step: usize| -> Vec<_> {
+            self.scenario.uncontrolled.iter().map(|b| b.observation_at(step as f64 * p.dt_s, p.dt_s)).collect()
+        };
+        let mut uncontrolled_states = vec![body_seen(0).iter().map(|o| o.position).collect::<Vec<_>>()];
         for step in 0..p.steps {
+            let seen = body_seen(step);
+            let seen_some: Vec<_> = seen.iter().copied().map(Some).collect();
+            let predicted = bodies.cycle(self, step as u64, seed, &seen_some, &profile);
+            let believed: Vec<&[Vector3<f64>]> = predicted.iter().flatten().map(Vec::as_slice).collect();
             let assumed: Vec<Option<Vec<crate::Assumed>>> =
                 trackers.iter().map(|t| t.as_ref().map(|t| t.assumed(self))).collect();
             others_beta
@@ -92,7 +112,7 @@ impl Game {
                 .iter()
                 .map(|a| Beliefs {
                     others: a.as_ref().map(|assumed| OthersPrediction { positions: &positions, assumed }),
-                    ..Beliefs::default()
+                    uncontrolled: &believed,
                 })
                 .collect();
             let ibr = self
@@ -121,12 +141,31 @@ impl Game {
             ibr_converged.push(ibr.converged());
             rationality.push(ibr.rationality(self.scenario.len()));
             profile = ibr.profile.shifted(&next, p.dt_s);
-            let record = StepRecord { step, positions: positions.clone(), ibr, executed, next_positions: next.clone() };
+            let record = StepRecord {
+                step,
+                positions: positions.clone(),
+                ibr,
+                executed,
+                next_positions: next.clone(),
+                uncontrolled: seen.iter().map(|o| o.position).collect(),
+                uncontrolled_predicted: predicted,
+            };
             on_step(&record);
             positions = next;
             states.push(positions.clone());
+            uncontrolled_states.push(body_seen(step + 1).iter().map(|o| o.position).collect());
         }
-        let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m);
-        EpisodeResult { states, ibr_iterations, ibr_converged, metrics, shield_interventions, rationality, others_beta }
+        let metrics = EpisodeMetrics::compute(&self.scenario, &states, p.dt_s, p.safety_distance_m, p.goal_tolerance_m)
+            .with_uncontrolled(&states, &uncontrolled_states, p.safety_distance_m);
+        EpisodeResult {
+            states,
+            ibr_iterations,
+            ibr_converged,
+            metrics,
+            shield_interventions,
+            rationality,
+            others_beta,
+            uncontrolled_states,
+        }
     }
 }

@@ -178,6 +178,8 @@ pub struct ResponseEvent<'a> {
     pub input: &'a Profile,
     /// Its best response.
     pub strategy: &'a Strategy,
+    /// The uncontrolled bodies' predicted trajectories it kept clear of (m).
+    pub uncontrolled: &'a [&'a [Vector3<f64>]],
 }
 
 /// The result of IBR for one cycle.
@@ -287,6 +289,23 @@ impl Game {
         self.ibr_believing(positions, initial, cycle, seed, &[], on_response)
     }
 
+    /// As [`ibr_observed`](Self::ibr_observed), every best response also keeping clear of
+    /// the predicted trajectories of uncontrolled bodies `uncontrolled` (m, position after
+    /// step k at index k; [`Beliefs::uncontrolled`]), the same for every agent and
+    /// iteration of the cycle.
+    pub fn ibr_observed_believing(
+        &self,
+        positions: &[Vector3<f64>],
+        initial: Profile,
+        cycle: u64,
+        seed: u64,
+        uncontrolled: &[&[Vector3<f64>]],
+        on_response: &mut dyn FnMut(&ResponseEvent<'_>),
+    ) -> IbrOutcome {
+        let beliefs = vec![Beliefs { others: None, uncontrolled }; self.scenario.len()];
+        self.ibr_believing(positions, initial, cycle, seed, &beliefs, on_response)
+    }
+
     /// As [`ibr_observed`](Self::ibr_observed), agent `i` answering with `beliefs[i]`
     /// ([`Game::best_response_believing`]; an agent without an entry believes nothing
     /// beyond the profile).
@@ -327,6 +346,7 @@ impl Game {
                     first_in_round: k == 0,
                     input: &input,
                     strategy: &st,
+                    uncontrolled: beliefs.get(i).map_or(&[], |b| b.uncontrolled),
                 });
                 machine.on_reply(i, cycle, round.iteration, &st.actions);
                 order.push(i);

@@ -586,6 +586,7 @@ mod tests {
             shield_interventions: 0,
             rationality: Vec::new(),
             others_beta: Vec::new(),
+            uncontrolled_states: Vec::new(),
         };
         let job = Job { scenario, params: GameParams { steps: 3, ..GameParams::default() }, seed: 7 };
         let e = EpisodeRow::of("two", IbrStreams::Common, &job, &result);

@@ -12,6 +12,7 @@
 //! | `kl-budget` | – | every agent on an information budget of K bits: outcome and implied β against K |
 //! | `r1-study` | R1, Fig. 2a | does a high-β ego travel less? 95 % CIs, 40 seeds, swap and crossing |
 //! | `beta-estimate` | – | an ego estimating another agent's β online: error against time, ego's outcome |
+//! | `intruder` | – | an uncontrolled body crossing a 4-agent swap: ignored, constant-velocity, bounded-rational |
 //!
 //! The two `ibr-*` experiments are not the paper's: their full setting (not `--quick`)
 //! reads `configs/*.toml` from the working directory and runs in minutes. `r1-study`
@@ -51,6 +52,7 @@ pub mod convergence;
 pub mod ego_beta;
 pub mod ibr_orders;
 pub mod ibr_streams;
+pub mod intruder;
 pub mod kl_budget;
 pub mod min_distance;
 pub mod pipeline;
@@ -90,6 +92,9 @@ pub enum ExperimentName {
     R1Study,
     /// Estimating another agent's β online, and planning against the estimate.
     BetaEstimate,
+    /// An uncontrolled intruder crossing a 4-agent swap: ignored, constant-velocity and
+    /// bounded-rational prediction.
+    Intruder,
 }
 
 impl ExperimentName {
@@ -118,6 +123,7 @@ impl ExperimentName {
             Self::KlBudget => v.visit::<kl_budget::Settings>(),
             Self::R1Study => v.visit::<r1_study::Settings>(),
             Self::BetaEstimate => v.visit::<beta_estimate::Settings>(),
+            Self::Intruder => v.visit::<intruder::Settings>(),
         }
     }
 }
@@ -361,7 +367,8 @@ mod tests {
                 "ibr-orders",
                 "kl-budget",
                 "r1-study",
-                "beta-estimate"
+                "beta-estimate",
+                "intruder"
             ]
         );
         for v in ExperimentName::value_variants() {
