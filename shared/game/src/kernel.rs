@@ -235,9 +235,7 @@ pub(crate) fn chunk_counting(inp: &KernelInput<'_>, first: u32, n: u32) -> Weigh
 
 /// The velocities (m/s, `[block][axis]`) of sample `index`, exactly as the kernel drew them.
 pub(crate) fn sample_velocities(inp: &KernelInput<'_>, index: u32) -> Vec<f32> {
-    let mut vel = [[0.0f32; LANES]; 3 * MAX_HORIZON];
-    draw::<Scalar>(inp, [index; LANES], &mut vel[..inp.blocks * 3]);
-    vel[..inp.blocks * 3].iter().map(|v| v[0]).collect()
+    samples_velocities(inp, index, 1)
 }
 
 /// The velocities (m/s, `[sample][block][axis]`, flattened) of samples `first..first + n`,
