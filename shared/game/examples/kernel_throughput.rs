@@ -33,9 +33,14 @@ fn main() {
         return;
     }
     for k in Kernel::ALL.into_iter().filter(|k| k.is_available()) {
-        let s = game.sampler().with_kernel(k).expect("available");
-        for parallel in [false, true] {
-            let best = (0..7)
+        let culled = game.sampler().with_kernel(k).expect("available");
+        // every pair tested (`brswarm bench`'s headline) and the game's sampler (culled)
+        for (s, label, parallel) in [
+            (culled.without_culling(), "all pairs", false),
+            (culled.clone(), "culled", false),
+            (culled, "culled", true),
+        ] {
+            let best = (0..25)
                 .map(|_| {
                     let t = Instant::now();
                     std::hint::black_box(if parallel {
@@ -48,7 +53,7 @@ fn main() {
                 .fold(f64::INFINITY, f64::min);
             let ss = (samples * h) as f64 / best;
             println!(
-                "{:>7} {} thr: {:.2} ms  {:.3e} sample-steps/s  {:.3e} pair-steps/s",
+                "{:>7} {label:>9} {} thr: {:.2} ms  {:.3e} sample-steps/s  {:.3e} pair-steps/s",
                 k.as_str(),
                 if parallel { rayon::current_num_threads() } else { 1 },
                 best * 1e3,

@@ -275,7 +275,9 @@ fn chunk_lanes<S: Lanes, const MODE: u8>(
     let floor = S::splat(-200.0);
     let beta = S::splat(inp.beta);
     // per-chunk scratch (the per-sample loop below allocates nothing)
-    let mut vel = vec![zero; dim];
+    let mut batch_vel = vec![zero; BATCH * dim];
+    let mut batch_corr = [zero; BATCH];
+    let mut batch_u = [zero; BATCH];
     let mut sum = vec![zero; dim];
     let (mut s0, mut s1, mut s2) = (zero, zero, zero);
     let mut umax = S::splat(-f32::MAX);
@@ -283,64 +285,93 @@ fn chunk_lanes<S: Lanes, const MODE: u8>(
     let lane = S::lane_index();
     let mut base = 0u32;
     while base < n {
-        let idx = S::add_u(S::splat_u(first.wrapping_add(base)), lane);
-        let in_range = S::lt_i(lane, S::splat_u(n - base));
-        let corr = draw::<S>(inp, idx, &mut vel[..dim]);
-        let live = (n - base).min(LANES as u32) as usize;
-        let at = base as usize;
-        let u = if MODE == mode::GIVEN {
-            let mut given = [0.0f32; LANES];
-            given[..live].copy_from_slice(&io.given[at..at + live]);
-            S::load(&given)
-        } else {
-            utility::<S>(inp, &vel[..dim])
-        };
-        if MODE == mode::RECORD {
-            io.u[at..at + live].copy_from_slice(&S::store(u)[..live]);
-            io.corr[at..at + live].copy_from_slice(&S::store(corr)[..live]);
-        }
-        // log-weight βU − log p (p = 1, corr = 0, under the prior)
-        let score = S::fma(beta, u, corr);
-        let finite = S::and(S::lt(score, S::splat(f32::INFINITY)), S::gt(score, S::splat(f32::NEG_INFINITY)));
-        let valid = S::and(in_range, finite);
-        let better = S::and(valid, S::gt(score, umax));
-        best = S::select_u(better, idx, best);
-        let newmax = S::select(better, score, umax);
-        if S::any(better) {
-            // Rescale the lane's sums to the new maximum: nd = M_old − M_new ≤ 0.
-            // (Skipped when no lane's maximum moved: then nd = 0 and the scale is exactly 1.)
-            let nd = S::max(S::sub(umax, newmax), floor);
-            let scale = math::exp::<S>(nd);
-            // s1 = Σ w·(βU − m): shifting m by −nd adds nd·s0 before rescaling.
-            s1 = S::mul(scale, S::fma(nd, s0, s1));
-            s0 = S::mul(s0, scale);
-            s2 = S::mul(s2, S::mul(scale, scale));
-            for s in &mut sum[..dim] {
-                *s = S::mul(*s, scale);
+        // A batch of up to BATCH groups of LANES samples: first every group's draw and
+        // rollout (independent of each other, so the core overlaps them), then their
+        // weights in sample order (one running maximum per lane, as sample by sample).
+        let groups = ((n - base) as usize).div_ceil(LANES).min(BATCH);
+        for g in 0..groups {
+            let idx = S::add_u(S::splat_u(first.wrapping_add(base + (g * LANES) as u32)), lane);
+            let vel = &mut batch_vel[g * dim..(g + 1) * dim];
+            batch_corr[g] = draw::<S>(inp, idx, vel);
+            if MODE != mode::GIVEN {
+                batch_u[g] = utility::<S>(inp, vel);
             }
         }
-        let d = S::select(valid, S::max(S::sub(score, newmax), floor), zero);
-        let w = S::select(valid, math::exp::<S>(d), zero);
-        // βU − m = d − corr
-        s1 = S::fma(w, S::sub(d, corr), s1);
-        s0 = S::add(s0, w);
-        s2 = S::fma(w, w, s2);
-        for (s, &v) in sum[..dim].iter_mut().zip(&vel[..dim]) {
-            *s = S::fma(w, v, *s);
+        for g in 0..groups {
+            let idx = S::add_u(S::splat_u(first.wrapping_add(base)), lane);
+            let in_range = S::lt_i(lane, S::splat_u(n - base));
+            let vel = &batch_vel[g * dim..(g + 1) * dim];
+            let corr = batch_corr[g];
+            let live = (n - base).min(LANES as u32) as usize;
+            let at = base as usize;
+            let u = if MODE == mode::GIVEN {
+                let mut given = [0.0f32; LANES];
+                given[..live].copy_from_slice(&io.given[at..at + live]);
+                S::load(&given)
+            } else {
+                batch_u[g]
+            };
+            if MODE == mode::RECORD {
+                io.u[at..at + live].copy_from_slice(&S::store(u)[..live]);
+                io.corr[at..at + live].copy_from_slice(&S::store(corr)[..live]);
+            }
+            // log-weight βU − log p (p = 1, corr = 0, under the prior)
+            let score = S::fma(beta, u, corr);
+            let finite = S::and(S::lt(score, S::splat(f32::INFINITY)), S::gt(score, S::splat(f32::NEG_INFINITY)));
+            let valid = S::and(in_range, finite);
+            let better = S::and(valid, S::gt(score, umax));
+            best = S::select_u(better, idx, best);
+            let newmax = S::select(better, score, umax);
+            if S::any(better) {
+                // Rescale the lane's sums to the new maximum: nd = M_old − M_new ≤ 0.
+                // (Skipped when no lane's maximum moved: then nd = 0 and the scale is exactly 1.)
+                let nd = S::max(S::sub(umax, newmax), floor);
+                let scale = math::exp::<S>(nd);
+                // s1 = Σ w·(βU − m): shifting m by −nd adds nd·s0 before rescaling.
+                s1 = S::mul(scale, S::fma(nd, s0, s1));
+                s0 = S::mul(s0, scale);
+                s2 = S::mul(s2, S::mul(scale, scale));
+                for s in &mut sum[..dim] {
+                    *s = S::mul(*s, scale);
+                }
+            }
+            let d = S::select(valid, S::max(S::sub(score, newmax), floor), zero);
+            let w = S::select(valid, math::exp::<S>(d), zero);
+            // βU − m = d − corr
+            s1 = S::fma(w, S::sub(d, corr), s1);
+            s0 = S::add(s0, w);
+            s2 = S::fma(w, w, s2);
+            for (s, &v) in sum[..dim].iter_mut().zip(vel) {
+                *s = S::fma(w, v, *s);
+            }
+            umax = newmax;
+            base += LANES as u32;
         }
-        umax = newmax;
-        base += LANES as u32;
     }
     let sums: Vec<[f32; LANES]> = sum[..dim].iter().map(|&s| S::store(s)).collect();
-    fold_lanes(inp, n, S::store(umax), S::store(s0), S::store(s1), S::store(s2), &sums, S::store_u(best))
+    let (mut acc, best_index) =
+        fold_lanes(n, S::store(umax), S::store(s0), S::store(s1), S::store(s2), &sums, S::store_u(best));
+    if let Some(i) = best_index {
+        // the best sample's velocities, drawn again on this path (every path draws alike)
+        let mut vel = vec![zero; dim];
+        draw::<S>(inp, S::splat_u(i), &mut vel);
+        acc.best = vel.iter().map(|&v| S::store(v)[0]).collect();
+    }
+    acc
 }
+
+/// Groups of [`LANES`] samples a chunk draws and rolls out before it weights them: the
+/// groups' draws and rollouts are independent, so the core overlaps one group's
+/// dependency chains (draw → rollout → utility) with the next group's work.
+const BATCH: usize = 8;
 
 /// Merges the 16 lanes' f32 sums (relative to each lane's own maximum log-weight) into
 /// one f64 accumulator, lane by lane in order. `s1` carries Σ w·(βU − m), so the
-/// accumulator's S1 is Σ w·βU under every proposal (what KL(π̂ ‖ q) needs).
+/// accumulator's S1 is Σ w·βU under every proposal (what KL(π̂ ‖ q) needs). Returns
+/// the accumulator without the best sample's velocities (zeros), and that sample's index
+/// (`None` when no sample had a finite weight).
 #[allow(clippy::too_many_arguments)]
 fn fold_lanes(
-    inp: &KernelInput<'_>,
     n: u32,
     umax: [f32; LANES],
     s0: [f32; LANES],
@@ -348,7 +379,7 @@ fn fold_lanes(
     s2: [f32; LANES],
     sums: &[[f32; LANES]],
     best: [u32; LANES],
-) -> WeightAccumulator {
+) -> (WeightAccumulator, Option<u32>) {
     // each lane's maximum log-weight (βU − log p, as the lane computed it in f32)
     let m_of = |l: usize| f64::from(umax[l]);
     let live: Vec<usize> = (0..LANES).filter(|&l| s0[l] > 0.0).collect();
@@ -369,12 +400,10 @@ fn fold_lanes(
             best_lane = Some(l);
         }
     }
-    let (best_lw, best_x) = match best_lane {
-        Some(l) => (m_of(l), sample_velocities(inp, best[l])),
-        None => (f64::NEG_INFINITY, vec![0.0; sums.len()]),
-    };
-    debug_assert_eq!(sum.len(), best_x.len());
-    WeightAccumulator { m, s0: t0, s1: t1, s2: t2, sum, best_lw, best: best_x, n: u64::from(n) }
+    let best_lw = best_lane.map_or(f64::NEG_INFINITY, m_of);
+    let best_x = vec![0.0; sums.len()];
+    let acc = WeightAccumulator { m, s0: t0, s1: t1, s2: t2, sum, best_lw, best: best_x, n: u64::from(n) };
+    (acc, best_lane.map(|l| best[l]))
 }
 
 /// Draws every velocity block of the lanes' samples `idx` into `vel` (m/s); returns the
@@ -491,44 +520,59 @@ fn uniform_bits<S: Lanes>(inp: &KernelInput<'_>, idx: S::I, pair: S::I, odd: S::
 fn utility<S: Lanes>(inp: &KernelInput<'_>, vel: &[S::F]) -> S::F {
     let m = inp.reward;
     let dt = S::splat(inp.dt_s);
-    let mut e = [S::splat(inp.offset[0]), S::splat(inp.offset[1]), S::splat(inp.offset[2])];
+    let start = [S::splat(inp.offset[0]), S::splat(inp.offset[1]), S::splat(inp.offset[2])];
+    // The goal distance, the floor and the pairs in one pass over the steps; the static
+    // obstacles and the bounds, when there are any, in a second pass over the same
+    // offsets (the same additions in the same order), so that the common case keeps
+    // fewer values live.
+    let mut e = start;
     let mut dist = S::splat(0.0);
     let mut near = S::splat_u(0);
-    let mut obstacle = S::splat_u(0);
-    let mut bounds = S::splat_u(0);
     let mut floor = S::splat_u(0);
+    let floor_z = inp.floor_z.map(S::splat);
     for (b, v) in vel.chunks_exact(3).enumerate() {
         let d = [S::mul(dt, v[0]), S::mul(dt, v[1]), S::mul(dt, v[2])];
         for k in b * inp.hold..((b + 1) * inp.hold).min(inp.horizon) {
             e = [S::add(e[0], d[0]), S::add(e[1], d[1]), S::add(e[2], d[2])];
             let ee = S::fma(e[2], e[2], S::fma(e[1], e[1], S::mul(e[0], e[0])));
             dist = S::add(dist, S::sqrt(ee));
-            for o in inp.obstacles {
-                let inside = S::and(
-                    S::and(
-                        S::and(S::gt(e[0], S::splat(o[0])), S::lt(e[0], S::splat(o[3]))),
-                        S::and(S::gt(e[1], S::splat(o[1])), S::lt(e[1], S::splat(o[4]))),
-                    ),
-                    S::and(S::gt(e[2], S::splat(o[2])), S::lt(e[2], S::splat(o[5]))),
-                );
-                obstacle = S::inc_u(obstacle, inside);
-            }
-            if let Some(b) = &inp.bounds {
-                let out = S::or(
-                    S::or(
-                        S::or(S::lt(e[0], S::splat(b[0])), S::gt(e[0], S::splat(b[3]))),
-                        S::or(S::lt(e[1], S::splat(b[1])), S::gt(e[1], S::splat(b[4]))),
-                    ),
-                    S::or(S::lt(e[2], S::splat(b[2])), S::gt(e[2], S::splat(b[5]))),
-                );
-                bounds = S::inc_u(bounds, out);
-            }
-            if let Some(f) = inp.floor_z {
-                floor = S::inc_u(floor, S::lt(e[2], S::splat(f)));
+            if let Some(f) = floor_z {
+                floor = S::inc_u(floor, S::lt(e[2], f));
             }
             for c in &inp.pairs[inp.pair_index[k] as usize..inp.pair_index[k + 1] as usize] {
                 let t = S::fma(e[2], S::splat(c[2]), S::fma(e[1], S::splat(c[1]), S::fma(e[0], S::splat(c[0]), ee)));
                 near = S::inc_u(near, S::lt(t, S::splat(c[3])));
+            }
+        }
+    }
+    let mut obstacle = S::splat_u(0);
+    let mut bounds = S::splat_u(0);
+    if !inp.obstacles.is_empty() || inp.bounds.is_some() {
+        let mut e = start;
+        for (b, v) in vel.chunks_exact(3).enumerate() {
+            let d = [S::mul(dt, v[0]), S::mul(dt, v[1]), S::mul(dt, v[2])];
+            for _ in b * inp.hold..((b + 1) * inp.hold).min(inp.horizon) {
+                e = [S::add(e[0], d[0]), S::add(e[1], d[1]), S::add(e[2], d[2])];
+                for o in inp.obstacles {
+                    let inside = S::and(
+                        S::and(
+                            S::and(S::gt(e[0], S::splat(o[0])), S::lt(e[0], S::splat(o[3]))),
+                            S::and(S::gt(e[1], S::splat(o[1])), S::lt(e[1], S::splat(o[4]))),
+                        ),
+                        S::and(S::gt(e[2], S::splat(o[2])), S::lt(e[2], S::splat(o[5]))),
+                    );
+                    obstacle = S::inc_u(obstacle, inside);
+                }
+                if let Some(b) = &inp.bounds {
+                    let out = S::or(
+                        S::or(
+                            S::or(S::lt(e[0], S::splat(b[0])), S::gt(e[0], S::splat(b[3]))),
+                            S::or(S::lt(e[1], S::splat(b[1])), S::gt(e[1], S::splat(b[4]))),
+                        ),
+                        S::or(S::lt(e[2], S::splat(b[2])), S::gt(e[2], S::splat(b[5]))),
+                    );
+                    bounds = S::inc_u(bounds, out);
+                }
             }
         }
     }
