@@ -40,15 +40,25 @@ pub fn time<T>(f: impl FnOnce() -> T) -> (T, Timing) {
     (out, Timing { wall_s, thread_cpu_s: t1 - t0, process_cpu_s: p1 - p0 })
 }
 
-/// The best (smallest) of `reps` runs of `f` by wall time and by thread CPU time
-/// (each minimised separately: the least disturbed run by either clock).
+/// Wall time the timed runs of [`best_of`] fill at least (s): a few-millisecond figure
+/// timed only `reps` times fell into a slow spell of a shared virtual machine (clock
+/// ramps, a neighbour) as often as not.
+pub const MIN_TIMED_S: f64 = 0.3;
+
+/// The best (smallest) of at least `reps` runs of `f` by wall time and by thread CPU
+/// time (each minimised separately: the least disturbed run by either clock), after one
+/// untimed warm-up run; runs are repeated until they fill [`MIN_TIMED_S`] of wall time.
 pub fn best_of(reps: usize, mut f: impl FnMut()) -> Timing {
+    f();
     let mut best = Timing { wall_s: f64::INFINITY, thread_cpu_s: f64::INFINITY, process_cpu_s: f64::INFINITY };
-    for _ in 0..reps.max(1) {
+    let start = Instant::now();
+    let mut done = 0;
+    while done < reps.max(1) || start.elapsed().as_secs_f64() < MIN_TIMED_S {
         let ((), t) = time(&mut f);
         best.wall_s = best.wall_s.min(t.wall_s);
         best.thread_cpu_s = best.thread_cpu_s.min(t.thread_cpu_s);
         best.process_cpu_s = best.process_cpu_s.min(t.process_cpu_s);
+        done += 1;
     }
     best
 }
