@@ -42,7 +42,8 @@ pub struct BenchArgs {
     /// Samples per agent per IBR iteration of the cycle figure.
     #[arg(long, default_value_t = 100_000)]
     pub cycle_samples: usize,
-    /// Repetitions per figure (the best is reported).
+    /// Timed repetitions per figure at least (the best is reported), after one untimed
+    /// warm-up run; runs repeat until they fill 0.3 s of wall time.
     #[arg(long, default_value_t = 7)]
     pub reps: usize,
     /// Skip the paper's full offline episode (≈ 2 min on 2 cores) and shorten the variance study.
