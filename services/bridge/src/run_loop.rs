@@ -107,7 +107,7 @@ impl<B: Backend> RunLoop<B> {
         }
     }
 
-    /// Runs passes until the drones are down (or a second signal, or the landing limit).
+    /// Runs passes until the drones are down (or a second SIGINT, or the landing limit).
     pub fn run(
         mut self,
         ctx: &mut ServiceContext,
@@ -230,7 +230,7 @@ impl<B: Backend> RunLoop<B> {
     }
 
     /// Phase 5, while landing: `Some(Ok)` once every drone is down (`done`, after
-    /// [`EXIT_LINGER`]); on a second signal the backend's emergency stop (motors off) and
+    /// [`EXIT_LINGER`]); on a second SIGINT (never SIGTERM/SIGHUP) the backend's emergency stop (motors off) and
     /// [`BridgeError::Interrupted`]; past [`LAND_TIMEOUT_S`] [`BridgeError::LandTimeout`].
     /// `None`: go on.
     pub fn finish(
@@ -246,7 +246,7 @@ impl<B: Backend> RunLoop<B> {
             return Some(Ok(()));
         }
         let still_flying = self.bridge.airborne_count();
-        if ctx.shutdown.signals() >= 2 {
+        if ctx.shutdown.emergency_requested() {
             // Second ctrl-c: motors off.
             let emergency = self.bridge.emergency(self.bridge.time_s(now));
             self.publish_safety(ctx, ports);

@@ -33,7 +33,7 @@ pub fn make_backend(config: &RunConfig) -> Result<Box<dyn Backend>, BackendError
 /// `health` heartbeat (kind `Bridge`, message = [`Bridge::status_message`], e.g.
 /// `"flying: tracking 6"`, `"landing: landing 6"`, `"landed: landed 6"`). Sleeps on a
 /// WaitSet between deadlines (no busy polling). At start it takes off drones that are
-/// on the floor (real ones). A second signal while landing calls the backend's
+/// on the floor (real ones). A second SIGINT while landing calls the backend's
 /// emergency stop and aborts with [`BridgeError::Interrupted`]. Once landed it publishes the final truth and
 /// heartbeat and stays [`EXIT_LINGER`](brswarm_service::EXIT_LINGER) on the bus before returning.
 pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {

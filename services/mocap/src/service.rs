@@ -32,7 +32,8 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
     }
 }
 
-/// Runs the mocap service until `control` Stop, SIGINT or SIGTERM; returns `Ok` then
+/// Runs the mocap service until `control` Stop, or a signal (SIGINT, SIGTERM, SIGHUP) once
+/// every drone is down ([`ServiceContext::outlive_flight`]); returns `Ok` then
 /// (after a last heartbeat and [`EXIT_LINGER`](brswarm_service::EXIT_LINGER) on the bus).
 ///
 /// Publishes `mocap/state` once per source frame (`mocap.rate_hz` for `sim`), with the
@@ -44,6 +45,9 @@ pub fn make_source(config: &RunConfig) -> Result<Box<dyn Source>, SourceError> {
 /// [`MIN_LOG_PERIOD`] of new bad input or a change in the number of named bodies.
 pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
     let mut ctx = ServiceContext::start(ProcessKind::Mocap, PROCESS_NAME, None, args)?;
+    // a signal (the launcher's death, a closed terminal) stops mocap only once every drone
+    // is down: the bridge lands on it and confirms touch-down by it
+    ctx.outlive_flight()?;
     let source = make_source(&ctx.config).map_err(|e| ctx.fail(e))?;
     run_with(&mut ctx, source)
 }

@@ -84,13 +84,16 @@ pub fn run(args: &RecorderArgs) -> Result<RecorderOutcome, RecorderError> {
 ///    drains every subscriber: stamps each sample with the receive time ([`ReceiveClock`]),
 ///    postcard-encodes it straight from shared memory and queues it for the writer thread,
 ///    counting sequence gaps ([`LossTracker`](crate::LossTracker)) and full buffers;
-/// 4. on a `control` stop or SIGINT/SIGTERM drains what is pending, writes the stats and
-///    the summary, and returns.
+/// 4. on a `control` stop, or on a signal (SIGTERM, SIGHUP, SIGINT: a closed terminal,
+///    the launcher's death) once every drone is down
+///    ([`ServiceContext::outlive_flight`]: the landing is in the file), drains what is
+///    pending, writes the stats and the summary, and returns.
 pub fn run_with_progress(
     args: &RecorderArgs,
     progress: Arc<RecorderProgress>,
 ) -> Result<RecorderOutcome, RecorderError> {
     let mut ctx = ServiceContext::start(ProcessKind::Recorder, "recorder", None, &args.service)?;
+    ctx.outlive_flight()?;
     ctx.health_mut().set_message("opening the recording");
 
     if let Some(parent) = args.output.parent().filter(|p| !p.as_os_str().is_empty()) {

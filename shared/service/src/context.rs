@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Bus, Command, Control, Health, ProcessKind, Publisher, Subscriber, topic};
 
-use crate::{ServiceArgs, ServiceError, Shutdown};
+use crate::{FlightWatch, ServiceArgs, ServiceError, Shutdown};
 
 /// Period of `health` heartbeats (5 Hz).
 pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(200);
@@ -29,6 +29,11 @@ pub struct ServiceContext {
     last_beat: Option<Instant>,
     stop: bool,
     land: bool,
+    /// Set by [`outlive_flight`](Self::outlive_flight): a signal stops this process only
+    /// once the drones are down.
+    flight: Option<FlightWatch>,
+    /// When the first signal was seen (for the outlive limit).
+    signal_at: Option<Instant>,
 }
 
 impl ServiceContext {
@@ -48,8 +53,19 @@ impl ServiceContext {
         let control_sub = bus.subscriber(topic::CONTROL)?;
         let mut health = Health::new(kind);
         health.agent = agent.map_or(Health::NO_AGENT, |a| a as u32);
-        let mut ctx =
-            Self { config, bus, shutdown, health_pub, control_sub, health, last_beat: None, stop: false, land: false };
+        let mut ctx = Self {
+            config,
+            bus,
+            shutdown,
+            health_pub,
+            control_sub,
+            health,
+            last_beat: None,
+            stop: false,
+            land: false,
+            flight: None,
+            signal_at: None,
+        };
         ctx.heartbeat()?;
         Ok(ctx)
     }
@@ -101,11 +117,45 @@ impl ServiceContext {
         &mut self.health
     }
 
-    /// Reads pending control commands; true when the process should stop
-    /// (a `stop` command, or SIGINT/SIGTERM).
+    /// From now on a signal (SIGTERM, SIGHUP, one SIGINT) stops this process only once the
+    /// drones are down ([`flight_down`](crate::flight_down): every drone reported down on
+    /// `bridge/safety`, no bridge or lander left, or [`OUTLIVE_LIMIT`](crate::OUTLIVE_LIMIT));
+    /// a `stop` command or a second SIGINT still stops it at once. For the recorder (the
+    /// landing must be in the file) and mocap (the bridge confirms touch-down by mocap).
+    pub fn outlive_flight(&mut self) -> Result<(), ServiceError> {
+        self.flight = Some(FlightWatch::open(&self.bus)?);
+        Ok(())
+    }
+
+    /// Reads pending control commands; true when the process should stop (a `stop`
+    /// command, or a signal; after [`outlive_flight`](Self::outlive_flight), a signal once
+    /// the drones are down).
     pub fn should_stop(&mut self) -> Result<bool, ServiceError> {
         self.poll_control()?;
-        Ok(self.stop || self.shutdown.is_requested())
+        if self.stop {
+            return Ok(true);
+        }
+        if !self.shutdown.is_requested() {
+            return Ok(false);
+        }
+        let Some(watch) = self.flight.as_mut() else { return Ok(true) };
+        if self.shutdown.emergency_requested() {
+            return Ok(true);
+        }
+        watch.poll()?;
+        let first = self.signal_at.is_none();
+        let at = *self.signal_at.get_or_insert_with(Instant::now);
+        if first {
+            let what = self.shutdown.cause().map_or("a shutdown request", |k| k.name());
+            eprintln!("{what}: going on until every drone is down (at most {} s)", crate::OUTLIVE_LIMIT.as_secs());
+        }
+        match watch.down(at) {
+            Some(why) => {
+                eprintln!("stopping after the signal: {why}");
+                Ok(true)
+            }
+            None => Ok(false),
+        }
     }
 
     /// True once a `land` (or `stop`) command arrived, or a signal.

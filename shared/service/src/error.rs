@@ -10,6 +10,6 @@ pub enum ServiceError {
     #[error(transparent)]
     Bus(#[from] brswarm_msgs::BusError),
     /// The signal handler could not be installed.
-    #[error("installing the SIGINT/SIGTERM handler: {0}")]
-    Signal(#[from] ctrlc::Error),
+    #[error("installing the SIGINT/SIGTERM/SIGHUP handler: {0}")]
+    Signal(std::io::Error),
 }

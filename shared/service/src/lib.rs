@@ -2,7 +2,7 @@
 //!
 //! The part every brswarm process shares, so each service's `main` stays a dozen lines:
 //! [`ServiceArgs`] (`--run-id`, `--config`, `--set`), one process-wide signal handler
-//! ([`Shutdown`], SIGINT/SIGTERM through `ctrlc`; iceoryx2's own handler is disabled on
+//! ([`Shutdown`]: SIGINT apart from SIGTERM/SIGHUP, through `signal-hook`; iceoryx2's own handler is disabled on
 //! every node and waitset), and a [`ServiceContext`] holding the run's config, its bus,
 //! a `health` heartbeat publisher and a `control` subscriber.
 //!
@@ -26,6 +26,7 @@ mod args;
 mod cli;
 mod context;
 mod error;
+mod flight_watch;
 mod shutdown;
 mod ticker;
 
@@ -33,5 +34,6 @@ pub use args::ServiceArgs;
 pub use cli::{NoArgs, ServiceCli};
 pub use context::{EXIT_LINGER, HEARTBEAT_PERIOD, ServiceContext};
 pub use error::ServiceError;
-pub use shutdown::Shutdown;
+pub use flight_watch::{BRIDGE_GONE_AFTER, FlightWatch, OUTLIVE_LIMIT, flight_down};
+pub use shutdown::{Shutdown, SignalKind};
 pub use ticker::Ticker;

@@ -31,6 +31,8 @@ use brswarm_ros2::{
 };
 use brswarm_service::Shutdown;
 
+use crate::launch::output::out_line;
+
 /// Options of `brswarm fly`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct FlyArgs {
@@ -160,7 +162,7 @@ pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
         .plan_go_to(&params.names, &takeoff, &firsts, GO_TO_SPEED_MPS)
         .context("the go_to from the take-off points to the trajectories' starts: refusing to fly, nothing sent")?;
     if go_to.groups.len() > 1 {
-        println!("fly: go_to to the starts in {} groups, one after the other", go_to.groups.len());
+        out_line(&format!("fly: go_to to the starts in {} groups, one after the other", go_to.groups.len()));
     }
 
     let mut node = Ros2Node::open("/brswarm", "fly", &params.dds).context("joining ROS 2")?;
@@ -187,7 +189,7 @@ pub fn run(args: &FlyArgs) -> anyhow::Result<()> {
         r.land.wait_for_service(&node, params.server_timeout)?;
     }
     let policy: CallPolicy = params.policy;
-    println!("fly: {} drones, trajectories from {}", robots.len(), args.trajectories.display());
+    out_line(&format!("fly: {} drones, trajectories from {}", robots.len(), args.trajectories.display()));
 
     let result = fly(&robots, &params, group_mask, args.timescale, policy, &config, &go_to, &shutdown);
     // Every exit path lands (a second ctrl-c: emergency).
@@ -263,7 +265,7 @@ fn fly(
         r.start.call(&req, policy).with_context(|| format!("start_trajectory of {}", r.name))?;
     }
     let longest = robots.iter().map(|r| r.traj.duration_s()).fold(0.0, f64::max) * timescale;
-    println!("fly: trajectories started ({longest:.1} s)");
+    out_line(&format!("fly: trajectories started ({longest:.1} s)"));
     sleep_or_interrupt(shutdown, longest + 0.5);
     Ok(())
 }
@@ -279,7 +281,7 @@ fn land_all(
     emergency: &ServiceCaller<EmptyRequest, EmptyResponse>,
 ) -> anyhow::Result<()> {
     let emergency_stop = || -> anyhow::Result<()> {
-        println!("fly: interrupted twice: /all/emergency");
+        out_line("fly: interrupted twice: /all/emergency");
         emergency.call(&EmptyRequest::default(), policy).context("/all/emergency")?;
         bail!("interrupted twice: emergency stop sent");
     };
@@ -288,17 +290,17 @@ fn land_all(
         LandRequest { group_mask, height: height as f32, duration: brswarm_ros2::Duration::from_secs_f64(LAND_S) };
     let mut failed = Vec::new();
     for r in robots {
-        if shutdown.signals() >= 2 {
+        if shutdown.emergency_requested() {
             return emergency_stop();
         }
         if let Err(e) = r.land.call(&req, policy) {
             failed.push(format!("land of {}: {e}", r.name));
         }
     }
-    println!("fly: landing");
+    out_line("fly: landing");
     let until = Instant::now() + Duration::from_secs_f64(LAND_S + EMERGENCY_WINDOW_S);
     while Instant::now() < until {
-        if shutdown.signals() >= 2 {
+        if shutdown.emergency_requested() {
             return emergency_stop();
         }
         std::thread::sleep(Duration::from_millis(10));

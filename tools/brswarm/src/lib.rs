@@ -10,6 +10,7 @@ pub mod analyze;
 pub mod bench;
 pub mod chaos;
 pub mod check;
+pub mod emergency_cmd;
 pub mod experiment;
 pub mod experiment_cli;
 pub mod fly;

@@ -33,6 +33,8 @@ enum Command {
     Top(brswarm::top::TopArgs),
     /// The pre-flight: config, crazyflies.yaml, take-off points, mocap, Crazyswarm2; a ✔/✘ checklist.
     Check(brswarm::check::CheckArgs),
+    /// Emergency stop, motors off, from any terminal: on the run's bus and straight to the Crazyswarm2 server.
+    Emergency(brswarm::emergency_cmd::EmergencyArgs),
 }
 
 fn main() -> anyhow::Result<()> {
@@ -49,5 +51,6 @@ fn main() -> anyhow::Result<()> {
         Command::Soak(a) => brswarm::soak::run(&a).map(|_| ()),
         Command::Top(a) => brswarm::top::run(&a),
         Command::Check(a) => brswarm::check::run(&a),
+        Command::Emergency(a) => brswarm::emergency_cmd::run(&a),
     }
 }

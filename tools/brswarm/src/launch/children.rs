@@ -191,6 +191,13 @@ impl Children {
             .find_map(|c| c.status.map(|s| format!("{} exited early ({})", c.spec.name, describe(s))))
     }
 
+    /// Marks every child as asked to stop (an exit from now on is expected).
+    pub fn mark_stopping(&mut self) {
+        for c in &mut self.list {
+            c.stopping = true;
+        }
+    }
+
     /// Asks every child to stop and waits up to `timeout`; then SIGTERM, then SIGKILL.
     pub fn wait_all(&mut self, timeout: Duration) {
         for c in &mut self.list {
@@ -271,11 +278,36 @@ fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> 
 }
 
 impl Drop for Children {
+    /// Whatever still runs gets SIGTERM — "land and finish": a bridge lands its drones, the
+    /// recorder and mocap outlive the landing ([`brswarm_service::ServiceContext::outlive_flight`]).
+    /// Planners, the coordinator and other helpers that do not end within 2 s are
+    /// SIGKILLed; a process that flies drones (bridge, lander) or records them never is.
     fn drop(&mut self) {
         for c in &mut self.list {
             c.poll();
-            c.signal(libc::SIGKILL);
-            let _ = c.process.wait();
+            c.signal(libc::SIGTERM);
+        }
+        let until = Instant::now() + Duration::from_secs(2);
+        while Instant::now() < until
+            && self.list.iter_mut().any(|c| {
+                c.poll();
+                c.status.is_none() && !keeps_running(&c.spec.name)
+            })
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        for c in &mut self.list {
+            c.poll();
+            if !keeps_running(&c.spec.name) {
+                c.signal(libc::SIGKILL);
+                let _ = c.process.wait();
+            }
         }
     }
+}
+
+/// The processes the launcher never SIGKILLs on its way out: they land drones or record
+/// the landing, and end by themselves once every drone is down.
+fn keeps_running(name: &str) -> bool {
+    matches!(name, "bridge" | "bridge-lander" | "recorder" | "mocap")
 }

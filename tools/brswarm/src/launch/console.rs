@@ -9,6 +9,7 @@ use std::thread::JoinHandle;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+use super::output::{err_line, out_line};
 use crate::top::{CtrlC, RunTarget, Watch};
 
 /// Redraws of the status line per second at most.
@@ -72,7 +73,7 @@ impl Console {
     /// the status line.
     pub fn monitor(target: RunTarget) -> Self {
         if !(on_terminal() && std::io::stdin().is_terminal()) {
-            eprintln!("--monitor needs a terminal: showing no view");
+            err_line("--monitor needs a terminal: showing no view");
             return Self::status_line();
         }
         let log = Arc::new(Mutex::new(Vec::new()));
@@ -86,7 +87,7 @@ impl Console {
         match thread {
             Ok(t) => Self { mode: Mode::Monitor(Mutex::new(Monitor { log, stop, thread: Some(t) })) },
             Err(e) => {
-                eprintln!("--monitor: could not start the view ({e}): showing the status line");
+                err_line(&format!("--monitor: could not start the view ({e}): showing the status line"));
                 Self::status_line()
             }
         }
@@ -112,11 +113,11 @@ impl Console {
         m.stop.store(true, Ordering::Relaxed);
         let outcome = m.thread.take().map(|t| t.join());
         for line in m.log.lock().unwrap_or_else(|e| e.into_inner()).drain(..) {
-            eprintln!("{line}");
+            err_line(&line);
         }
         match outcome {
-            Some(Ok(Err(e))) => eprintln!("--monitor: the view failed: {e:#}"),
-            Some(Err(_)) => eprintln!("--monitor: the view panicked"),
+            Some(Ok(Err(e))) => err_line(&format!("--monitor: the view failed: {e:#}")),
+            Some(Err(_)) => err_line("--monitor: the view panicked"),
             _ => {}
         }
     }
@@ -131,9 +132,9 @@ impl Console {
         }
         let print = || {
             if to_stdout {
-                println!("{text}");
+                out_line(text);
             } else {
-                eprintln!("{text}");
+                err_line(text);
             }
         };
         match &self.mode {
