@@ -64,9 +64,11 @@ impl Recorded for Health {
 }
 
 impl Recorded for Control {
-    /// `seq`: +1 per launcher command.
+    /// `seq`: +1 per command of one publisher, named by the header's cycle (0: the
+    /// launcher; `brswarm emergency`: its pid), so a tool's command is no gap in the
+    /// launcher's.
     fn probe(&self) -> Probe {
-        Probe::Counter { source: 0, value: self.seq }
+        Probe::Counter { source: self.header.cycle, value: self.seq }
     }
 
     fn requests_stop(&self) -> bool {

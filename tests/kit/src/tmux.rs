@@ -58,6 +58,12 @@ impl Tmux {
         format!("test:{name}")
     }
 
+    /// Closes window `name` as a closed terminal does: tmux kills the pane, the kernel
+    /// hangs up its terminal and its processes get SIGHUP.
+    pub fn close_window(&self, name: &str) {
+        self.ok(&["kill-window", "-t", &Self::target(name)]);
+    }
+
     /// What window `name` shows now, one line per row.
     pub fn screen(&self, name: &str) -> String {
         self.ok(&["capture-pane", "-p", "-t", &Self::target(name)])

@@ -86,8 +86,10 @@ fn send_on_bus(run_id: &str) -> anyhow::Result<()> {
     let bus = Bus::open(run_id, &format!("emergency-{}", std::process::id()))
         .with_context(|| format!("joining the bus of run {run_id}"))?;
     let control = bus.publisher(topic::CONTROL)?;
-    // a sequence number above any the launcher used
-    let msg = Control::new(bus.header(0), u64::MAX / 2, Command::Emergency).because(SafetyReason::Emergency);
+    // the header's cycle names this publisher apart from the launcher (cycle 0), so the
+    // recorder counts no gap (services/recorder/src/recorded.rs)
+    let msg = Control::new(bus.header(u64::from(std::process::id())), 1, Command::Emergency)
+        .because(SafetyReason::Emergency);
     control.publish(&msg)?;
     std::thread::sleep(brswarm_service::EXIT_LINGER);
     Ok(())
