@@ -25,7 +25,8 @@ pub const GO_TO_SPEED_MPS: f64 = 0.5;
 /// Target height of `land` above the floor, m (Crazyswarm2's examples land at 0.04 m;
 /// the firmware then stops the motors).
 pub const LAND_HEIGHT_M: f64 = 0.04;
-/// How long the last streamed setpoint stays valid after `notify_setpoints_stop`, ms.
+/// `remain_valid_millisecs` of `notify_setpoints_stop`, ms. Crazyflie firmware 2025.02
+/// ignores it (`crtp_commander.c`): the high-level commander takes over at once.
 pub const REMAIN_VALID_MS: u32 = 100;
 /// Group mask of every high-level command in a dry run: group 8, which no drone in the
 /// lab may be assigned to; the firmware executes a high-level command only for mask 0

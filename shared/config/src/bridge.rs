@@ -190,7 +190,7 @@ impl BridgeConfig {
                 "bridge.setpoint_hz",
                 self.setpoint_hz,
                 (30.0..=100.0).contains(&self.setpoint_hz),
-                "must be in [30, 100] Hz for the crazyswarm2 backend (Crazyswarm2 streams cmd_full_state at 30-100 Hz; the firmware levels out after 1 s without setpoints)",
+                "must be in [30, 100] Hz for the crazyswarm2 backend (Crazyswarm2 streams cmd_full_state at 30-100 Hz; the firmware levels out after 0.5 s without setpoints)",
             )?;
         }
         if !self.dds_interface.is_empty() && self.dds_interface.trim().parse::<std::net::Ipv4Addr>().is_err() {
