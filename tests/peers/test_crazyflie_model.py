@@ -255,13 +255,14 @@ class Tracking(unittest.TestCase):
         cf = m.Crazyflie("cf1", (0.0, 0.0, 0.0))
         c = Clock(cf)
         c.run(2.0, stream=hover_at([0.0, 0.0, 0.5]))
-        c.run(2.05, stream=hover_at([1.0, 0.0, 0.5]))
-        self.assertLess(cf.p[0], 0.1)  # 50 ms after a 1 m jump: barely moved
+        c.run(2.1, stream=hover_at([1.0, 0.0, 0.5]))
+        # 0.1 s after a 1 m jump: at most 0.5 a t^2 with a Crazyflie's ~0.8 g (8 m/s^2)
+        self.assertLess(cf.p[0], 0.5 * 8.0 * 0.1**2)
         c.run(4.0, stream=hover_at([1.0, 0.0, 0.5]))
         self.assertAlmostEqual(cf.p[0], 1.0, delta=0.01)
-        # acceleration-limited: no step in velocity beyond a_max dt
-        limit = math.hypot(m.A_MAX_XY, m.G + m.A_MAX_UP) * DT
-        self.assertLessEqual(c.max_dv, limit + 1e-9)
+        # acceleration-limited: no step in velocity beyond a_max dt (8 m/s^2 across,
+        # 9 m/s^2 above hover up)
+        self.assertLessEqual(c.max_dv, math.hypot(8.0, 9.81 + 9.0) * DT)
 
     def test_a_smooth_reference_is_tracked_within_centimetres_with_feed_forward(self):
         cf = m.Crazyflie("cf1", (0.0, 0.0, 0.5))

@@ -1,5 +1,6 @@
 //! The Crazyswarm2 stand-in (`tests/peers/crazyswarm2_server.py`, PyPI `cyclonedds`) as a
-//! child process, and the events it logged.
+//! child process, and the events it logged; with [`Crazyswarm2Peer::start_firmware`] the
+//! firmware-faithful drones behind it and their truth log (`docs/crazyflie-standin.md`).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -15,6 +16,7 @@ use crate::{KillOnDrop, log_lines, peer_script};
 pub struct Crazyswarm2Peer {
     process: KillOnDrop,
     log: PathBuf,
+    truth: Option<PathBuf>,
     _dir: tempfile::TempDir,
 }
 
@@ -23,19 +25,42 @@ impl Crazyswarm2Peer {
     /// `robots` on `domain`, exiting by itself after `timeout_s` (s), with the fault
     /// options `faults` (`--delay`, `--drop`, `--refuse`, `--exit-after`; see the script).
     pub fn start(python: &Path, robots: &[&str], domain: u16, timeout_s: u32, faults: &[&str]) -> Self {
+        Self::spawn(python, robots, domain, timeout_s, faults, false)
+    }
+
+    /// As [`start`](Self::start), with `--firmware`: a simulated Crazyflie behind each
+    /// robot, their true poses on `/poses`, their status on `/<name>/status`, and a truth
+    /// log ([`truth`](Self::truth)). `options` are the script's (fault and firmware
+    /// options: `--crazyflies-yaml`, `--initial`, `--group`, `--battery`,
+    /// `--server-down-after`, ...).
+    pub fn start_firmware(python: &Path, robots: &[&str], domain: u16, timeout_s: u32, options: &[&str]) -> Self {
+        Self::spawn(python, robots, domain, timeout_s, options, true)
+    }
+
+    fn spawn(python: &Path, robots: &[&str], domain: u16, timeout_s: u32, options: &[&str], firmware: bool) -> Self {
         let dir = tempfile::tempdir().expect("temp dir");
         let log = dir.path().join("peer.jsonl");
-        let child = Command::new(python)
-            .arg(peer_script("crazyswarm2_server.py"))
+        let truth = firmware.then(|| dir.path().join("truth.jsonl"));
+        let mut cmd = Command::new(python);
+        cmd.arg(peer_script("crazyswarm2_server.py"))
             .args(["--robots", &robots.join(","), "--timeout", &timeout_s.to_string()])
             .args(["--domain", &domain.to_string()])
-            .args(faults)
+            .args(options)
             .arg("--log")
             .arg(&log)
-            .stdin(Stdio::null())
-            .spawn()
-            .expect("start the cyclonedds Crazyswarm2 peer");
-        Self { process: KillOnDrop(child), log, _dir: dir }
+            .stdin(Stdio::null());
+        if let Some(truth) = &truth {
+            cmd.arg("--firmware").arg("--truth").arg(truth);
+        }
+        let child = cmd.spawn().expect("start the cyclonedds Crazyswarm2 peer");
+        Self { process: KillOnDrop(child), log, truth, _dir: dir }
+    }
+
+    /// The truth log of a [`start_firmware`](Self::start_firmware) peer, so far (a line
+    /// still being written is left out): `truth`, `mode`, `touchdown`, `command`, ...
+    /// lines (`tests/peers/firmware_swarm.py`). Empty for a peer without firmware.
+    pub fn truth(&self) -> Vec<Value> {
+        self.truth.as_deref().map(log_lines).unwrap_or_default()
     }
 
     /// The peer's log file.
