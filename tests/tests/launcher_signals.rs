@@ -69,10 +69,14 @@ fn a_closed_terminal_lands_every_drone_and_the_run_finishes() {
     tmux.window("launch", &workspace(), &cmd);
     wait_flight(run_id);
     tmux.close_window("launch");
-    // the launcher got SIGHUP: it and its children finish without the terminal
+    // the launcher got SIGHUP: it and its children finish without the terminal (the
+    // launcher writes the summary once every child ended)
     let dir = scratch.path("runs").join(run_id);
-    poll_until(Duration::from_secs(RUN_SECONDS), || run_processes(run_id).is_empty().then_some(()))
-        .expect("every process of the run ends after the landing");
+    poll_until(Duration::from_secs(RUN_SECONDS), || dir.join("summary.json").exists().then_some(()))
+        .expect("the launcher writes the summary after the landing");
+    poll_until(Duration::from_secs(10), || run_processes(run_id).is_empty().then_some(()))
+        .expect("every process of the run ends");
+    std::thread::sleep(Duration::from_millis(200)); // the file written whole
     let summary = read_json(&dir.join("summary.json"));
     for a in summary["agents"].as_array().expect("agents") {
         assert_eq!(a["safety_state"], "landed", "{a:#}");

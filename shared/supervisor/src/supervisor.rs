@@ -287,6 +287,10 @@ impl Supervisor {
             return;
         }
         let landing = !matches!(self.phase, Phase::Flight);
+        if landing && role.flies() && exit.success() {
+            // a bridge or lander that leaves cleanly while landing finished its landing
+            return;
+        }
         if landing {
             if !matches!(role, Role::Planner(_) | Role::Coordinator) {
                 self.fault(out, name, format!("died while landing ({})", exit.describe()));

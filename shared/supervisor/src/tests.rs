@@ -379,3 +379,15 @@ fn a_failed_emergency_is_reported_as_failed() {
     assert!(matches!(&out[..], [Action::Fault { process, what }] if process == "emergency" && what.contains("FAILED")));
     assert!(matches!(s.emergency(), EmergencyState::Failed(_)));
 }
+
+#[test]
+fn a_lander_leaving_cleanly_while_landing_is_no_fault_but_in_flight_it_is() {
+    let mut s = flying(params());
+    s.handle(exited("coordinator", Exit::Code(0), 10.0));
+    s.handle(exited("bridge-lander", Exit::Code(0), 12.0));
+    assert!(s.faults().is_empty(), "{:?}", s.faults());
+    let mut s = flying(params());
+    let out = s.handle(exited("bridge-lander", Exit::Code(0), 5.0));
+    assert!(lands(&out, SafetyReason::ProcessFault), "the standby lander gone in flight: {out:?}");
+    assert_eq!(s.faults(), ["bridge-lander died (exit code 0)"]);
+}

@@ -56,6 +56,20 @@ pub struct ChaosArgs {
     /// Print the cases and exit.
     #[arg(long)]
     pub list: bool,
+    /// `sim` (default): simulated drones, the matrix below; `crazyswarm2`: the real path
+    /// against the firmware-faithful Crazyflie stand-in, judged from its truth
+    /// ([`crate::chaos_real`]; needs `BRSWARM_PYTHON`).
+    #[arg(long, value_enum, default_value = "sim")]
+    pub backend: ChaosBackend,
+}
+
+/// Which drones the matrix flies.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ChaosBackend {
+    /// Simulated drones (the bridge's sim backend).
+    Sim,
+    /// The Crazyswarm2 path against the firmware-faithful stand-in.
+    Crazyswarm2,
 }
 
 /// A fault to inject.
@@ -530,6 +544,11 @@ fn check_mcap(path: &Path, peers: &Path) -> anyhow::Result<String> {
 
 /// `brswarm chaos` for the CLI.
 pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
+    if args.backend == ChaosBackend::Crazyswarm2 {
+        let config = RunConfig::load(&args.config, &args.set)?;
+        crate::chaos_real::run(args, &config)?;
+        return Ok(Vec::new());
+    }
     let all = cases();
     if args.list {
         for c in &all {

@@ -88,8 +88,8 @@ fn send_on_bus(run_id: &str) -> anyhow::Result<()> {
     let control = bus.publisher(topic::CONTROL)?;
     // the header's cycle names this publisher apart from the launcher (cycle 0), so the
     // recorder counts no gap (services/recorder/src/recorded.rs)
-    let msg = Control::new(bus.header(u64::from(std::process::id())), 1, Command::Emergency)
-        .because(SafetyReason::Emergency);
+    let msg =
+        Control::new(bus.header(u64::from(std::process::id())), 1, Command::Emergency).because(SafetyReason::Emergency);
     control.publish(&msg)?;
     std::thread::sleep(brswarm_service::EXIT_LINGER);
     Ok(())

@@ -9,6 +9,7 @@
 pub mod analyze;
 pub mod bench;
 pub mod chaos;
+pub mod chaos_real;
 pub mod check;
 pub mod emergency_cmd;
 pub mod experiment;
