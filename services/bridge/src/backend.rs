@@ -84,7 +84,9 @@ pub struct BackendLink {
 ///   next setpoint or command (Crazyswarm2: `notify_setpoints_stop`, then `go_to`; the
 ///   firmware's 1 s setpoint watchdog must not fire).
 /// - `land(agent)` descends to the floor at ≤ 0.5 m/s and stops the motors; the drone
-///   reports `Landing`, then `Landed`, and stays down until `takeoff`.
+///   reports `Landing`, then `Landed`, and stays down until `takeoff`. `Landed` is the
+///   backend's word (a simulation's touch-down, Crazyswarm2's `land` duration): the
+///   bridge confirms it with mocap where it has poses (`docs/safety.md`).
 /// - `takeoff(agent, height)` lifts a landed drone to `height_m`, then it is `Flying`
 ///   and holds there; a flying drone is not affected.
 /// - Bad arguments (unknown agent, wrong slice length, NaN) are errors, never panics.
@@ -118,6 +120,27 @@ pub trait Backend {
     /// Emergency stop of every drone: motors off at once, wherever they are (they fall).
     /// Crazyswarm2: `/all/emergency`. The last resort of a second ctrl-c.
     fn emergency(&mut self) -> Result<(), BackendError>;
+
+    /// Emergency stop of drone `agent` alone (motors off, it falls): the escalation of a
+    /// landing whose touch-down is not confirmed. Crazyswarm2: `/<name>/emergency`, ahead
+    /// of (and dropping) the drone's other calls, without blocking; its failure shows in
+    /// [`Backend::emergency_failed`]. Sim: the drone drops to the floor.
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError>;
+
+    /// Why the last [`Backend::emergency_one`] of `agent` failed (unanswered after all
+    /// its attempts), if it did. Default: never (no link).
+    fn emergency_failed(&self, agent: usize) -> Option<String> {
+        let _ = agent;
+        None
+    }
+
+    /// True while the last `land` of `agent` went unanswered after all its attempts and
+    /// nothing is pending for the drone (it may still be up): a new [`Backend::land`]
+    /// sends it again. Default: never (no link).
+    fn land_failed(&self, agent: usize) -> bool {
+        let _ = agent;
+        false
+    }
 
     /// The flight phase of drone `agent` (`Landed` for an unknown agent).
     fn phase(&self, agent: usize) -> DronePhase;
@@ -177,6 +200,15 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn emergency(&mut self) -> Result<(), BackendError> {
         (**self).emergency()
+    }
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        (**self).emergency_one(agent)
+    }
+    fn emergency_failed(&self, agent: usize) -> Option<String> {
+        (**self).emergency_failed(agent)
+    }
+    fn land_failed(&self, agent: usize) -> bool {
+        (**self).land_failed(agent)
     }
     fn phase(&self, agent: usize) -> DronePhase {
         (**self).phase(agent)

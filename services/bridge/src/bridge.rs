@@ -3,12 +3,13 @@
 
 use brswarm_msgs::{
     AgentStatus, BridgeSetpoints, Command, Control, MAX_AGENTS, MocapState, Plan, SafetyReason, SafetyReport,
+    SafetyState,
 };
 use nalgebra::Vector3;
 
 use crate::{
     AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, HoldReason, LAND_RETRY_S,
-    PlanError, PlanTrack, Reference, Setpoint,
+    MAX_RELANDS, PlanError, PlanTrack, Reference, Setpoint, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S, Touchdown,
 };
 
 /// One agent's bookkeeping.
@@ -32,6 +33,17 @@ struct AgentSlot {
     land_retry_s: Option<f64>,
     /// What was streamed last (seeded when tracking starts, reset on hold and land).
     envelope: Envelope,
+    /// Touch-down confirmation from this drone's mocap poses (restarted by each landing).
+    touchdown: Touchdown,
+    /// When the current landing began, s, and why.
+    landing_since_s: Option<f64>,
+    land_reason: SafetyReason,
+    /// Lands sent again because mocap did not confirm the touch-down.
+    relands: u32,
+    /// Since when the backend has called the landing done without mocap confirming it, s.
+    unconfirmed_since_s: Option<f64>,
+    /// The failure of this drone's own emergency stop was reported.
+    emergency_failure_seen: bool,
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
@@ -59,7 +71,19 @@ struct AgentSlot {
 /// - `Land` lands the addressed agents, `Stop` lands all, `Emergency` cuts every motor;
 ///   a landed (or cut) agent stays down. `Start` takes off drones that are on the floor
 ///   without having been told to land (the sim's drones start in the air). A `land` the
-///   backend refuses is retried every [`LAND_RETRY_S`].
+///   backend refuses, or that stays unanswered after the backend's attempts
+///   ([`Backend::land_failed`]; reason `land-unanswered`), is sent again every
+///   [`LAND_RETRY_S`];
+/// - **landed means on the ground**: a landing drone is `Landed` once mocap confirms its
+///   touch-down ([`Touchdown`]: on the floor and still), at the confirmation's time (the
+///   report's touch-down time); a drone without a fresh pose (no mocap in the run, or its
+///   pose lost) is `Landed` on the backend's word. A landing the backend calls done that
+///   mocap does not confirm within [`TOUCHDOWN_CONFIRM_S`] is sent again
+///   (`touchdown-unconfirmed`, at most [`MAX_RELANDS`] times); then, or when the drone is
+///   not down [`TOUCHDOWN_LIMIT_S`] after its landing began, the drone gets its own
+///   emergency stop ([`Backend::emergency_one`]; state `emergency`, reason
+///   `touchdown-unconfirmed`), and a failed stop is reported ([`Bridge::take_events`],
+///   [`Bridge::status_message`]).
 ///
 /// Times are `CLOCK_MONOTONIC` ns (as in the messages), measured on a bridge clock
 /// whose zero is `epoch_ns`.
@@ -122,6 +146,11 @@ pub struct Bridge<B: Backend> {
     seq: u64,
     errors: u64,
     last_error: Option<String>,
+    /// Escalation steps not yet handed out ([`Bridge::take_events`]).
+    events: Vec<String>,
+    /// Drones given their own emergency stop, and how many of those stops failed.
+    escalated: usize,
+    emergency_failures: usize,
 }
 
 impl<B: Backend> Bridge<B> {
@@ -151,6 +180,12 @@ impl<B: Backend> Bridge<B> {
                 clamps: 0,
                 land_retry_s: None,
                 envelope: Envelope::default(),
+                touchdown: Touchdown::default(),
+                landing_since_s: None,
+                land_reason: SafetyReason::None,
+                relands: 0,
+                unconfirmed_since_s: None,
+                emergency_failure_seen: false,
             })
             .collect();
         let safety = SafetyReport { n_agents: params.starts.len() as u32, ..SafetyReport::ZERO };
@@ -167,6 +202,9 @@ impl<B: Backend> Bridge<B> {
             seq: 0,
             errors: 0,
             last_error: None,
+            events: Vec::new(),
+            escalated: 0,
+            emergency_failures: 0,
         })
     }
 
@@ -246,17 +284,53 @@ impl<B: Backend> Bridge<B> {
         (self.epoch_ns as f64 + time_s * 1e9).max(0.0) as u64
     }
 
-    /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision and notes
-    /// which drones' poses are fresh (valid and not stale).
+    /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision, notes
+    /// which drones' poses are fresh (valid and not stale) and feeds those poses to the
+    /// touch-down confirmation ([`Touchdown`]).
     pub fn on_mocap(&mut self, state: &MocapState, now_ns: u64) {
         let now_s = self.time_s(now_ns);
         self.last_mocap_s = Some(now_s);
         self.mocap_armed_s.get_or_insert(now_s);
+        let floor = self.params.floor_z_m;
         for agent in 0..state.agent_count().min(self.agents.len()) {
             if state.valid[agent] && !state.stale[agent] {
-                self.agents[agent].last_fresh_pose_s = Some(now_s);
+                let slot = &mut self.agents[agent];
+                slot.last_fresh_pose_s = Some(now_s);
+                slot.touchdown.on_pose(Vector3::from(state.position_m[agent]), floor, now_s);
             }
         }
+    }
+
+    /// True when `agent`'s mocap pose was fresh within `safety.mocap_hold_s` of `now_s`.
+    fn pose_fresh(&self, agent: usize, now_s: f64) -> bool {
+        self.agents[agent].last_fresh_pose_s.is_some_and(|t| now_s - t <= self.params.mocap_hold_s)
+    }
+
+    /// Takes over the states a previous bridge reported (the standby lander): every
+    /// drone `report` has down (`landed`, `emergency`) is down here too, with its
+    /// reason, since and touch-down time, and is never commanded. Returns those agents.
+    pub fn adopt_down(&mut self, report: &SafetyReport) -> Vec<usize> {
+        let mut down = Vec::new();
+        for agent in 0..self.agents.len().min(report.agent_count()) {
+            let mode = match report.state(agent) {
+                Ok(SafetyState::Landed) => AgentMode::Landed,
+                Ok(SafetyState::Emergency) => AgentMode::Emergency,
+                _ => continue,
+            };
+            self.agents[agent].mode = mode;
+            let reason = report.reason(agent).unwrap_or(SafetyReason::None);
+            self.safety.set(agent, mode.safety_state(), reason, report.since_mono_ns[agent]);
+            self.safety.landed_mono_ns[agent] = report.landed_mono_ns[agent];
+            down.push(agent);
+        }
+        down
+    }
+
+    /// Moves the escalation steps since the last call (a `land` unanswered and sent
+    /// again, a touch-down not confirmed, a drone's own emergency stop and its failure)
+    /// into `out`, one line each, oldest first.
+    pub fn take_events(&mut self, out: &mut Vec<String>) {
+        out.append(&mut self.events);
     }
 
     /// Why `agent` cannot be flown on a plan now, if it cannot (mocap or planner lost).
@@ -386,6 +460,11 @@ impl<B: Backend> Bridge<B> {
         }
         slot.mode = AgentMode::Landing;
         slot.envelope.reset();
+        slot.touchdown.restart();
+        slot.landing_since_s = Some(now_s);
+        slot.land_reason = reason;
+        slot.relands = 0;
+        slot.unconfirmed_since_s = None;
         self.record(agent, reason, now_s);
         self.try_land(agent, now_s);
     }
@@ -467,22 +546,33 @@ impl<B: Backend> Bridge<B> {
         Ok(())
     }
 
-    /// The bridge's overall state from the drones' phases.
+    /// True when `agent` is down: `Landed` (touch-down confirmed by mocap where it has
+    /// poses) or `Emergency`, or waiting on the floor (never taken off).
+    fn is_down(&self, agent: usize) -> bool {
+        match self.agents[agent].mode {
+            AgentMode::Landed | AgentMode::Emergency => true,
+            AgentMode::Waiting => self.backend.phase(agent) == DronePhase::Landed,
+            _ => false,
+        }
+    }
+
+    /// The bridge's overall state from the drones' modes: `Landed` when every drone is
+    /// down ([`Bridge::airborne_count`] = 0), `Landing` when every other one is landing.
     pub fn state(&self) -> BridgeState {
-        let phases = (0..self.agents.len()).map(|i| self.backend.phase(i));
-        let airborne: Vec<DronePhase> = phases.filter(|p| p.is_airborne()).collect();
-        if airborne.is_empty() {
+        let up: Vec<AgentMode> =
+            (0..self.agents.len()).filter(|i| !self.is_down(*i)).map(|i| self.agents[i].mode).collect();
+        if up.is_empty() {
             BridgeState::Landed
-        } else if airborne.iter().all(|p| *p == DronePhase::Landing) {
+        } else if up.iter().all(|m| *m == AgentMode::Landing) {
             BridgeState::Landing
         } else {
             BridgeState::Flying
         }
     }
 
-    /// Drones not on the floor.
+    /// Drones not down (a landing drone counts until its touch-down is confirmed).
     pub fn airborne_count(&self) -> usize {
-        (0..self.agents.len()).filter(|i| self.backend.phase(*i).is_airborne()).count()
+        (0..self.agents.len()).filter(|i| !self.is_down(*i)).count()
     }
 
     /// A short status for the `health` message, e.g. `"flying: tracking 5, holding 1"`.
@@ -497,6 +587,12 @@ impl<B: Backend> Bridge<B> {
             names.iter().zip(counts).filter(|(_, n)| *n > 0).map(|(name, n)| format!("{name} {n}")).collect();
         let clamps: u64 = self.agents.iter().map(|a| a.clamps).sum();
         let mut text = format!("{}: {}", self.state().as_str(), parts.join(", "));
+        if self.escalated > 0 {
+            text.push_str(&format!(", escalated {}", self.escalated));
+        }
+        if self.emergency_failures > 0 {
+            text.push_str(&format!(", emergency FAILED {}", self.emergency_failures));
+        }
         if clamps > 0 {
             text.push_str(&format!(", clamps {clamps}"));
         }
@@ -609,17 +705,19 @@ impl<B: Backend> Bridge<B> {
             let phase = self.backend.phase(agent);
             let mode = self.agents[agent].mode;
             match mode {
-                AgentMode::Landing if phase == DronePhase::Landed => {
-                    self.agents[agent].mode = AgentMode::Landed;
-                    let reason = self.safety.reason(agent).unwrap_or(SafetyReason::None);
-                    self.record(agent, reason, now_s);
-                }
-                AgentMode::Landing => {
-                    if self.agents[agent].land_retry_s.is_some_and(|t| now_s >= t) {
-                        self.try_land(agent, now_s);
+                AgentMode::Landing => self.update_landing(agent, phase, now_s),
+                AgentMode::Emergency => {
+                    let slot = &self.agents[agent];
+                    if !slot.emergency_failure_seen
+                        && let Some(why) = self.backend.emergency_failed(agent)
+                    {
+                        self.agents[agent].emergency_failure_seen = true;
+                        self.emergency_failures += 1;
+                        self.event(format!("drone {agent}: its emergency stop FAILED: {why}"));
+                        self.note_error(format!("emergency of drone {agent} failed: {why}"));
                     }
                 }
-                AgentMode::Landed | AgentMode::Emergency => {}
+                AgentMode::Landed => {}
                 AgentMode::Waiting | AgentMode::Tracking | AgentMode::Holding { .. } if phase == DronePhase::Landed => {
                     if mode != AgentMode::Waiting {
                         self.agents[agent].mode = AgentMode::Landed;
@@ -651,6 +749,94 @@ impl<B: Backend> Bridge<B> {
         }
     }
 
+    /// One landing drone at `now_s` (`docs/safety.md`, "Landed means on the ground"):
+    /// `Landed` once mocap confirms the touch-down (at the confirmation's time), or on
+    /// the backend's word when the drone has no fresh pose; a touch-down the backend
+    /// calls done that mocap does not confirm within [`TOUCHDOWN_CONFIRM_S`] is landed
+    /// again ([`MAX_RELANDS`] times, reason `touchdown-unconfirmed`); a `land` unanswered
+    /// after the backend's attempts is sent again every [`LAND_RETRY_S`]
+    /// (`land-unanswered`); a drone not down [`TOUCHDOWN_LIMIT_S`] after its landing
+    /// began, or after its re-lands, gets its own emergency stop.
+    fn update_landing(&mut self, agent: usize, phase: DronePhase, now_s: f64) {
+        let fresh = self.pose_fresh(agent, now_s);
+        let slot = &mut self.agents[agent];
+        if let Some(t) = slot.touchdown.confirmed_s() {
+            slot.mode = AgentMode::Landed;
+            let reason = slot.land_reason;
+            self.record(agent, reason, t.min(now_s));
+            return;
+        }
+        if phase == DronePhase::Landed {
+            if !fresh {
+                // no pose to confirm with (no mocap, or this drone's lost): the backend's word
+                slot.mode = AgentMode::Landed;
+                let reason = slot.land_reason;
+                self.record(agent, reason, now_s);
+                return;
+            }
+            let since = *slot.unconfirmed_since_s.get_or_insert(now_s);
+            if now_s - since >= TOUCHDOWN_CONFIRM_S {
+                if slot.relands >= MAX_RELANDS {
+                    let why = format!("touch-down not confirmed by mocap after {} landings", slot.relands + 1);
+                    self.escalate(agent, now_s, why);
+                    return;
+                }
+                slot.relands += 1;
+                slot.unconfirmed_since_s = None;
+                slot.touchdown.restart();
+                let at = slot.touchdown.last_pose().map(|(_, p)| p);
+                let n = slot.relands;
+                self.record(agent, SafetyReason::TouchdownUnconfirmed, now_s);
+                let z = at.map_or(f64::NAN, |p| p.z);
+                self.event(format!(
+                    "drone {agent}: landed by the backend, mocap has it at z = {z:.2} m: land again ({n})"
+                ));
+                if let Some(p) = at
+                    && let Err(e) = self.backend.assume_airborne(agent, p)
+                {
+                    self.note_error(e.to_string());
+                }
+                self.try_land(agent, now_s);
+                return;
+            }
+        } else {
+            slot.unconfirmed_since_s = None;
+            if slot.land_retry_s.is_none() && self.backend.land_failed(agent) {
+                self.agents[agent].land_retry_s = Some(now_s + LAND_RETRY_S);
+                self.record(agent, SafetyReason::LandUnanswered, now_s);
+                self.event(format!("drone {agent}: land unanswered: sending it again in {LAND_RETRY_S} s"));
+            }
+            if self.agents[agent].land_retry_s.is_some_and(|t| now_s >= t) {
+                self.try_land(agent, now_s);
+            }
+        }
+        if self.agents[agent].landing_since_s.is_some_and(|t| now_s - t > TOUCHDOWN_LIMIT_S) {
+            let why = format!("not down {TOUCHDOWN_LIMIT_S} s after its landing began");
+            self.escalate(agent, now_s, why);
+        }
+    }
+
+    /// The drone's own emergency stop at `now_s` for `why`: state `emergency`, reason
+    /// `touchdown-unconfirmed`; a refused stop is counted and reported.
+    fn escalate(&mut self, agent: usize, now_s: f64, why: String) {
+        self.agents[agent].mode = AgentMode::Emergency;
+        self.record(agent, SafetyReason::TouchdownUnconfirmed, now_s);
+        self.escalated += 1;
+        match self.backend.emergency_one(agent) {
+            Ok(()) => self.event(format!("drone {agent}: {why}: its emergency stop")),
+            Err(e) => {
+                self.agents[agent].emergency_failure_seen = true;
+                self.emergency_failures += 1;
+                self.event(format!("drone {agent}: {why}: its emergency stop FAILED: {e}"));
+                self.note_error(format!("emergency of drone {agent} failed: {e}"));
+            }
+        }
+    }
+
+    fn event(&mut self, text: String) {
+        self.events.push(text);
+    }
+
     /// Records `agent`'s current mode as a safety transition for `reason` at `now_s`.
     fn record(&mut self, agent: usize, reason: SafetyReason, now_s: f64) {
         let state = self.agents[agent].mode.safety_state();
@@ -666,3 +852,6 @@ impl<B: Backend> Bridge<B> {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod landing_tests;

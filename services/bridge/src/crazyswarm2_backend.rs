@@ -147,9 +147,21 @@ enum GoToPurpose {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Cmd {
     Notify,
-    Takeoff { height_m: f64, duration_s: f64 },
-    GoTo { goal_m: Vector3<f64>, duration_s: f64, purpose: GoToPurpose },
-    Land { height_m: f64, duration_s: f64 },
+    Takeoff {
+        height_m: f64,
+        duration_s: f64,
+    },
+    GoTo {
+        goal_m: Vector3<f64>,
+        duration_s: f64,
+        purpose: GoToPurpose,
+    },
+    Land {
+        height_m: f64,
+        duration_s: f64,
+    },
+    /// This robot's own `emergency` (the escalation of an unconfirmed landing).
+    Emergency,
 }
 
 impl Cmd {
@@ -159,6 +171,7 @@ impl Cmd {
             Self::Takeoff { .. } => "takeoff",
             Self::GoTo { .. } => "go_to",
             Self::Land { .. } => "land",
+            Self::Emergency => "emergency",
         }
     }
 
@@ -174,6 +187,7 @@ enum InFlight {
     Takeoff(PendingCall<TakeoffRequest>),
     GoTo(PendingCall<GoToRequest>),
     Land(PendingCall<LandRequest>),
+    Emergency(PendingCall<EmptyRequest>),
 }
 
 /// One robot's endpoints on the node and its flight state.
@@ -184,9 +198,12 @@ pub(crate) struct Robot {
     land: ServiceCaller<LandRequest, EmptyResponse>,
     go_to: ServiceCaller<GoToRequest, EmptyResponse>,
     notify: ServiceCaller<NotifySetpointsStopRequest, EmptyResponse>,
+    emergency: ServiceCaller<EmptyRequest, EmptyResponse>,
     stage: Stage,
     /// The last `land` went unanswered after all its attempts.
     land_failed: bool,
+    /// Why this robot's own `emergency` failed, if it did.
+    emergency_failed: Option<String>,
     /// Setpoints were streamed since the last high-level command.
     streaming: bool,
     /// Where the drone was last told to be, m.
@@ -223,8 +240,10 @@ impl Robot {
             notify: node
                 .client(&srv("notify_setpoints_stop"), &type_names::notify_setpoints_stop())
                 .map_err(ros(srv("notify_setpoints_stop")))?,
+            emergency: node.client(&srv("emergency"), &type_names::empty()).map_err(ros(srv("emergency")))?,
             stage: Stage::Down,
             land_failed: false,
+            emergency_failed: None,
             streaming: false,
             last_m: initial_m,
             queue: VecDeque::new(),
@@ -289,6 +308,7 @@ impl Robot {
                 LandRequest { group_mask, height: height_m as f32, duration: ros_duration(duration_s) },
                 policy,
             )?),
+            Cmd::Emergency => InFlight::Emergency(self.emergency.start_call(EmptyRequest::default(), policy)?),
         })
     }
 
@@ -298,6 +318,7 @@ impl Robot {
             InFlight::Takeoff(c) => self.takeoff.poll_call(c),
             InFlight::GoTo(c) => self.go_to.poll_call(c),
             InFlight::Land(c) => self.land.poll_call(c),
+            InFlight::Emergency(c) => self.emergency.poll_call(c),
         }
     }
 }
@@ -385,8 +406,15 @@ fn ros_duration(s: f64) -> brswarm_ros2::Duration {
 }
 
 impl Crazyswarm2Backend {
-    /// Joins the ROS 2 graph and waits for the Crazyswarm2 server and every robot.
+    /// Joins the ROS 2 graph (node `/brswarm/bridge`) and waits for the Crazyswarm2
+    /// server and every robot.
     pub fn connect(params: Crazyswarm2Params) -> Result<Self, BackendError> {
+        Self::connect_as(params, "bridge")
+    }
+
+    /// [`Self::connect`] as ROS 2 node `/brswarm/<node_name>` (the standby lander joins
+    /// beside the bridge as `bridge_lander`).
+    pub fn connect_as(params: Crazyswarm2Params, node_name: &str) -> Result<Self, BackendError> {
         let n = params.names.len();
         if n > brswarm_msgs::MAX_AGENTS {
             return Err(BackendError::TooManyAgents { backend: NAME, agents: n, max: brswarm_msgs::MAX_AGENTS });
@@ -398,7 +426,7 @@ impl Crazyswarm2Backend {
                 expected: n,
             });
         }
-        let mut node = Ros2Node::open("/brswarm", "bridge", &params.dds).map_err(ros("joining ROS 2"))?;
+        let mut node = Ros2Node::open("/brswarm", node_name, &params.dds).map_err(ros("joining ROS 2"))?;
         let emergency = emergency_client(&mut node)?;
         let mut robots = Vec::with_capacity(n);
         for (name, initial) in params.names.iter().zip(&params.initial_m) {
@@ -585,6 +613,10 @@ impl Crazyswarm2Backend {
                 r.stage = Stage::Landing { until_s: Some(now + duration_s + SETTLE_S) };
                 r.land_failed = false;
             }
+            (Cmd::Emergency, _) => {
+                let text = format!("crazyswarm2 backend: /{}/emergency answered", r.name);
+                self.report(text);
+            }
             _ => {}
         }
     }
@@ -607,9 +639,13 @@ impl Crazyswarm2Backend {
                 self.robots[agent].land_failed = true;
                 "; the drone may still be airborne (land again to retry)"
             }
+            (Cmd::Emergency, _) => "; its motors may still run",
             _ => "",
         };
         let text = BackendError::Ros2 { what, source: e }.to_string() + consequence;
+        if cmd == Cmd::Emergency {
+            self.robots[agent].emergency_failed = Some(text.clone());
+        }
         self.fail(text, silence);
     }
 
@@ -820,6 +856,27 @@ impl Backend for Crazyswarm2Backend {
                 Err(err)
             }
         }
+    }
+
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.robot(agent)?;
+        let r = &mut self.robots[agent];
+        r.queue.clear();
+        r.in_flight = None; // abandoned: a late answer is discarded
+        r.stage = Stage::Down;
+        r.land_failed = false;
+        r.streaming = false;
+        r.emergency_failed = None;
+        self.enqueue(agent, Cmd::Emergency);
+        Ok(())
+    }
+
+    fn emergency_failed(&self, agent: usize) -> Option<String> {
+        self.robots.get(agent).and_then(|r| r.emergency_failed.clone())
+    }
+
+    fn land_failed(&self, agent: usize) -> bool {
+        self.robots.get(agent).is_some_and(|r| r.land_failed && r.idle())
     }
 
     fn phase(&self, agent: usize) -> DronePhase {

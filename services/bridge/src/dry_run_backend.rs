@@ -47,6 +47,24 @@ impl DryRunBackend {
         Ok(Self { sim, wire })
     }
 
+    /// Pairs the simulation with the wire as they are, sending nothing (the standby
+    /// lander's take-over: the drones are in the air already, no take-off).
+    pub fn adopting(sim: SimBackend, wire: Crazyswarm2Backend) -> Result<Self, BackendError> {
+        if sim.agent_count() != wire.agent_count() {
+            return Err(BackendError::SetpointCount {
+                backend: "crazyswarm2 (dry run)",
+                got: wire.agent_count(),
+                expected: sim.agent_count(),
+            });
+        }
+        Ok(Self { sim, wire })
+    }
+
+    /// The simulation side, mutably.
+    pub fn sim_mut(&mut self) -> &mut SimBackend {
+        &mut self.sim
+    }
+
     /// The wire side.
     pub fn wire(&self) -> &Crazyswarm2Backend {
         &self.wire
@@ -88,6 +106,16 @@ impl Backend for DryRunBackend {
     fn emergency(&mut self) -> Result<(), BackendError> {
         self.sim.emergency()?;
         self.wire.emergency()
+    }
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.sim.emergency_one(agent)?;
+        self.wire.emergency_one(agent)
+    }
+    fn emergency_failed(&self, agent: usize) -> Option<String> {
+        self.wire.emergency_failed(agent)
+    }
+    fn land_failed(&self, agent: usize) -> bool {
+        self.wire.land_failed(agent)
     }
     fn phase(&self, agent: usize) -> DronePhase {
         if self.wire.link().lost.is_some() {

@@ -167,6 +167,13 @@ pub enum BridgeError {
         /// Drones not landed.
         still_flying: usize,
     },
+    /// The standby lander was asked to finish, and the bridge neither landed every drone
+    /// and exited nor went silent within the wait.
+    #[error("standby lander: the bridge did not land every drone and exit within {waited_s} s of the finish request")]
+    StandbyGaveUp {
+        /// How long it waited, s.
+        waited_s: f64,
+    },
     /// A second SIGINT/SIGTERM arrived while landing: the drones got an emergency stop.
     #[error("interrupted again while landing ({still_flying} drones were airborne): emergency stop {}", match emergency { None => "sent".to_string(), Some(e) => format!("failed: {e}") })]
     Interrupted {

@@ -59,6 +59,9 @@ mod service;
 mod setpoint;
 mod sim_backend;
 mod sim_drone;
+mod standby;
+mod takeover;
+mod touchdown;
 mod trajectory_csv;
 mod truth;
 
@@ -80,7 +83,9 @@ pub use limits::SetpointLimits;
 pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
-pub use params::{BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, STALE_PLAN_CYCLES};
+pub use params::{
+    BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, MAX_RELANDS, STALE_PLAN_CYCLES, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S,
+};
 pub use plan_check::{
     FlightPhase, GoToMove, GoToPlan, MIN_GO_TO_S, PLAN_CHECK_HZ, PLAN_CHECK_TOLERANCE_M, PlanCheck, PlanSafetyError,
 };
@@ -95,6 +100,9 @@ pub use sim_drone::{
     DAMPING_RATIO, LAG_FREQUENCY_PRODUCT, LAND_SPEED_MPS, MAX_NATURAL_FREQUENCY_RAD_S, SIM_MAX_SPEED_MPS, SimDrone,
     SimDroneParams, TOUCHDOWN_M,
 };
+pub use standby::{STANDBY_POLL, run_standby};
+pub use takeover::{FINISH_WAIT_S, FinishCause, StandbyAction, StandbyEnd, TAKEOVER_SILENCE_S, Takeover};
+pub use touchdown::{TOUCHDOWN_HEIGHT_M, TOUCHDOWN_MAX_GAP_S, TOUCHDOWN_SPEED_MPS, TOUCHDOWN_STILL_S, Touchdown};
 pub use trajectory_csv::{
     CSV_COLUMNS, CsvError, parse_trajectory_csv, read_trajectory_csv, trajectory_csv, write_trajectory_csv,
 };

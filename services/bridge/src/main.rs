@@ -1,6 +1,7 @@
-//! `brswarm-bridge --run-id ID --config FILE [--set KEY=VALUE]... [--land-from POSITIONS]`:
-//! the Crazyswarm bridge, or (with `--land-from`) the lander the launcher starts when the
-//! bridge died.
+//! `brswarm-bridge --run-id ID --config FILE [--set KEY=VALUE]... [--standby | --land-from POSITIONS]`:
+//! the Crazyswarm bridge; with `--standby` the standby lander started with the run beside
+//! it; with `--land-from` the lander the launcher starts when the bridge (and the
+//! standby lander) died.
 
 use anyhow::Context as _;
 use brswarm_service::ServiceCli;
@@ -11,8 +12,12 @@ use nalgebra::Vector3;
 struct BridgeCli {
     /// Land every drone now from these positions (m), `x,y,z;x,y,z;...` one per agent:
     /// the lander the launcher starts after the bridge died or hung.
-    #[arg(long, value_name = "POSITIONS", value_parser = parse_positions)]
+    #[arg(long, value_name = "POSITIONS", value_parser = parse_positions, conflicts_with = "standby")]
     land_from: Option<Positions>,
+    /// Stand by beside the bridge (node `bridge-lander`): connect the backend now, watch
+    /// the bridge's setpoints, and take its landing over when they stop for 0.15 s.
+    #[arg(long)]
+    standby: bool,
 }
 
 #[derive(Debug, Clone)]
@@ -41,6 +46,8 @@ fn main() -> anyhow::Result<()> {
         Some(p) => {
             brswarm_bridge::run_lander(&cli.service, &p.0).with_context(|| format!("brswarm-bridge lander (run {run})"))
         }
+        None if cli.extra.standby => brswarm_bridge::run_standby(&cli.service)
+            .with_context(|| format!("brswarm-bridge standby lander (run {run})")),
         None => brswarm_bridge::run(&cli.service).with_context(|| format!("brswarm-bridge (run {run})")),
     }
 }

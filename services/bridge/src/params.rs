@@ -12,8 +12,19 @@ pub const STALE_PLAN_CYCLES: f64 = 3.0;
 /// Longest a shutdown waits for the drones to land, s (from 2 m at the sim's and
 /// Crazyswarm2's 0.25–0.5 m/s descent: ≤ 8 s, plus margin for retried service calls).
 pub const LAND_TIMEOUT_S: f64 = 30.0;
-/// A failed `land` is tried again after this long while the drone is still airborne, s.
+/// A failed `land` (refused, or unanswered after all the backend's attempts) is tried
+/// again after this long while the drone is not down, s.
 pub const LAND_RETRY_S: f64 = 0.5;
+/// After the backend reports a landing done, mocap has this long to confirm the
+/// touch-down ([`Touchdown`](crate::Touchdown)) before `land` is sent again, s (1.0 s).
+pub const TOUCHDOWN_CONFIRM_S: f64 = 1.0;
+/// Lands sent again for a touch-down mocap does not confirm; one more unconfirmed
+/// landing and the drone's own emergency stop follows (2).
+pub const MAX_RELANDS: u32 = 2;
+/// A drone not down this long after its landing began gets its own emergency stop, s
+/// (20 s: a descent from 2 m at 0.25 m/s is 8 s, a notify and a land with all their
+/// attempts 5 s; below [`LAND_TIMEOUT_S`], so it comes before the bridge gives up).
+pub const TOUCHDOWN_LIMIT_S: f64 = 20.0;
 
 /// Everything the bridge core needs to know about the run.
 ///
@@ -32,6 +43,7 @@ pub const LAND_RETRY_S: f64 = 0.5;
 /// assert_eq!(p.limits.geofence.min_m.z, 0.0625); // floor + half the 0.125 m agent
 /// assert_eq!(p.starts.len(), 6);
 /// assert!(p.obstacles.is_empty());
+/// assert_eq!(p.floor_z_m, 0.0);
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct BridgeParams {
@@ -68,6 +80,10 @@ pub struct BridgeParams {
     /// Smallest distance between two drones' centres, m (`game.safety_distance_m`,
     /// default 0.25): hold points are kept this far (+5 cm) apart.
     pub separation_m: f64,
+    /// The floor's height, m (`workspace.floor_z_m`, default 0; without a floor the
+    /// workspace's lowest z, else 0, as the simulated drones land): where a touch-down is
+    /// confirmed ([`Touchdown`](crate::Touchdown)).
+    pub floor_z_m: f64,
 }
 
 impl BridgeParams {
@@ -93,6 +109,8 @@ impl BridgeParams {
             starts: scenario.agents.iter().map(|a| a.start).collect(),
             obstacles: scenario.obstacles.iter().map(|o| o.inflated(scenario.agent_size_m / 2.0)).collect(),
             separation_m: config.game.safety_distance_m,
+            // as the simulated drones land (`SimDroneParams::from_config`)
+            floor_z_m: scenario.floor_z_m.or(scenario.bounds.map(|b| b.min.z)).unwrap_or(0.0),
         }
     }
 

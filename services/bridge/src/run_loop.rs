@@ -70,6 +70,11 @@ pub(crate) struct RunLoop<B: Backend> {
     status_ticker: Ticker,
     publish_errors: u64,
     deadline_misses: u64,
+    events: Vec<String>,
+    /// Put before the bridge's status in the heartbeat (the lander: `took over: `).
+    pub status_prefix: &'static str,
+    /// Names itself in the log lines (`bridge`, `bridge-lander`).
+    pub log_name: &'static str,
 }
 
 impl<B: Backend> RunLoop<B> {
@@ -104,6 +109,9 @@ impl<B: Backend> RunLoop<B> {
             status_ticker: Ticker::heartbeat(),
             publish_errors: 0,
             deadline_misses: 0,
+            events: Vec::new(),
+            status_prefix: "",
+            log_name: "bridge",
         }
     }
 
@@ -162,12 +170,17 @@ impl<B: Backend> RunLoop<B> {
         self.reports.clear();
         self.bridge.backend_mut().take_reports(&mut self.reports);
         for r in &self.reports {
-            eprintln!("bridge: {r}");
+            eprintln!("{}: {r}", self.log_name);
+        }
+        self.events.clear();
+        self.bridge.take_events(&mut self.events);
+        for e in &self.events {
+            eprintln!("{}: {e}", self.log_name);
         }
         if self.link_lost.is_none()
             && let Some(why) = self.bridge.backend().link().lost
         {
-            eprintln!("bridge: link lost: {why}; landing every drone");
+            eprintln!("{}: link lost: {why}; landing every drone", self.log_name);
             ctx.report_error(&format!("link lost: {why}"))?;
             self.bridge.land_all(SafetyReason::LinkLost, self.bridge.time_s(now));
             self.link_lost = Some(why);
@@ -218,7 +231,7 @@ impl<B: Backend> RunLoop<B> {
             }
         }
         if self.status_ticker.due_or(done) {
-            let status = self.bridge.status_message();
+            let status = format!("{}{}", self.status_prefix, self.bridge.status_message());
             let health = ctx.health_mut();
             health.header.cycle = self.bridge.cycle();
             health.errors = self.bridge.errors() + self.publish_errors;
@@ -242,6 +255,10 @@ impl<B: Backend> RunLoop<B> {
     ) -> Option<Result<(), BridgeError>> {
         let since = self.landing_since_ns?;
         if done {
+            // the last transitions (touch-downs) even if they came after this pass's report
+            if self.bridge.safety().changed != 0 {
+                self.publish_safety(ctx, ports);
+            }
             std::thread::sleep(EXIT_LINGER);
             return Some(Ok(()));
         }

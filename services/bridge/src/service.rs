@@ -48,8 +48,11 @@ pub fn run(args: &ServiceArgs) -> Result<(), BridgeError> {
 ///
 /// Sim backend: simulated drones hovering at `positions_m` (the dead bridge's drones,
 /// from its last `sim/truth`), landed at once and recorded. Crazyswarm2 backend: connects,
-/// takes every robot as airborne at `positions_m`, and lands it. Node name
-/// `bridge-lander`; reason `process-fault`.
+/// takes every robot as airborne at `positions_m`, and lands it (`notify_setpoints_stop`,
+/// `land`; no take-off, also in a dry run). Node name `bridge-lander`; reason
+/// `process-fault`. The launcher's fallback when the standby lander
+/// ([`run_standby`](crate::run_standby)) is gone too: it must connect first (≈ 0.7 s in a
+/// dry run), past the firmware's 0.5 s level-out.
 pub fn run_lander(args: &ServiceArgs, positions_m: &[nalgebra::Vector3<f64>]) -> Result<(), BridgeError> {
     let mut ctx = ServiceContext::start(ProcessKind::Bridge, LANDER_NAME, None, args)?;
     let mut params = BridgeParams::from_config(&ctx.config);
@@ -67,7 +70,20 @@ pub fn run_lander(args: &ServiceArgs, positions_m: &[nalgebra::Vector3<f64>]) ->
             Box::new(SimBackend::new(crate::SimDroneParams::from_config(&ctx.config), positions_m, ctx.config.seed())?)
         }
         BridgeBackend::Crazyswarm2 => {
-            let mut b = make_backend(&ctx.config).map_err(|e| ctx.fail(e))?;
+            let config = &ctx.config;
+            let wire = Crazyswarm2Backend::from_config(config);
+            let mut b: Box<dyn Backend> = match wire {
+                // no take-off on the wire: the drones are in the air
+                Ok(wire) if config.bridge.dry_run => {
+                    let sim = SimBackend::new(crate::SimDroneParams::from_config(config), positions_m, config.seed());
+                    match sim {
+                        Ok(sim) => Box::new(DryRunBackend::adopting(sim, wire).map_err(|e| ctx.fail(e))?),
+                        Err(e) => return Err(ctx.fail(e).into()),
+                    }
+                }
+                Ok(wire) => Box::new(wire),
+                Err(e) => return Err(ctx.fail(e).into()),
+            };
             for (agent, p) in positions_m.iter().enumerate() {
                 b.assume_airborne(agent, *p)?;
             }
@@ -95,8 +111,11 @@ fn run_landing<B: Backend>(
     let epoch_ns = monotonic_ns();
     let setpoint_hz = params.setpoint_hz;
     let mut bridge = Bridge::new(backend, params, epoch_ns)?;
-    // Drones on the floor (real ones) take off now; the sim's start in the air.
-    bridge.take_off_waiting()?;
+    // Drones on the floor (real ones) take off now; the sim's start in the air. The
+    // lander takes nothing off.
+    if land_now.is_none() {
+        bridge.take_off_waiting()?;
+    }
     let ports = BridgePorts::open(&ctx.bus)?;
     let waitset = ctx.bus.waitset()?;
     let _guards = ports.attach(&waitset)?;

@@ -112,6 +112,16 @@ impl SimBackend {
         self.ignored_setpoints
     }
 
+    /// Puts drone `agent` on the floor below where it is, motors off, without
+    /// simulating a descent: the standby lander's view of a drone the bridge reported down.
+    pub fn put_down(&mut self, agent: usize) -> Result<(), BackendError> {
+        let floor = self.params.floor_z_m;
+        let drone = self.drone_mut(agent)?;
+        let p = drone.position_m();
+        *drone = SimDrone::landed(Vector3::new(p.x, p.y, floor));
+        Ok(())
+    }
+
     /// Integrates exactly one step.
     pub fn step_once(&mut self) {
         for drone in &mut self.drones {
@@ -211,6 +221,12 @@ impl Backend for SimBackend {
     fn emergency(&mut self) -> Result<(), BackendError> {
         let floor = self.params.floor_z_m;
         self.drones.iter_mut().for_each(|d| d.cut_motors(floor));
+        Ok(())
+    }
+
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        let floor = self.params.floor_z_m;
+        self.drone_mut(agent)?.cut_motors(floor);
         Ok(())
     }
 

@@ -30,5 +30,15 @@ u8_enum! {
         Emergency = 10 => "emergency",
         /// The drone came down without being told to.
         Unexpected = 11 => "unexpected",
+        /// The bridge stopped streaming (died or hung) with drones not down: the standby
+        /// lander (`brswarm-bridge --standby`) fenced it and took over their landing.
+        BridgeLost = 12 => "bridge-lost",
+        /// A `land` stayed unanswered after all the backend's attempts: sent again every
+        /// `LAND_RETRY_S` (0.5 s) while the drone is not confirmed down.
+        LandUnanswered = 13 => "land-unanswered",
+        /// The landing's touch-down was not confirmed by mocap (on the floor and still):
+        /// `land` sent again (state `landing`), or, past the bridge's limit, the drone's own
+        /// emergency stop (state `emergency`).
+        TouchdownUnconfirmed = 14 => "touchdown-unconfirmed",
     }
 }
