@@ -14,7 +14,14 @@
 //! `bridge.dry_run` the [`DryRunBackend`] flies simulated drones and mirrors the flight
 //! on the wire). The [`conformance`] suite runs against the sim backend.
 //!
-//! Everything but [`run`] is free of IPC and testable in-process.
+//! A landing ends when mocap confirms the touch-down ([`Touchdown`]: on the floor and
+//! still), else it is retried and escalated to the drone's own emergency stop
+//! ([`Bridge`], `docs/safety.md`). Beside the bridge runs the standby lander
+//! ([`run_standby`], `brswarm-bridge --standby`): connected before take-off, it takes the
+//! landing over when the bridge's `bridge/setpoints` stop ([`Takeover`]).
+//!
+//! Everything but [`run`], [`run_lander`] and [`run_standby`] is free of IPC and testable
+//! in-process.
 //!
 //! # Example
 //! ```

@@ -326,8 +326,11 @@ fn take_over(
     );
     let mut params = params;
     params.starts = positions_m.to_vec();
-    let backend = link.into_backend(&ctx.config, positions_m, land).map_err(|e| ctx.fail(e))?;
+    let mut backend = link.into_backend(&ctx.config, positions_m, land).map_err(|e| ctx.fail(e))?;
     let epoch_ns = monotonic_ns();
+    // the backend's clock starts with the lander's bridge (Crazyswarm2: the land
+    // durations are timed from the answers on this clock)
+    backend.poll(0.0)?;
     let setpoint_hz = params.setpoint_hz;
     let bridge = lander_bridge(backend, params, takeover.report(), land, epoch_ns)?;
     let waitset = ctx.bus.waitset()?;
