@@ -763,7 +763,9 @@ impl<B: Backend> Bridge<B> {
         if let Some(t) = slot.touchdown.confirmed_s() {
             slot.mode = AgentMode::Landed;
             let reason = slot.land_reason;
+            let z = slot.touchdown.last_pose().map_or(f64::NAN, |(_, p)| p.z);
             self.record(agent, reason, t.min(now_s));
+            self.event(format!("drone {agent}: touch-down confirmed by mocap at {t:.3} s (z = {z:.3} m, still)"));
             return;
         }
         if phase == DronePhase::Landed {
@@ -772,6 +774,9 @@ impl<B: Backend> Bridge<B> {
                 slot.mode = AgentMode::Landed;
                 let reason = slot.land_reason;
                 self.record(agent, reason, now_s);
+                self.event(format!(
+                    "drone {agent}: landed on the backend's word at {now_s:.3} s (no fresh mocap pose)"
+                ));
                 return;
             }
             let since = *slot.unconfirmed_since_s.get_or_insert(now_s);

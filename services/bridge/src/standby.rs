@@ -162,8 +162,9 @@ fn bridge_running(pid: u32) -> bool {
 /// to do; [`BridgeError::StandbyGaveUp`] after the finish wait.
 pub fn run_standby(args: &ServiceArgs) -> Result<(), BridgeError> {
     let mut ctx = ServiceContext::start(ProcessKind::Bridge, LANDER_NAME, None, args)?;
+    // (no heartbeat before the backend is connected: the launcher's watchdog arms at the
+    // second one, as for the bridge)
     ctx.health_mut().set_message("standby: connecting");
-    ctx.beat_now()?;
     let link = StandbyLink::connect(&ctx.config).map_err(|e| ctx.fail(e))?;
     let params = BridgeParams::from_config(&ctx.config);
     let ports = BridgePorts::open(&ctx.bus)?;
