@@ -99,6 +99,46 @@ impl Touchdown {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// On the floor (up to 4.5 cm above it) with mm noise and frames at most 50 ms
+        /// apart: confirmed at the first frame 0.3 s after the first, never before.
+        #[test]
+        fn resting_with_noise_confirms_after_the_window(
+            floor in -1.0f64..2.0,
+            height in 0.0f64..0.045,
+            noise in proptest::collection::vec((-0.004f64..0.004, 0.005f64..0.05), 20..80),
+        ) {
+            let mut td = Touchdown::default();
+            let mut t = 0.0;
+            let mut expected = None;
+            for (dz, dt) in noise {
+                let got = td.on_pose(Vector3::new(dz, -dz, floor + height + dz), floor, t);
+                if expected.is_none() && t >= TOUCHDOWN_STILL_S - 1e-9 {
+                    expected = Some(t);
+                }
+                prop_assert_eq!(got, expected);
+                t += dt;
+            }
+        }
+
+        /// Above the threshold, or moving faster than the speed limit, it never confirms.
+        #[test]
+        fn hovering_or_sliding_never_confirms(
+            up in 0.0501f64..1.0,
+            speed in 0.06f64..2.0,
+            dts in proptest::collection::vec(0.005f64..0.05, 20..80),
+        ) {
+            let (mut high, mut sliding) = (Touchdown::default(), Touchdown::default());
+            let mut t = 0.0;
+            for dt in dts {
+                prop_assert_eq!(high.on_pose(Vector3::new(0.0, 0.0, up), 0.0, t), None);
+                prop_assert_eq!(sliding.on_pose(Vector3::new(speed * t, 0.0, 0.01), 0.0, t), None);
+                t += dt;
+            }
+        }
+    }
 
     fn feed(td: &mut Touchdown, from_s: f64, to_s: f64, dt_s: f64, p: impl Fn(f64) -> Vector3<f64>) -> Option<f64> {
         let mut t = from_s;
