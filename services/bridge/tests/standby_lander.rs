@@ -14,8 +14,13 @@
 //! the lander's `bridge/safety` names `bridge-lost` and ends with every drone landed. The
 //! SIGSTOP case also checks the fencing: the stopped bridge dies of the lander's SIGKILL.
 //!
-//! Needs the python venv (`BRSWARM_PYTHON`) and the built binaries (`cargo build
-//! --workspace --bins`); without the venv it skips loudly (`SKIPPED:`).
+//! The sim backend (no python): a SIGKILLed bridge's simulated drones are landed by the
+//! standby from their last truth (reason `bridge-lost`, on the floor in the lander's
+//! `sim/truth`), and a bridge that lands everything on `control` Stop and exits leaves
+//! the standby nothing to do (it exits 0, never publishing `bridge/safety`).
+//!
+//! Needs the built binaries (`cargo build --workspace --bins`); the dry-run tests need
+//! the python venv (`BRSWARM_PYTHON`) and skip loudly (`SKIPPED:`) without it.
 
 use std::collections::BTreeMap;
 use std::os::unix::process::ExitStatusExt;
@@ -109,15 +114,17 @@ impl BusLog {
 }
 
 fn spawn(run: &TestRun, domain: u16, extra: &[&str], log: &str) -> Child {
-    let sets: Vec<String> = [
+    let sets = [
         "bridge.backend=\"crazyswarm2\"",
         "bridge.dry_run=true",
         "bridge.dds_interface=\"127.0.0.1\"",
         "bridge.server_timeout_s=20.0",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
+    ];
+    spawn_with(run, domain, &sets, extra, log)
+}
+
+fn spawn_with(run: &TestRun, domain: u16, sets: &[&str], extra: &[&str], log: &str) -> Child {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
     let mut cmd = service_command(
         &bin_dir().join("brswarm-bridge"),
         &run.id,
@@ -240,7 +247,8 @@ fn bridge_fault_is_landed_by_the_standby(k: u16, signal: i32) -> Option<Vec<f64>
     }
 
     let reports = obs.safety.lock().expect("lock").clone();
-    let last = reports.last().expect("safety reports");
+    // the newest (the dead bridge's last samples may be taken after the lander's)
+    let last = reports.iter().max_by_key(|r| r.header.mono_ns).expect("safety reports");
     assert!(last.all_down(), "every drone down at the end: {last:?}");
     for i in 0..6 {
         assert_eq!(last.state(i), Ok(SafetyState::Landed), "drone {i}");
@@ -261,4 +269,76 @@ fn a_sigkilled_bridge_is_landed_by_the_standby_lander_within_its_setpoint_gap() 
 fn a_sigstopped_bridge_is_fenced_and_landed_by_the_standby_lander() {
     let Some(gaps) = bridge_fault_is_landed_by_the_standby(1, libc::SIGSTOP) else { return };
     assert_eq!(gaps.len(), 6);
+}
+
+/// The sim backend: bridge and standby as processes, the bridge streaming its waiting
+/// drones' hover points; returns the run, both children and the observer once the
+/// standby stands by.
+fn sim_pair(name: &str) -> (TestRun, KillOnDrop, KillOnDrop, BusLog) {
+    let run = TestRun::new(name);
+    let obs = BusLog::start(run.id.clone());
+    let sets = ["bridge.sim_noise_m=0.0"];
+    let bridge = KillOnDrop(spawn_with(&run, 0, &sets, &[], "bridge.log"));
+    let lander = KillOnDrop(spawn_with(&run, 0, &sets, &["--standby"], "lander.log"));
+    let t0 = Instant::now();
+    while !obs.lander_says("standby: watching bridge") {
+        assert!(t0.elapsed() < Duration::from_secs(30), "the standby never watched the bridge");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    (run, bridge, lander, obs)
+}
+
+#[test]
+fn a_sigkilled_sim_bridge_is_landed_by_the_standby_from_its_last_truth() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (run, mut bridge, mut lander, mut obs) = sim_pair("bridge-standby-sim");
+    let bus = Bus::open(&run.id, "test-truth").expect("bus");
+    let truths = bus.subscriber(topic::SIM_TRUTH).expect("truth");
+    std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: kill(2) on our own child.
+    assert_eq!(unsafe { libc::kill(bridge.0.id() as i32, libc::SIGKILL) }, 0);
+    let status = lander.wait_exit(Duration::from_secs(30));
+    let lander_log = std::fs::read_to_string(run.path("lander.log")).unwrap_or_default();
+    assert!(status.success(), "{status:?}\n{lander_log}");
+    bridge.wait_exit(Duration::from_secs(5));
+    // the newest (samples of the dead bridge's publisher may come after the lander's)
+    let last_truth =
+        truths.drain().expect("truth").into_iter().max_by_key(|t| t.header.mono_ns).expect("truth from the lander");
+    obs.stop();
+    let last =
+        *obs.safety.lock().expect("lock").iter().max_by_key(|r| r.header.mono_ns).expect("safety from the lander");
+    for i in 0..6 {
+        assert_eq!(
+            (last.state(i), last.reason(i)),
+            (Ok(SafetyState::Landed), Ok(SafetyReason::BridgeLost)),
+            "drone {i}"
+        );
+        assert!(last_truth.position_m[i][2] <= 0.01, "drone {i} on the floor: {:?}", last_truth.position_m[i]);
+    }
+    assert!(
+        lander_log.contains("bridge lost") && lander_log.contains("landing drones [0, 1, 2, 3, 4, 5]"),
+        "{lander_log}"
+    );
+}
+
+#[test]
+fn a_bridge_that_landed_everything_and_exited_leaves_the_standby_nothing_to_do() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let (run, mut bridge, mut lander, mut obs) = sim_pair("bridge-standby-end");
+    std::thread::sleep(Duration::from_millis(300));
+    let bus = Bus::open(&run.id, "test-launcher").expect("bus");
+    let control = bus.publisher(topic::CONTROL).expect("control");
+    control.publish(&brswarm_msgs::Control::new(bus.header(0), 1, brswarm_msgs::Command::Stop)).expect("stop");
+    assert!(bridge.wait_exit(Duration::from_secs(30)).success(), "the bridge lands and exits 0");
+    let status = lander.wait_exit(Duration::from_secs(10));
+    let lander_log = std::fs::read_to_string(run.path("lander.log")).unwrap_or_default();
+    assert!(status.success(), "{status:?}\n{lander_log}");
+    assert!(lander_log.contains("nothing to do") && !lander_log.contains("bridge lost"), "{lander_log}");
+    obs.stop();
+    let reports = obs.safety.lock().expect("lock").clone();
+    assert!(reports.last().is_some_and(|r| r.all_down()), "the bridge's last report");
+    assert!(
+        reports.iter().all(|r| (0..6).all(|i| r.reason(i) != Ok(SafetyReason::BridgeLost))),
+        "the standby never published bridge/safety"
+    );
 }
