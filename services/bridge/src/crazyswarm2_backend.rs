@@ -359,7 +359,11 @@ pub struct WireStats {
 /// is reported and the drone is landed; a `land` that stays unanswered is reported and
 /// the drone stays `Landing` (it may be up): the next `land` (or the drop) retries it.
 /// `emergency` drops every queued and pending call and calls `/all/emergency` at once
-/// (it waits for the answer, at most attempts × timeout).
+/// (it waits for the answer, at most attempts × timeout). `emergency_one` (the escalation
+/// of one drone's unconfirmed landing) drops that robot's calls and calls
+/// `/<name>/emergency` through its queue without waiting; a failure is reported and kept
+/// for [`Backend::emergency_failed`]. `land_failed` is true while a `land` went
+/// unanswered after all its attempts and nothing else is pending for the robot.
 ///
 /// Outcomes are reported through [`Backend::link`] (pending and failed calls, the last
 /// error, `lost` when the server is gone: see [`SERVER_LOST_AFTER_S`],
