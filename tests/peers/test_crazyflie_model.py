@@ -225,6 +225,21 @@ class Watchdog(unittest.TestCase):
         self.assertAlmostEqual(cf.p[0], 1.0, delta=0.02)
         self.assertAlmostEqual(cf.p[2], 0.5, delta=0.02)
 
+    def test_a_land_sent_after_the_stream_and_before_the_notify_is_flown_without_a_gap(self):
+        # The planner is stopped by each streamed setpoint, not by time: once the stream
+        # has stopped, a `land` is planned and kept; the notify then hands over straight
+        # to it (no null setpoint in between), and until the notify the stale stream holds.
+        cf, c = self.streamed()
+        cf.land(c.t, 0, 0.04, 2.0)
+        c.run(c.t + 0.1)
+        self.assertEqual(cf.mode, m.LOW_LEVEL)  # still on the last streamed setpoint
+        cf.notify_setpoints_stop(c.t, 100)
+        c.run(c.t + 3.0)
+        self.assertEqual([mode for _, mode in c.modes()], [m.LOW_LEVEL, m.HIGH_LEVEL, m.LANDED])
+        down = [f for _, k, f in c.events if k == "touchdown"]
+        self.assertEqual(len(down), 1)
+        self.assertGreater(down[0]["vz"], -1.0)
+
     def test_a_high_level_command_without_notify_loses_to_the_stale_stream(self):
         cf, c = self.streamed()
         cf.go_to(c.t, 0, False, (0.0, 0.0, 0.5), 1.0)
