@@ -138,7 +138,8 @@ pub fn judge_flight(events: &[&Value], last: &Value, emergency: bool) -> Result<
             }
             Some("touchdown") => {
                 let vz = e["vz"].as_f64().unwrap_or(f64::NAN);
-                if e["mode"] != "landed" || !(vz.abs() <= MAX_LANDING_VZ_M_S) {
+                let slow = vz.abs() <= MAX_LANDING_VZ_M_S; // false for NaN
+                if e["mode"] != "landed" || !slow {
                     return Err(format!("touched down at {t:.2} s in mode {} at {vz:.2} m/s", e["mode"]));
                 }
                 touched = Some(vz);
@@ -153,7 +154,8 @@ pub fn judge_flight(events: &[&Value], last: &Value, emergency: bool) -> Result<
         return Err(format!("falling since {since:.2} s at the end"));
     }
     let z = last["pos"][2].as_f64().unwrap_or(f64::NAN);
-    if last["mode"] != "landed" || !(z <= 0.01) {
+    let on_floor = z <= 0.01; // false for NaN
+    if last["mode"] != "landed" || !on_floor {
         return Err(format!("ends {} at z = {z:.2} m", last["mode"]));
     }
     match touched {
@@ -371,7 +373,7 @@ fn run_case(
     let _ = child.kill();
     let _ = child.wait();
     std::thread::sleep(Duration::from_millis(500)); // the last truth lines
-    drop(standin.take());
+    standin.take();
     let truth = lines(&truth_path);
     let names: Vec<String> = config.scenario().agents.iter().map(|a| a.name.clone()).collect();
     let last_sample = truth.iter().rev().find(|l| l["kind"] == "truth").cloned().unwrap_or(Value::Null);

@@ -147,6 +147,20 @@ impl Children {
         Ok(())
     }
 
+    /// Starts `spec` in place of the exited process of the same name (a lander after the
+    /// standby lander is gone: one entry per name, its restarts counted), or as a new one.
+    pub fn replace(&mut self, spec: ChildSpec) -> anyhow::Result<()> {
+        let Some(c) = self.list.iter_mut().find(|c| c.spec.name == spec.name) else { return self.spawn(spec) };
+        anyhow::ensure!(c.status.is_some(), "{} still runs", spec.name);
+        c.process = start(&spec, true)?;
+        c.spec = spec;
+        c.status = None;
+        c.stopping = false;
+        c.started = Instant::now();
+        c.restarts += 1;
+        Ok(())
+    }
+
     /// Starts `name` again with the same arguments (its log is appended to); the
     /// previous incarnation must have exited.
     pub fn respawn(&mut self, name: &str) -> anyhow::Result<()> {

@@ -195,7 +195,15 @@ impl Setup {
             // the recorder serves the Foxglove view it writes (docs/recording.md, "Live view")
             recorder = recorder.arg("--live").arg(addr.to_string());
         }
-        let mut specs = vec![recorder, common("mocap", "brswarm-mocap"), common("bridge", "brswarm-bridge")];
+        // The standby lander starts with the run beside the bridge: connected and discovered
+        // before take-off, it takes the drones over within 0.2 s of the bridge's last
+        // setpoint (docs/safety.md, "The standby lander").
+        let mut specs = vec![
+            recorder,
+            common("mocap", "brswarm-mocap"),
+            common("bridge", "brswarm-bridge"),
+            common("bridge-lander", "brswarm-bridge").arg("--standby"),
+        ];
         for (i, cores) in placement.iter().enumerate() {
             let list: Vec<String> = cores.iter().map(ToString::to_string).collect();
             let mut s = common(&format!("planner-{i}"), "brswarm-planner")

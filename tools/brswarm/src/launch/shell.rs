@@ -309,7 +309,7 @@ impl Shell {
                     self.positions.iter().map(|p| format!("{},{},{}", p[0], p[1], p[2])).collect();
                 // `=`: a negative first coordinate is not an option
                 let spec = self.lander.clone().arg(format!("--land-from={}", positions.join(";")));
-                match self.children.spawn(spec) {
+                match self.children.replace(spec) {
                     Ok(()) => {
                         let pid = self.children.get("bridge-lander").map_or(0, |c| c.pid());
                         let at_s = self.now_s();
