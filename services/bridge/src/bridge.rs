@@ -665,4 +665,6 @@ impl<B: Backend> Bridge<B> {
 }
 
 #[cfg(test)]
+mod rule_tests;
+#[cfg(test)]
 mod tests;

@@ -5,9 +5,11 @@ use crate::SimBackend;
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Header, SafetyState};
 
-const MS: u64 = 1_000_000;
+/// One millisecond, ns.
+pub(super) const MS: u64 = 1_000_000;
 
-fn config(agents: usize) -> RunConfig {
+/// A run config of `agents` drones on a 2 m circle, without sim noise.
+pub(super) fn config(agents: usize) -> RunConfig {
     let mut c = RunConfig::default();
     c.scenario.agents = agents;
     c.scenario.diameter_m = 2.0;
@@ -15,13 +17,14 @@ fn config(agents: usize) -> RunConfig {
     c
 }
 
-fn bridge_of(c: &RunConfig) -> Bridge<SimBackend> {
+/// A bridge over the sim backend of `c`, its clock starting at 0.
+pub(super) fn bridge_of(c: &RunConfig) -> Bridge<SimBackend> {
     let backend = SimBackend::from_config(c).expect("sim backend");
     Bridge::new(backend, BridgeParams::from_config(c), 0).expect("bridge")
 }
 
 /// A plan with every agent flying at `velocities[i]` from its true position now.
-fn plan_from_truth(b: &Bridge<SimBackend>, cycle: u64, now_ns: u64, velocities: &[Vector3<f64>]) -> Plan {
+pub(super) fn plan_from_truth<B: Backend>(b: &Bridge<B>, cycle: u64, now_ns: u64, velocities: &[Vector3<f64>]) -> Plan {
     let n = b.agent_count();
     let mut plan = Plan { n_agents: n as u32, horizon: 10, snapshot_mono_ns: now_ns, ..Plan::ZERO };
     plan.header.cycle = cycle;
@@ -38,12 +41,12 @@ fn plan_from_truth(b: &Bridge<SimBackend>, cycle: u64, now_ns: u64, velocities: 
 
 /// Runs the bridge like the service: poll every 4 ms, setpoints every 20 ms, and a plan
 /// from `make_plan` every 100 ms while it returns one.
-fn fly(
-    b: &mut Bridge<SimBackend>,
+pub(super) fn fly<B: Backend>(
+    b: &mut Bridge<B>,
     from_ns: u64,
     to_ns: u64,
-    mut make_plan: impl FnMut(&Bridge<SimBackend>, u64, u64) -> Option<Plan>,
-    mut each_tick: impl FnMut(&Bridge<SimBackend>, &BridgeSetpoints),
+    mut make_plan: impl FnMut(&Bridge<B>, u64, u64) -> Option<Plan>,
+    mut each_tick: impl FnMut(&Bridge<B>, &BridgeSetpoints),
 ) {
     let mut out = BridgeSetpoints::ZERO;
     let mut t = from_ns;
@@ -339,7 +342,7 @@ fn the_agent_count_must_match_the_backend() {
 
 /// A `mocap/state` with every drone of `b` at its true position; `fresh(i)` false makes
 /// drone i untracked.
-fn mocap_of(b: &Bridge<SimBackend>, fresh: impl Fn(usize) -> bool) -> MocapState {
+pub(super) fn mocap_of<B: Backend>(b: &Bridge<B>, fresh: impl Fn(usize) -> bool) -> MocapState {
     let mut m = MocapState { n_agents: b.agent_count() as u32, ..MocapState::ZERO };
     for i in 0..b.agent_count() {
         m.position_m[i] = b.backend().true_state(i).expect("drone").position_m.into();
@@ -350,13 +353,13 @@ fn mocap_of(b: &Bridge<SimBackend>, fresh: impl Fn(usize) -> bool) -> MocapState
 }
 
 /// Like [`fly`], with a `mocap/state` every 10 ms from `make_mocap` while it returns one.
-fn fly_with_mocap(
-    b: &mut Bridge<SimBackend>,
+pub(super) fn fly_with_mocap<B: Backend>(
+    b: &mut Bridge<B>,
     from_ns: u64,
     to_ns: u64,
-    mut make_plan: impl FnMut(&Bridge<SimBackend>, u64, u64) -> Option<Plan>,
-    mut make_mocap: impl FnMut(&Bridge<SimBackend>, u64) -> Option<MocapState>,
-    mut each_tick: impl FnMut(&Bridge<SimBackend>, u64),
+    mut make_plan: impl FnMut(&Bridge<B>, u64, u64) -> Option<Plan>,
+    mut make_mocap: impl FnMut(&Bridge<B>, u64) -> Option<MocapState>,
+    mut each_tick: impl FnMut(&Bridge<B>, u64),
 ) {
     let mut out = BridgeSetpoints::ZERO;
     let mut t = from_ns;
@@ -381,20 +384,23 @@ fn fly_with_mocap(
 }
 
 /// When (ns) `agent` first entered `state` in a run, recorded by `each_tick`.
-struct FirstSeen(Vec<(SafetyState, Option<u64>)>);
+pub(super) struct FirstSeen(pub(super) Vec<(SafetyState, Option<u64>)>);
 
 impl FirstSeen {
-    fn new() -> Self {
+    /// Nothing seen yet.
+    pub(super) fn new() -> Self {
         Self([SafetyState::Hold, SafetyState::Landing, SafetyState::Landed].iter().map(|s| (*s, None)).collect())
     }
-    fn see(&mut self, b: &Bridge<SimBackend>, agent: usize, t: u64) {
+    /// Notes the states `agent` is in at `t` (ns) for the first time.
+    pub(super) fn see<B: Backend>(&mut self, b: &Bridge<B>, agent: usize, t: u64) {
         for (s, at) in &mut self.0 {
             if at.is_none() && b.safety().state(agent) == Ok(*s) {
                 *at = Some(t);
             }
         }
     }
-    fn at(&self, s: SafetyState) -> f64 {
+    /// When `s` was first seen, s (panics if never).
+    pub(super) fn at(&self, s: SafetyState) -> f64 {
         self.0.iter().find(|(x, _)| *x == s).and_then(|(_, t)| *t).unwrap_or_else(|| panic!("never {s}")) as f64 * 1e-9
     }
 }
