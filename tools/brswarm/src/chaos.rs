@@ -2,8 +2,9 @@
 //! the fault mid-flight, and checks that every drone ends on the ground (`docs/safety.md`).
 //!
 //! For each case the runner watches the run's own bus (so a dead recorder does not blind
-//! it): `sim/truth` for the drones' true heights and separations, and checks after the
-//! launcher exits:
+//! it): `sim/truth` for the drones' true heights and separations, `bridge/safety` for who
+//! landed them and why, and checks after the launcher exits ([`judge`], a pure function
+//! of what was seen, [`Observed`]):
 //!
 //! 1. every drone on the ground (sim truth z ≤ floor + [`GROUND_M`]) within the case's
 //!    stated time after the fault (the drones the fault concerns: all, or the faulted
@@ -12,7 +13,13 @@
 //! 3. the recording readable (the official python `mcap` reader through
 //!    `tests/peers/mcap_check.py` when `BRSWARM_PYTHON` is set, else our own reader);
 //! 4. the launcher's exit code non-zero and its message naming the fault (or zero for a
-//!    fault the stack absorbs, such as malformed mocap packets).
+//!    fault the stack absorbs, such as malformed mocap packets);
+//! 5. on `bridge/safety`, the case's [`SafetyRule`]: each concerned drone landed for the
+//!    rule's reason (the bridge's own rule, or the launcher's `process-fault`, told apart),
+//!    after a hold for it when the rule holds first, and no earlier than the rule's wait
+//!    after its cause (the last plan, the last mocap state, the first `Failed` plan: the
+//!    bus's own timestamps); when one drone is concerned, the others landed for
+//!    `run-end` (they flew on).
 //!
 //! Prints the table (case, fault → down time, bound, min separation, exit, verdict) and
 //! exits non-zero when any case fails. `--json FILE` writes the rows.
@@ -24,7 +31,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use brswarm_config::RunConfig;
-use brswarm_msgs::{Bus, Health, MocapState, Plan, ProcessKind, SimTruth, monotonic_ns, topic};
+use brswarm_msgs::{
+    AgentStatus, Bus, Health, MocapState, Plan, ProcessKind, SafetyReport, SafetyState, SimTruth, monotonic_ns, topic,
+};
 use serde::Serialize;
 
 /// Height above the floor that counts as on the ground, m.
@@ -114,6 +123,80 @@ pub struct Case {
     /// The stack absorbs the fault: the run must end normally (exit 0) with every drone
     /// down at the end; no down time is measured.
     pub absorbed: bool,
+    /// Who lands the concerned drones, and why, as `bridge/safety` must show it (`None`:
+    /// not checked: a dead or hung bridge cannot report).
+    pub rule: Option<SafetyRule>,
+    /// The other drones' landing reason in `bridge/safety` when the fault concerns one
+    /// drone (`run-end`: they flew on to the end of the run).
+    pub others: Option<&'static str>,
+}
+
+/// The rule that lands a case's concerned drones (`docs/safety.md`, the fault table), as
+/// checked on `bridge/safety`: each concerned drone's landing has this reason, came after
+/// a hold for the same reason when the rule holds first, and no earlier than the rule's
+/// wait after its cause (from the bus's own timestamps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SafetyRule {
+    /// The landing's [`SafetyReason`](brswarm_msgs::SafetyReason), e.g. `plan-stale`.
+    pub reason: &'static str,
+    /// The drones hold (for the same reason) before they land.
+    pub holds_first: bool,
+    /// What the wait counts from.
+    pub after: Since,
+    /// How long the rule waits after it, s.
+    pub wait: Wait,
+}
+
+/// What a rule's wait counts from (a time on the bus).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Since {
+    /// The injection of the fault (a command lands at once).
+    Fault,
+    /// The last `plan` published (the coordinator is gone).
+    LastPlan,
+    /// The last `mocap/state` published (the mocap is silent).
+    LastMocap,
+    /// The last `mocap/state` with the faulted agent's pose fresh (its body is lost).
+    LastFreshPose,
+    /// The first `plan` with the faulted agent `Failed`.
+    PlannerFailed,
+}
+
+/// How long a rule waits, from the run's `[safety]` config.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Wait {
+    /// At once (0 s).
+    AtOnce,
+    /// `safety.plan_land_s`.
+    PlanLand,
+    /// `safety.mocap_land_s`.
+    MocapLand,
+    /// `safety.planner_land_s`.
+    PlannerLand,
+}
+
+impl Wait {
+    /// The wait, s.
+    pub fn seconds(self, safety: &brswarm_config::SafetyConfig) -> f64 {
+        match self {
+            Wait::AtOnce => 0.0,
+            Wait::PlanLand => safety.plan_land_s,
+            Wait::MocapLand => safety.mocap_land_s,
+            Wait::PlannerLand => safety.planner_land_s,
+        }
+    }
+}
+
+impl Since {
+    /// How much earlier than its wait after this time a landing may come, s: one lost
+    /// message (50 ms); from a mocap time, also one cycle (100 ms), since the plan rule
+    /// may land first, from the last plan planned on a fresh pose, for the mocap reason.
+    pub fn slack_s(self) -> f64 {
+        match self {
+            Since::LastMocap | Since::LastFreshPose => 0.15,
+            Since::Fault | Since::LastPlan | Since::PlannerFailed => 0.05,
+        }
+    }
 }
 
 /// The agent whose planner the planner faults hit.
@@ -131,29 +214,76 @@ pub const FAULTED_AGENT: usize = 1;
 /// ([`brswarm_bridge::LAND_SPEED_MPS`]).
 pub fn cases() -> Vec<Case> {
     use libc::{SIGKILL, SIGSTOP};
-    let case = |name, fault, expect, bound_s, agent| Case { name, fault, expect, bound_s, agent, absorbed: false };
+    let case = |name, fault, expect, bound_s, agent, rule| Case {
+        name,
+        fault,
+        expect,
+        bound_s,
+        agent,
+        absorbed: false,
+        rule,
+        others: agent.map(|_| "run-end"),
+    };
     let sig = |exe, signal| Fault::Signal { exe, signal };
     let one = Some(FAULTED_AGENT);
+    let rule = |reason, holds_first, after, wait| Some(SafetyRule { reason, holds_first, after, wait });
+    // the launcher's `land`, at once
+    let launcher = rule("process-fault", false, Since::Fault, Wait::AtOnce);
+    let planner = rule("planner-failed", true, Since::PlannerFailed, Wait::PlannerLand);
+    let mocap_silent = rule("mocap-silent", true, Since::LastMocap, Wait::MocapLand);
     vec![
-        case("planner-sigkill", sig("brswarm-planner", SIGKILL), "planner-1", 6.0, one),
-        case("planner-sigstop", sig("brswarm-planner", SIGSTOP), "planner-1 hung", 6.0, one),
-        case("coordinator-sigkill", sig("brswarm-coordinator", SIGKILL), "coordinator died", 3.0, None),
-        case("coordinator-sigstop", sig("brswarm-coordinator", SIGSTOP), "coordinator hung", 4.5, None),
-        case("mocap-sigkill", sig("brswarm-mocap", SIGKILL), "mocap died", 3.0, None),
-        case("mocap-sigstop", sig("brswarm-mocap", SIGSTOP), "mocap hung", 4.5, None),
-        case("bridge-sigkill", sig("brswarm-bridge", SIGKILL), "bridge died", 3.0, None),
-        case("bridge-sigstop", sig("brswarm-bridge", SIGSTOP), "bridge hung", 4.5, None),
-        case("recorder-sigkill", sig("brswarm-recorder", SIGKILL), "recorder died", 3.0, None),
-        case("recorder-sigstop", sig("brswarm-recorder", SIGSTOP), "recorder hung", 4.5, None),
+        case("planner-sigkill", sig("brswarm-planner", SIGKILL), "planner-1", 6.0, one, planner),
+        case("planner-sigstop", sig("brswarm-planner", SIGSTOP), "planner-1 hung", 6.0, one, planner),
+        case("coordinator-sigkill", sig("brswarm-coordinator", SIGKILL), "coordinator died", 3.0, None, launcher),
+        // a hung coordinator: the bridge's plan rule (1.5 s) comes before the watchdog (2 s)
+        case(
+            "coordinator-sigstop",
+            sig("brswarm-coordinator", SIGSTOP),
+            "coordinator hung",
+            4.5,
+            None,
+            rule("plan-stale", true, Since::LastPlan, Wait::PlanLand),
+        ),
+        case("mocap-sigkill", sig("brswarm-mocap", SIGKILL), "mocap died", 3.0, None, launcher),
+        case("mocap-sigstop", sig("brswarm-mocap", SIGSTOP), "mocap hung", 4.5, None, mocap_silent),
+        // the lander lands the drones of a dead or hung bridge: no bridge to report
+        case("bridge-sigkill", sig("brswarm-bridge", SIGKILL), "bridge died", 3.0, None, None),
+        case("bridge-sigstop", sig("brswarm-bridge", SIGSTOP), "bridge hung", 4.5, None, None),
+        case("recorder-sigkill", sig("brswarm-recorder", SIGKILL), "recorder died", 3.0, None, launcher),
+        case("recorder-sigstop", sig("brswarm-recorder", SIGSTOP), "recorder hung", 4.5, None, launcher),
         // the mocap source goes silent: every drone holds after 0.3 s, lands after 1.5 s
-        case("natnet-silent", Fault::Natnet(SourceFault::Silent), "mocap-silent", 3.0, None),
-        case("poses-silent", Fault::Poses(SourceFault::Silent), "mocap-silent", 3.0, None),
+        case("natnet-silent", Fault::Natnet(SourceFault::Silent), "mocap-silent", 3.0, None, mocap_silent),
+        case("poses-silent", Fault::Poses(SourceFault::Silent), "mocap-silent", 3.0, None, mocap_silent),
         // one body lost: its drone holds, then lands; the others fly on
-        case("natnet-untracked", Fault::Natnet(SourceFault::Untracked), "cf2 landed (mocap-stale)", 3.0, one),
+        case(
+            "natnet-untracked",
+            Fault::Natnet(SourceFault::Untracked),
+            "cf2 landed (mocap-stale)",
+            3.0,
+            one,
+            rule("mocap-stale", true, Since::LastFreshPose, Wait::MocapLand),
+        ),
         // the drones' link: the Crazyswarm2 server disappears (detected within 1 s)
-        case("crazyswarm2-server-exits", Fault::Crazyswarm2Gone, "link-lost", 3.0, None),
-        // malformed packets are counted and dropped; the run goes on
-        Case { absorbed: true, ..case("natnet-garbage", Fault::Natnet(SourceFault::Garbage), ", bad ", 0.0, None) },
+        case(
+            "crazyswarm2-server-exits",
+            Fault::Crazyswarm2Gone,
+            "link-lost",
+            3.0,
+            None,
+            rule("link-lost", false, Since::Fault, Wait::AtOnce),
+        ),
+        // malformed packets are counted and dropped; the run goes on to its end
+        Case {
+            absorbed: true,
+            ..case(
+                "natnet-garbage",
+                Fault::Natnet(SourceFault::Garbage),
+                ", bad ",
+                0.0,
+                None,
+                rule("run-end", false, Since::Fault, Wait::AtOnce),
+            )
+        },
     ]
 }
 
@@ -178,6 +308,15 @@ pub struct Row {
     pub named: bool,
     /// The recording was readable (and by which reader).
     pub mcap: String,
+    /// Per drone: the reason of its landing in `bridge/safety` (`null`: never seen landing).
+    pub reasons: Vec<Option<String>>,
+    /// Per drone: from the fault to its landing in `bridge/safety`, s (`null`: never).
+    pub landing_after_s: Vec<Option<f64>>,
+    /// The concerned drones' earliest landing after the rule's cause ([`SafetyRule::after`]),
+    /// s (`null`: no rule, or not seen).
+    pub rule_wait_s: Option<f64>,
+    /// The rule's wait, s.
+    pub rule_s: Option<f64>,
     /// Everything held.
     pub pass: bool,
     /// Not run: its stand-in is not available here (`why` says which).
@@ -356,18 +495,12 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let truth = bus.subscriber(topic::SIM_TRUTH)?;
     let mocap = bus.subscriber(topic::MOCAP_STATE)?;
     let health = bus.subscriber(topic::HEALTH)?;
-    let mut last_mocap_ns: Option<u64> = None;
+    let safety_reports = bus.subscriber(topic::BRIDGE_SAFETY)?;
     let mut bad_input = String::new();
     let n = config.agent_count();
     let floor = config.scenario().floor_z_m.unwrap_or(0.0);
-    let safety = config.game.safety_distance_m;
-    let top_m = config.scenario().agents.iter().map(|a| a.start.z - floor).fold(0.0, f64::max);
-    let bound_s = case.bound_s + (top_m - 0.3).max(0.0) / brswarm_bridge::LAND_SPEED_MPS;
+    let mut seen = Observed::new(n);
     let mut first_plan: Option<Instant> = None;
-    let mut fault_ns: Option<u64> = None;
-    let mut down_ns: Option<u64> = None;
-    let mut all_down = false;
-    let mut min_sep = f64::INFINITY;
     let started = Instant::now();
     let deadline = Duration::from_secs(120);
     let status = loop {
@@ -381,6 +514,11 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         plans.drain_with(|p: &Plan| {
             if !p.finished {
                 first_plan.get_or_insert_with(Instant::now);
+                seen.last_plan_ns = Some(p.header.mono_ns);
+            }
+            let failed = p.agent_count() > FAULTED_AGENT && matches!(p.status(FAULTED_AGENT), Ok(AgentStatus::Failed));
+            if failed && seen.fault_ns.is_some() && seen.failed_plan_ns.is_none() {
+                seen.failed_plan_ns = Some(p.header.mono_ns);
             }
         })?;
         truth.drain_with(|t: &SimTruth| {
@@ -389,28 +527,43 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
             for i in 0..k {
                 for j in i + 1..k {
                     let d: f64 = (0..3).map(|a| (t.position_m[i][a] - t.position_m[j][a]).powi(2)).sum::<f64>().sqrt();
-                    min_sep = min_sep.min(d);
+                    seen.min_separation_m = seen.min_separation_m.min(d);
                 }
             }
-            all_down = k == n && (0..k).all(z_down);
+            seen.all_down_at_end = k == n && (0..k).all(z_down);
             let concerned = match case.agent {
                 Some(a) => a < k && z_down(a),
-                None => all_down,
+                None => seen.all_down_at_end,
             };
-            if let Some(f) = fault_ns
+            if let Some(f) = seen.fault_ns
                 && concerned
-                && down_ns.is_none()
+                && seen.down_ns.is_none()
             {
-                down_ns = Some(t.header.mono_ns.max(f));
+                seen.down_ns = Some(t.header.mono_ns.max(f));
+            }
+        })?;
+        safety_reports.drain_with(|r: &SafetyReport| {
+            for (i, drone) in seen.drones.iter_mut().enumerate().take(r.agent_count()) {
+                let (Ok(state), Ok(reason)) = (r.state(i), r.reason(i)) else { continue };
+                drone.on_report(state, reason.as_str(), r.since_mono_ns[i], seen.fault_ns);
             }
         })?;
         let flying = first_plan.is_some();
         let untracked =
             matches!(case.fault, Fault::Natnet(SourceFault::Untracked) | Fault::Poses(SourceFault::Untracked));
         mocap.drain_with(|m: &MocapState| {
-            last_mocap_ns = Some(m.header.mono_ns);
-            if untracked && flying && fault_ns.is_none() && m.agent_count() > FAULTED_AGENT && !m.valid[FAULTED_AGENT] {
-                fault_ns = Some(m.header.mono_ns);
+            seen.last_mocap_ns = Some(m.header.mono_ns);
+            let tracked = m.agent_count() > FAULTED_AGENT && m.valid[FAULTED_AGENT] && !m.stale[FAULTED_AGENT];
+            if tracked {
+                seen.last_fresh_pose_ns = Some(m.header.mono_ns);
+            }
+            if untracked
+                && flying
+                && seen.fault_ns.is_none()
+                && m.agent_count() > FAULTED_AGENT
+                && !m.valid[FAULTED_AGENT]
+            {
+                seen.fault_ns = Some(m.header.mono_ns);
             }
         })?;
         health.drain_with(|h: &Health| {
@@ -421,27 +574,27 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         let silent = matches!(case.fault, Fault::Natnet(SourceFault::Silent) | Fault::Poses(SourceFault::Silent));
         if silent
             && flying
-            && fault_ns.is_none()
-            && last_mocap_ns.is_some_and(|t| monotonic_ns().saturating_sub(t) > 250_000_000)
+            && seen.fault_ns.is_none()
+            && seen.last_mocap_ns.is_some_and(|t| monotonic_ns().saturating_sub(t) > 250_000_000)
         {
-            fault_ns = last_mocap_ns; // the silence began after the last state
+            seen.fault_ns = seen.last_mocap_ns; // the silence began after the last state
         }
         if case.fault == Fault::Crazyswarm2Gone
-            && fault_ns.is_none()
+            && seen.fault_ns.is_none()
             && let Some((peer, _)) = standin.as_mut()
             && peer.0.try_wait()?.is_some()
         {
-            fault_ns = Some(monotonic_ns()); // the server is gone
+            seen.fault_ns = Some(monotonic_ns()); // the server is gone
         }
         if let Fault::Signal { exe, signal } = case.fault
-            && fault_ns.is_none()
+            && seen.fault_ns.is_none()
             && first_plan.is_some_and(|t| t.elapsed().as_secs_f64() >= args.fault_at_s)
         {
             match find_pid(&run_id, exe, FAULTED_AGENT) {
                 Some(pid) => {
                     // SAFETY: kill(2) on a process of the run we started; no memory is touched.
                     unsafe { libc::kill(pid, signal) };
-                    fault_ns = Some(monotonic_ns());
+                    seen.fault_ns = Some(monotonic_ns());
                 }
                 None => bail!("{}: no {exe} process of run {run_id} to signal", case.name),
             }
@@ -450,20 +603,144 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     };
     let stdout = out_thread.join().unwrap_or_default();
     let stderr = err_thread.join().unwrap_or_default();
-    let text = format!("{stdout}\n{stderr}\n{bad_input}");
+    seen.output = format!("{stdout}\n{stderr}\n{bad_input}");
     drop(standin);
-    std::fs::write(out.join(format!("{}.log", case.name)), &text)?;
+    std::fs::write(out.join(format!("{}.log", case.name)), &seen.output)?;
     let mcap_path = run_dir.join(&run_id).join("run.mcap");
-    let mcap = check_mcap(&mcap_path, &args.peers);
+    seen.mcap = check_mcap(&mcap_path, &args.peers).map_err(|e| format!("{e:#}"));
+    seen.exit_code = status.and_then(|s| s.code());
+    let top_m = config.scenario().agents.iter().map(|a| a.start.z - floor).fold(0.0, f64::max);
+    let bound_s = case.bound_s + (top_m - 0.3).max(0.0) / brswarm_bridge::LAND_SPEED_MPS;
+    Ok(judge(case, bound_s, &Limits::of(config), &seen))
+}
 
+/// One drone's transitions in `bridge/safety`, as a case's verdict reads them.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct DroneSafety {
+    /// The hold in effect when it began landing, if it held after the fault: since
+    /// (`CLOCK_MONOTONIC` ns) and reason.
+    pub hold: Option<(u64, String)>,
+    /// Its first landing (landing, landed or emergency): since (ns) and reason.
+    pub landing: Option<(u64, String)>,
+}
+
+impl DroneSafety {
+    /// Takes this drone's entry of a report: `state` since `since_ns` for `reason`, with
+    /// the fault injected at `fault_ns` (holds before it are not the fault's).
+    pub fn on_report(&mut self, state: SafetyState, reason: &str, since_ns: u64, fault_ns: Option<u64>) {
+        if self.landing.is_some() {
+            return;
+        }
+        match state {
+            SafetyState::Landing | SafetyState::Landed | SafetyState::Emergency => {
+                self.landing = Some((since_ns, reason.to_string()));
+            }
+            SafetyState::Hold if fault_ns.is_some_and(|f| since_ns >= f) => {
+                self.hold = Some((since_ns, reason.to_string()));
+            }
+            SafetyState::Flying if self.hold.as_ref().is_some_and(|(t, _)| since_ns > *t) => self.hold = None,
+            SafetyState::Hold | SafetyState::Flying => {}
+        }
+    }
+}
+
+/// What a case's run showed: the plain rows its verdict ([`judge`]) reads. Times are
+/// `CLOCK_MONOTONIC` ns from the run's bus.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Observed {
+    /// When the fault was injected (`None`: never).
+    pub fault_ns: Option<u64>,
+    /// When the concerned drones were first all on the ground (sim truth) after it.
+    pub down_ns: Option<u64>,
+    /// Every drone on the ground in the last `sim/truth`.
+    pub all_down_at_end: bool,
+    /// Smallest true distance between two drones, m.
+    pub min_separation_m: f64,
+    /// The launcher's exit code (`None`: killed).
+    pub exit_code: Option<i32>,
+    /// The launcher's output (stdout, stderr, and what the mocap's health said).
+    pub output: String,
+    /// The recording's check: which reader read how much, or why it failed.
+    pub mcap: Result<String, String>,
+    /// Per drone, from `bridge/safety`.
+    pub drones: Vec<DroneSafety>,
+    /// The last `plan` published.
+    pub last_plan_ns: Option<u64>,
+    /// The last `mocap/state` published.
+    pub last_mocap_ns: Option<u64>,
+    /// The last `mocap/state` with the faulted agent's pose fresh.
+    pub last_fresh_pose_ns: Option<u64>,
+    /// The first `plan` after the fault with the faulted agent `Failed`.
+    pub failed_plan_ns: Option<u64>,
+}
+
+impl Observed {
+    /// Nothing seen yet, of `agents` drones.
+    pub fn new(agents: usize) -> Self {
+        Self {
+            fault_ns: None,
+            down_ns: None,
+            all_down_at_end: false,
+            min_separation_m: f64::INFINITY,
+            exit_code: None,
+            output: String::new(),
+            mcap: Err("not read".to_string()),
+            drones: vec![DroneSafety::default(); agents],
+            last_plan_ns: None,
+            last_mocap_ns: None,
+            last_fresh_pose_ns: None,
+            failed_plan_ns: None,
+        }
+    }
+
+    fn since_ns(&self, since: Since) -> Option<u64> {
+        match since {
+            Since::Fault => self.fault_ns,
+            Since::LastPlan => self.last_plan_ns,
+            Since::LastMocap => self.last_mocap_ns,
+            Since::LastFreshPose => self.last_fresh_pose_ns,
+            Since::PlannerFailed => self.failed_plan_ns,
+        }
+    }
+}
+
+/// The run's limits a verdict checks against.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Limits {
+    /// `game.safety_distance_m`, m.
+    pub safety_distance_m: f64,
+    /// The `[safety]` waits.
+    pub safety: brswarm_config::SafetyConfig,
+}
+
+impl Limits {
+    /// The limits of `config`.
+    pub fn of(config: &RunConfig) -> Self {
+        Self { safety_distance_m: config.game.safety_distance_m, safety: config.safety.clone() }
+    }
+}
+
+/// Seconds from `from_ns` to `to_ns` (negative when `to_ns` is earlier).
+fn seconds_between(from_ns: u64, to_ns: u64) -> f64 {
+    (i128::from(to_ns) - i128::from(from_ns)) as f64 * 1e-9
+}
+
+/// The verdict of one case on what its run showed, `bound_s` being its stated bound
+/// (adjusted for the starting height): the row of the table, `pass` and `why` included.
+///
+/// Checks (module docs): the concerned drones on the ground within the bound; every
+/// drone down at the end; the separation; the exit code and message; the recording; and
+/// on `bridge/safety`, the case's [`SafetyRule`] (reason, hold first, no landing before
+/// the rule's wait) and the other drones' reason ([`Case::others`]).
+pub fn judge(case: &Case, bound_s: f64, limits: &Limits, seen: &Observed) -> Row {
     let mut why = Vec::new();
-    let down_after_s = match (fault_ns, down_ns) {
-        (Some(f), Some(d)) => Some(d.saturating_sub(f) as f64 * 1e-9),
+    let down_after_s = match (seen.fault_ns, seen.down_ns) {
+        (Some(f), Some(d)) => Some(seconds_between(f, d).max(0.0)),
         _ => None,
     };
     if case.absorbed {
         // nothing to measure: the run must go on as if nothing happened
-    } else if fault_ns.is_none() {
+    } else if seen.fault_ns.is_none() {
         why.push("the fault was never injected (the run did not start?)".to_string());
     } else {
         match down_after_s {
@@ -472,39 +749,106 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
             None => why.push("the concerned drones never reached the ground".to_string()),
         }
     }
-    if !all_down {
+    if !seen.all_down_at_end {
         why.push("not every drone on the ground at the end".to_string());
     }
-    if min_sep < safety {
-        why.push(format!("separation {min_sep:.3} m < {safety} m"));
+    if seen.min_separation_m < limits.safety_distance_m {
+        why.push(format!("separation {:.3} m < {} m", seen.min_separation_m, limits.safety_distance_m));
     }
-    let exit_code = status.and_then(|s| s.code());
+    let exit_code = seen.exit_code;
     if case.absorbed && exit_code != Some(0) {
         why.push(format!("exit code {exit_code:?}, expected 0 (the stack absorbs this fault)"));
     } else if !case.absorbed && (exit_code == Some(0) || exit_code.is_none()) {
         why.push(format!("exit code {exit_code:?}, expected non-zero"));
     }
-    let named = text.contains(case.expect);
+    let named = seen.output.contains(case.expect);
     if !named {
         why.push(format!("the message does not name {:?}", case.expect));
     }
-    if let Err(e) = &mcap {
+    if let Err(e) = &seen.mcap {
         why.push(format!("recording: {e}"));
     }
-    Ok(Row {
+    let n = seen.drones.len();
+    let concerned: Vec<usize> = match case.agent {
+        Some(a) => vec![a],
+        None => (0..n).collect(),
+    };
+    let mut rule_wait_s: Option<f64> = None;
+    let mut rule_s = None;
+    if let Some(rule) = case.rule {
+        let wait = rule.wait.seconds(&limits.safety);
+        rule_s = Some(wait);
+        let cause = seen.since_ns(rule.after);
+        if cause.is_none() && !case.absorbed {
+            why.push(format!("{:?}: its time was never seen on the bus", rule.after));
+        }
+        for &i in &concerned {
+            let Some((landing_ns, reason)) = seen.drones.get(i).and_then(|d| d.landing.as_ref()) else {
+                why.push(format!("drone {i}: no landing in bridge/safety"));
+                continue;
+            };
+            if reason != rule.reason {
+                why.push(format!("drone {i} landed for {reason}, expected {}", rule.reason));
+            }
+            if rule.holds_first {
+                match &seen.drones[i].hold {
+                    Some((hold_ns, held)) if held == rule.reason && hold_ns <= landing_ns => {}
+                    Some((_, held)) => {
+                        why.push(format!("drone {i} held for {held} before landing, expected {}", rule.reason))
+                    }
+                    None => why.push(format!("drone {i} landed without holding first")),
+                }
+            }
+            if let Some(c) = cause
+                && !case.absorbed
+            {
+                let after = seconds_between(c, *landing_ns);
+                rule_wait_s = Some(rule_wait_s.map_or(after, |w| w.min(after)));
+                if after < wait - rule.after.slack_s() {
+                    why.push(format!(
+                        "drone {i} landed {after:.2} s after {:?}, before the rule's {wait} s",
+                        rule.after
+                    ));
+                }
+            }
+        }
+    }
+    if let Some(others) = case.others {
+        for j in (0..n).filter(|j| !concerned.contains(j)) {
+            match seen.drones[j].landing.as_ref() {
+                Some((_, reason)) if reason == others => {}
+                Some((_, reason)) => {
+                    why.push(format!("drone {j} landed for {reason}, expected {others}: the others fly on"))
+                }
+                None => why.push(format!("drone {j}: no landing in bridge/safety")),
+            }
+        }
+    }
+    fn landing(d: &DroneSafety) -> Option<&(u64, String)> {
+        d.landing.as_ref()
+    }
+    Row {
         case: case.name.to_string(),
         down_after_s,
         bound_s,
-        all_down_at_end: all_down,
-        min_separation_m: min_sep,
-        safety_distance_m: safety,
+        all_down_at_end: seen.all_down_at_end,
+        min_separation_m: seen.min_separation_m,
+        safety_distance_m: limits.safety_distance_m,
         exit_code,
         named,
-        mcap: mcap.unwrap_or_else(|e| format!("unreadable: {e}")),
+        mcap: seen.mcap.clone().unwrap_or_else(|e| format!("unreadable: {e}")),
+        reasons: seen.drones.iter().map(|d| landing(d).map(|(_, r)| r.clone())).collect(),
+        landing_after_s: seen
+            .drones
+            .iter()
+            .map(|d| landing(d).zip(seen.fault_ns).map(|((t, _), f)| seconds_between(f, *t)))
+            .collect(),
+        rule_wait_s,
+        rule_s,
         pass: why.is_empty(),
         skipped: false,
         why,
-    })
+    }
 }
 
 /// Reads the recording: with the official python reader when `BRSWARM_PYTHON` is set,
@@ -561,6 +905,10 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
                 exit_code: None,
                 named: false,
                 mcap: String::new(),
+                reasons: Vec::new(),
+                landing_after_s: Vec::new(),
+                rule_wait_s: None,
+                rule_s: None,
                 pass: false,
                 skipped: true,
                 why: vec!["needs BRSWARM_PYTHON".to_string()],
@@ -610,3 +958,6 @@ pub fn table(rows: &[Row]) -> String {
     }
     s
 }
+
+#[cfg(test)]
+mod tests;

@@ -25,11 +25,14 @@
 //! [`TopState`] of the plans); without a terminal, none; with `--monitor`, the
 //! `brswarm top` view ([`crate::top`]) takes the terminal.
 
+pub mod backoff;
 mod children;
 mod console;
 pub mod placement;
 mod plan_log;
 mod run_id;
+#[cfg(test)]
+mod supervision_tests;
 mod watchdog;
 
 pub use children::{Child, ChildSpec, Children, describe};
