@@ -9,8 +9,10 @@
 
 pub mod coordinator_stack;
 mod mcap_check;
+mod recorded;
 
 pub use mcap_check::python_mcap_check;
+pub use recorded::{DroneSafety, assert_rounds_within_budget, plans_and_rounds, safety_timeline, truth_heights_at};
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};

@@ -143,12 +143,14 @@ fn two_launches_in_parallel_do_not_interfere() {
 }
 
 #[test]
-fn a_killed_planner_is_marked_failed_its_drone_holds_or_lands_and_the_others_arrive() {
+fn a_killed_planner_is_marked_failed_its_drone_holds_then_lands_and_the_others_arrive() {
     let _rt = realtime_lock();
     let scratch = Scratch::new();
     let run_id = "e2e-kill";
     let mut sets = small_swap(&scratch);
-    sets.push("game.steps=80".into()); // time to fly around the landed drone
+    // time to fly around the landed drone, and for its landing (3 s after the failure)
+    // to come well before the end of the run
+    sets.push("game.steps=100".into());
     let child = spawn_launch("configs/swap4.toml", &sets, &[], run_id);
     let victim = poll_until(Duration::from_secs(20), || {
         run_processes(run_id)
@@ -174,14 +176,28 @@ fn a_killed_planner_is_marked_failed_its_drone_holds_or_lands_and_the_others_arr
         }
     }
     assert_eq!(s["collisions"], 0, "{s:#}");
-    // The bridge's safety state machine: the failed planner's drone held, then landed
-    // (after safety.planner_land_s), or was still holding when the run ended and landed
-    // with the others.
+    // The bridge's safety state machine, from bridge/safety in the recording: the failed
+    // planner's drone held for it, then landed for it safety.planner_land_s (3 s) later
+    // (the hold and the landing are both the bridge's own times); the others were not
+    // landed before the end of the run.
     assert_eq!(agents[2]["safety_state"], "landed", "{s:#}");
-    assert!(
-        agents[2]["reason"] == "planner-failed" || agents[2]["reason"] == "run-end",
-        "the failed drone holds, then lands: {s:#}"
-    );
+    assert_eq!(agents[2]["reason"], "planner-failed", "{s:#}");
+    let drones = safety_timeline(&scratch.path("runs").join(run_id).join("run.mcap"));
+    assert_eq!(drones.len(), 4, "{drones:?}");
+    let (landing_ns, reason) = drones[2].landing().unwrap_or_else(|| panic!("drone 2 never landed: {drones:?}"));
+    assert_eq!(reason, "planner-failed", "{:?}", drones[2]);
+    let (hold_ns, held) = drones[2].hold_before_landing().unwrap_or_else(|| panic!("no hold first: {:?}", drones[2]));
+    assert_eq!(held, "planner-failed", "{:?}", drones[2]);
+    let held_s = (landing_ns - hold_ns) as f64 * 1e-9;
+    // (the hold begins at the bridge's first poll after the failed plan, a few ms after
+    // the failure the 3 s count from; how late after 3 s the bridge's poll came is the
+    // machine's, and the exact time is the unit test's on the simulated clock)
+    assert!(held_s >= 3.0 - 0.1, "held {held_s} s before landing, the rule says 3 s");
+    for i in [0, 1, 3] {
+        let (other_ns, why) = drones[i].landing().unwrap_or_else(|| panic!("drone {i} never landed: {drones:?}"));
+        assert_eq!(why, "run-end", "drone {i} was landed early: {:?}", drones[i]);
+        assert!(other_ns > landing_ns, "drone {i} landed before the failed one: {drones:?}");
+    }
 }
 
 #[test]
@@ -200,49 +216,16 @@ fn a_slow_planner_is_counted_late_and_cycles_keep_their_budget() {
     let s = summary_of(&scratch, run_id);
     assert!(s["timing"]["deadline_misses"].as_u64().expect("deadline_misses") > 0, "{s:#}");
     assert_eq!(s["collisions"], 0, "{s:#}");
-    // The budget, as the coordinator enforces it (read from the recording, so it holds
-    // however loaded the machine is): every round is published, and due, within its
-    // cycle's budget (90 ms of a 100 ms cycle by default).
+    // The budget, as the coordinator enforces it (read from the recording's own
+    // timestamps, so it holds however loaded the machine is): every round is published,
+    // and due, within its cycle's budget (90 ms of a 100 ms cycle by default), so no cycle
+    // waited for the slow planner's 150 ms. (How fast the cycles were is `brswarm bench
+    // --stack`'s figure, not a test's.)
     let mcap = scratch.path("runs").join(run_id).join("run.mcap");
-    let (budgets, rounds) = plans_and_rounds(&mcap);
-    assert!(!rounds.is_empty() && !budgets.is_empty(), "the recording has rounds and plans");
-    for r in &rounds {
-        let Some(&(start, budget_us)) = budgets.get(&r.header.cycle) else { continue };
-        let end = start + u64::from(budget_us) * 1000;
-        assert!(budget_us == 90_000, "cycle {}: budget {budget_us} µs, the default is 90 000", r.header.cycle);
-        assert!(r.header.mono_ns < end, "cycle {} round {} published after the budget", r.header.cycle, r.iteration);
-        assert!(r.deadline_mono_ns <= end, "cycle {} round {} due after the budget", r.header.cycle, r.iteration);
-    }
-    // No cycle waited for the slow planner's 150 ms: the median keeps the 100 ms cycle
-    // and even the slowest stay below the injected delay (wall time, hence the slack for
-    // a loaded CI machine; the figures themselves are `brswarm bench --stack`'s).
-    let p50 = s["timing"]["cycle_ms_p50"].as_f64().expect("cycle_ms_p50");
-    let p99 = s["timing"]["cycle_ms_p99"].as_f64().expect("cycle_ms_p99");
-    assert!(p50 <= 100.0, "cycle p50 {p50} ms exceeds the cycle: {s:#}");
-    assert!(p99 < 150.0, "cycle p99 {p99} ms: a cycle waited for the slow planner: {s:#}");
-}
-
-/// From a finalized recording: per cycle, its start (`CLOCK_MONOTONIC` ns) and budget
-/// (µs) from the `plan` topic, and every `ibr/round` message.
-fn plans_and_rounds(
-    path: &std::path::Path,
-) -> (std::collections::BTreeMap<u64, (u64, u32)>, Vec<brswarm_msgs::IbrRound>) {
-    let recording = brswarm_record::Recording::open(path).expect("open the recording");
-    let (mut budgets, mut rounds) = (std::collections::BTreeMap::new(), Vec::new());
-    for m in recording.messages() {
-        let m = m.expect("message");
-        match m.channel.topic.as_str() {
-            brswarm_msgs::services::PLAN => {
-                let p: brswarm_msgs::Plan = postcard::from_bytes(&m.data).expect("plan");
-                if p.budget_us > 0 {
-                    budgets.insert(p.header.cycle, (p.cycle_start_mono_ns, p.budget_us));
-                }
-            }
-            brswarm_msgs::services::IBR_ROUND => rounds.push(postcard::from_bytes(&m.data).expect("round")),
-            _ => {}
-        }
-    }
-    (budgets, rounds)
+    let (budgets, _) = plans_and_rounds(&mcap);
+    assert!(budgets.values().all(|(_, b)| *b == 90_000), "the default budget is 90 000 µs: {budgets:?}");
+    let rounds = assert_rounds_within_budget(&mcap);
+    assert!(rounds >= budgets.len(), "{rounds} rounds checked for {} cycles", budgets.len());
 }
 
 #[test]
@@ -257,7 +240,19 @@ fn ctrl_c_mid_run_exits_zero_with_a_finalized_recording() {
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
     let out = wait_output(child, Duration::from_secs(40));
     assert!(out.status.success(), "ctrl-c exits 0: {}", String::from_utf8_lossy(&out.stderr));
-    let counts = mcap_counts(&scratch.path("runs").join(run_id).join("run.mcap"));
+    let mcap = scratch.path("runs").join(run_id).join("run.mcap");
+    let counts = mcap_counts(&mcap);
     assert!(counts.get("plan").copied().unwrap_or(0) > 0, "{counts:?}");
     assert!(run_processes(run_id).is_empty(), "every process of the run ended");
+    // the first ctrl-c lands every drone, for the operator, and they are down
+    let s = summary_of(&scratch, run_id);
+    for a in s["agents"].as_array().expect("agents") {
+        assert_eq!(a["safety_state"], "landed", "{a:#}");
+        assert_eq!(a["reason"], "operator", "{a:#}");
+    }
+    for (i, d) in safety_timeline(&mcap).iter().enumerate() {
+        assert_eq!(d.landing().map(|(_, r)| r), Some("operator"), "drone {i}: {d:?}");
+        assert!(d.landed_ns().is_some(), "drone {i} touched down: {d:?}");
+    }
+    assert!(last_truth_heights(&mcap).iter().all(|z| *z <= 0.05), "{:?}", last_truth_heights(&mcap));
 }
