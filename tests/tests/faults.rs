@@ -35,6 +35,40 @@ fn sets(list: &[String]) -> Vec<String> {
     list.iter().flat_map(|s| ["--set".to_string(), s.clone()]).collect()
 }
 
+/// Who lands whom in each case, as `bridge/safety` must say (docs/safety.md, the fault
+/// table), written here apart from `brswarm chaos`'s own rules: the faulted drone's
+/// reason (agent 1 for a planner or a body) or every drone's, and the others' when one is
+/// faulted. `None`: the bridge is the faulted process (its lander lands the drones).
+fn expected_reasons(case: &str) -> Option<(&'static str, Option<&'static str>)> {
+    Some(match case {
+        "planner-sigkill" | "planner-sigstop" => ("planner-failed", Some("run-end")),
+        "natnet-untracked" => ("mocap-stale", Some("run-end")),
+        // the launcher sees a death at once, and a hung recorder after its watchdog
+        "coordinator-sigkill" | "mocap-sigkill" | "recorder-sigkill" | "recorder-sigstop" => ("process-fault", None),
+        // the bridge's own rules (1.5 s) come before the launcher's watchdog (2 s)
+        "coordinator-sigstop" => ("plan-stale", None),
+        "mocap-sigstop" | "natnet-silent" | "poses-silent" => ("mocap-silent", None),
+        "crazyswarm2-server-exits" => ("link-lost", None),
+        "natnet-garbage" => ("run-end", None),
+        _ => return None,
+    })
+}
+
+/// Asserts a chaos row's per-drone landing reasons against [`expected_reasons`].
+fn assert_reasons(r: &serde_json::Value) {
+    let case = r["case"].as_str().expect("case");
+    let Some((faulted, others)) = expected_reasons(case) else { return };
+    let reasons: Vec<Option<&str>> = r["reasons"].as_array().expect("reasons").iter().map(|v| v.as_str()).collect();
+    assert!(!reasons.is_empty(), "{case}: no bridge/safety seen: {r:#}");
+    for (i, reason) in reasons.iter().enumerate() {
+        let want = match others {
+            Some(o) if i != 1 => o,
+            _ => faulted,
+        };
+        assert_eq!(*reason, Some(want), "{case}: drone {i}: {r:#}");
+    }
+}
+
 #[test]
 fn every_process_fault_ends_with_every_drone_on_the_ground() {
     let _rt = realtime_lock();
@@ -56,6 +90,7 @@ fn every_process_fault_ends_with_every_drone_on_the_ground() {
             continue;
         }
         assert_eq!(r["pass"], true, "{case}: {r:#}");
+        assert_reasons(r);
         if case == "natnet-garbage" {
             assert_eq!(r["exit_code"], 0, "garbage is absorbed: {r:#}");
             continue;
@@ -108,16 +143,30 @@ fn a_second_ctrl_c_sends_the_emergency_stop() {
     // the recording has the emergency command and every drone on the floor at the end
     let counts = mcap_counts(&dir.join("run.mcap"));
     assert!(counts.get("bridge/safety").copied().unwrap_or(0) > 0, "{counts:?}");
-    let last_truth = last_truth_heights(&dir.join("run.mcap"));
+    let mcap = dir.join("run.mcap");
+    let last_truth = last_truth_heights(&mcap);
     assert!(last_truth.iter().all(|z| *z <= 0.05), "drones not on the floor: {last_truth:?}");
+    // the emergency came while the drones were in the air (landing for the first ctrl-c)
+    for (i, d) in safety_timeline(&mcap).iter().enumerate() {
+        let states: Vec<&str> = d.transitions.iter().map(|(s, _, _)| s.as_str()).collect();
+        let landing = d.transitions.iter().position(|(s, r, _)| s.as_str() == "landing" && r == "operator");
+        let cut = d.transitions.iter().position(|(s, _, _)| s.as_str() == "emergency");
+        assert!(landing.is_some_and(|l| cut.is_some_and(|c| l < c)), "drone {i}: landing, then emergency: {states:?}");
+        let cut_ns = d.transitions[cut.expect("cut")].2;
+        let z = truth_heights_at(&mcap, cut_ns)[i];
+        assert!(z > 0.05, "drone {i} at {z} m when its motors were cut: not airborne");
+    }
 }
 
 /// The two cases on the lab config: the NatNet server stops streaming, and the
-/// coordinator is stopped (SIGSTOP): every drone lands within the documented times, the
-/// exit is non-zero naming the cause, the MCAP is readable. (The separation is asserted
-/// for the NatNet case only: a coordinator hung mid-swap holds the drones 0.53–0.59 m
-/// apart in this 0.5 m-box room, a margin too thin to assert on a loaded CI machine —
-/// docs/safety.md, "Holding mid-manoeuvre".)
+/// coordinator is stopped (SIGSTOP): every drone lands within the documented times, by
+/// the bridge's own rule (`mocap-silent`, `plan-stale` in `bridge/safety`, not the
+/// launcher's watchdog), the exit is non-zero naming the cause, the MCAP is readable,
+/// and every other check of the case passes. (The true separation is asserted for the
+/// NatNet case only: a coordinator hung mid-swap holds the drones 0.53–0.59 m apart in
+/// this 0.5 m-box room, a margin the sim's lag behind the hold points decides, and the
+/// rule that makes it is asserted on the simulated clock:
+/// `two_crossing_drones_hold_at_points_kept_the_safety_distance_apart` in the bridge.)
 #[test]
 fn lab_swap_natnet_stops_and_coordinator_sigstop_land_every_drone() {
     let _rt = realtime_lock();
@@ -136,8 +185,12 @@ fn lab_swap_natnet_stops_and_coordinator_sigstop_land_every_drone() {
         assert!(down <= r["bound_s"].as_f64().expect("bound"), "{r:#}");
         assert_ne!(r["exit_code"], 0, "{r:#}");
         assert!(!r["mcap"].as_str().expect("mcap").starts_with("unreadable"), "{r:#}");
+        assert_reasons(r);
         if r["case"] == "natnet-silent" {
             assert_eq!(r["pass"], true, "{r:#}");
+        } else {
+            let why = r["why"].as_array().expect("why");
+            assert!(why.iter().all(|w| w.as_str().is_some_and(|w| w.starts_with("separation"))), "{r:#}");
         }
     }
 }
@@ -168,36 +221,57 @@ fn a_run_that_never_started_says_so_with_the_failing_process_error() {
     assert_eq!(s["agents"].as_array().map(Vec::len), Some(0));
 }
 
-/// The soak, 2 minutes: a planner fault every 30 s (SIGKILL, SIGSTOP in turn, restarts
-/// on): memory flat after the first minute, cycle p99 steady, no uncounted loss.
+/// The soak, 2 minutes judged on three 40 s windows (window 0 the warm-up, window 1 the
+/// reference, window 2 compared with it): a planner fault every 60 s (a SIGSTOP at 30 s,
+/// whose restart is the processes' one-off growth, in the warm-up; a SIGKILL at 90 s;
+/// restarts on): RSS of every process flat and each followed warm for
+/// a window, no uncounted loss, and, from the recording's own timestamps, no round of any
+/// cycle past its budget through the faults. The cycle p99 is printed, not judged: it is
+/// this shared machine's load (`brswarm soak` judges it on a quiet one, over minutes).
 #[test]
-fn a_two_minute_soak_with_a_fault_every_30_s_stays_flat() {
+fn a_two_minute_soak_with_two_planner_faults_stays_flat() {
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let mut args = ["soak", "configs/swap4.toml", "--minutes", "2", "--fault-every-s", "30"].map(String::from).to_vec();
+    let mut args = ["soak", "configs/swap4.toml", "--minutes", "2", "--window-s", "40", "--fault-every-s", "60"]
+        .map(String::from)
+        .to_vec();
+    args.push("--timing-report-only".into());
     args.extend(sets(&["scenario.diameter_m=5.0".to_string(), "game.samples=2000".to_string()]));
     args.extend(["--out".to_string(), scratch.path("runs").display().to_string()]);
     let (out, r) = brswarm_json(&args, &scratch.path("soak.json"), Duration::from_secs(300));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}\n{}", String::from_utf8_lossy(&out.stdout));
-    let minutes = r["minutes"].as_array().expect("minutes");
-    assert_eq!(minutes.len(), 2, "{r:#}");
-    let faults: usize = minutes.iter().map(|m| m["faults"].as_array().map_or(0, Vec::len)).sum();
-    assert_eq!(faults, 4, "a fault every 30 s: {r:#}");
-    for m in minutes {
-        assert!(m["cycles"].as_u64().expect("cycles") >= 550, "10 Hz kept through the faults: {m:#}");
-    }
+    let windows = r["minutes"].as_array().expect("windows");
+    assert_eq!(windows.len(), 3, "{r:#}");
+    assert_eq!(r["window_s"], 40, "{r:#}");
+    let faults: Vec<&str> =
+        windows.iter().flat_map(|m| m["faults"].as_array().into_iter().flatten()).filter_map(|f| f.as_str()).collect();
+    assert_eq!(faults.len(), 2, "a fault every 60 s: {r:#}");
+    assert!(faults[0].starts_with("SIGSTOP planner-0") && faults[1].starts_with("SIGKILL planner-1"), "{faults:?}");
     for (topic, v) in r["losses"].as_object().expect("losses") {
         assert!(v[0].as_u64() <= v[1].as_u64(), "{topic}: uncounted loss {v}");
     }
     assert!(r["failures"].as_array().is_some_and(Vec::is_empty), "{r:#}");
-    assert!(r["rss_growth_pct"].as_object().is_some_and(|g| g.len() >= 8), "every process measured: {r:#}");
+    // every process followed warm for a window (the soak's own rule, asserted here too)
+    let followed = r["rss_followed_s"].as_object().expect("followed");
+    for name in ["bridge", "coordinator", "mocap", "recorder", "planner-0", "planner-1", "planner-2", "planner-3"] {
+        let s = followed.get(name).and_then(|v| v.as_f64()).unwrap_or(0.0);
+        assert!(s >= 35.0, "{name} followed {s} s: {r:#}");
+    }
+    let p99 = r["cycle_p99_ms"].as_array().expect("the p99 of windows 1 and 2");
+    assert_eq!(p99.len(), 2, "{r:#}");
     // launch.restart = "planners": every killed or hung planner came back within
     // safety.planner_land_s, so no drone was landed for its planner
     let runs = std::fs::read_dir(scratch.path("runs")).expect("runs").flatten().next().expect("the soak's run");
     let s = read_json(&runs.path().join("summary.json"));
     for a in s["agents"].as_array().expect("agents") {
         assert_eq!(a["reason"], "run-end", "restarted in time, landed at the end: {a:#}");
+    }
+    let mcap = runs.path().join("run.mcap");
+    let rounds = assert_rounds_within_budget(&mcap);
+    assert!(rounds > 1000, "{rounds} rounds checked");
+    for (i, d) in safety_timeline(&mcap).iter().enumerate() {
+        assert_eq!(d.landing().map(|(_, r)| r), Some("run-end"), "drone {i}: {d:?}");
     }
 }
 

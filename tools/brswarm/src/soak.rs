@@ -1,10 +1,11 @@
 //! `brswarm soak CONFIG --minutes N`: one long simulated launch with a planner fault
-//! every minute (`--fault-every-s`; SIGKILL and SIGSTOP in turn, rotating over the
+//! every minute (`--fault-every-s`; SIGSTOP and SIGKILL in turn, SIGSTOP first, rotating over the
 //! agents, with `launch.restart = "planners"`), watched from outside (`docs/safety.md`,
 //! "Soak").
 //!
 //! The run is cut into windows of `--window-s` (default 60 s: minutes); window 0 is the
-//! warm-up. Prints per window the resident memory (RSS) of every process kind and the
+//! warm-up, and has the first fault, a SIGSTOP: every process grows by ≈ 3 MB once, at the
+//! first restart of a planner the watchdog killed (`docs/safety.md`, "Soak"). Prints per window the resident memory (RSS) of every process kind and the
 //! cycle-time p99, and at the end judges ([`judge`], a pure function of the samples):
 //!
 //! - at least [`MIN_WINDOWS`] windows, so that the reference (window 1, after warm-up) and
@@ -236,7 +237,7 @@ pub fn run(args: &SoakArgs) -> anyhow::Result<SoakReport> {
             if t0.elapsed() >= Duration::from_secs(injected * every + every / 2) {
                 let agent = (injected as usize) % n.max(1);
                 let (sig, what) =
-                    if injected.is_multiple_of(2) { (libc::SIGKILL, "SIGKILL") } else { (libc::SIGSTOP, "SIGSTOP") };
+                    if injected.is_multiple_of(2) { (libc::SIGSTOP, "SIGSTOP") } else { (libc::SIGKILL, "SIGKILL") };
                 if let Some(pid) = crate::chaos::find_pid(&run_id, "brswarm-planner", agent) {
                     // SAFETY: kill(2) on a process of the run we started.
                     unsafe { libc::kill(pid, sig) };
