@@ -856,6 +856,8 @@ impl<B: Backend> Bridge<B> {
 }
 
 #[cfg(test)]
+mod rule_tests;
+#[cfg(test)]
 mod tests;
 
 #[cfg(test)]

@@ -29,7 +29,7 @@ mod supervisor;
 mod tests;
 
 pub use action::Action;
-pub use backoff::restart_backoff_s;
+pub use backoff::{MAX_DOUBLINGS, restart_backoff_s};
 pub use event::{Event, Exit, Signal};
 pub use params::SupervisorParams;
 pub use role::Role;

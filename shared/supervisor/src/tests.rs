@@ -391,3 +391,28 @@ fn a_lander_leaving_cleanly_while_landing_is_no_fault_but_in_flight_it_is() {
     assert!(lands(&out, SafetyReason::ProcessFault), "the standby lander gone in flight: {out:?}");
     assert_eq!(s.faults(), ["bridge-lander died (exit code 0)"]);
 }
+
+#[test]
+fn exactly_the_watchdog_is_not_hung_and_a_restarted_process_needs_two_beats_again() {
+    let p = SupervisorParams { restart: RestartPolicy::Planners, ..watched() };
+    let mut s = Supervisor::new(p);
+    s.handle(Event::Started { name: "planner-0".into(), pid: 7, at_s: 0.0 });
+    s.handle(Event::Heartbeat { pid: 7, at_s: 0.0 });
+    s.handle(Event::Heartbeat { pid: 7, at_s: 0.2 });
+    assert!(s.handle(Event::Tick { at_s: 2.2 }).is_empty(), "2.0 s silent: not hung yet");
+    let out = s.handle(Event::Tick { at_s: 2.21 });
+    assert!(out.contains(&Action::Kill("planner-0".into())), "{out:?}");
+    let out = s.handle(Event::Tick { at_s: 2.8 });
+    assert!(out.contains(&Action::Restart("planner-0".into())), "{out:?}");
+    s.handle(Event::Started { name: "planner-0".into(), pid: 8, at_s: 2.8 });
+    s.handle(Event::Heartbeat { pid: 8, at_s: 2.9 });
+    assert!(s.handle(Event::Tick { at_s: 60.0 }).is_empty(), "one beat after the restart: not watched yet");
+    // the old pid's beats are not the new process's
+    s.handle(Event::Heartbeat { pid: 7, at_s: 60.1 });
+    assert!(s.handle(Event::Tick { at_s: 120.0 }).is_empty());
+}
+
+#[test]
+fn the_landing_wait_is_the_bridges_own_limit_plus_5_s() {
+    assert_eq!(watched().land_wait_s, 35.0);
+}
