@@ -66,6 +66,20 @@ pub struct RealCase {
     pub exit_zero: bool,
 }
 
+impl RealCase {
+    /// The recorder is killed: its file is recovered by the launcher and carries no stats.
+    fn recorder_killed(&self) -> bool {
+        self.fault == (RealFault::Signal { exe: "brswarm-recorder", signal: libc::SIGKILL })
+    }
+
+    /// The drones' server is gone for good: no radio path is left to land them, and the
+    /// firmware levels out after 0.5 s and cuts the motors after 2 s. What the stack must
+    /// do then is say so (`link-lost`, exit non-zero); the drones' fall is the firmware's.
+    fn no_radio_left(&self) -> bool {
+        self.fault == RealFault::ServerDown(None)
+    }
+}
+
 /// The real-path cases.
 pub fn cases() -> Vec<RealCase> {
     use libc::{SIGHUP, SIGKILL, SIGSTOP, SIGTERM};
@@ -199,12 +213,15 @@ pub fn judge(
     lost: Option<u64>,
 ) -> Result<(), String> {
     let mut why = Vec::new();
-    for (i, d) in drones.iter().enumerate() {
-        if let Err(e) = d {
-            why.push(format!("drone {i}: {e}"));
+    if !case.no_radio_left() {
+        for (i, d) in drones.iter().enumerate() {
+            if let Err(e) = d {
+                why.push(format!("drone {i}: {e}"));
+            }
         }
     }
-    if min_sep_m < safety_m {
+    // with the motors cut (the emergency) the drones are ballistic: no separation to keep
+    if min_sep_m < safety_m && case.fault != RealFault::Emergency {
         why.push(format!("true separation {min_sep_m:.3} m < {safety_m} m"));
     }
     match (case.fault, exit) {
@@ -220,6 +237,7 @@ pub fn judge(
     match lost {
         Some(0) => {}
         Some(n) => why.push(format!("{n} messages counted lost")),
+        None if case.recorder_killed() => {} // recovered up to its last chunk: no stats
         None => why.push("the recording has no recorder stats".into()),
     }
     if why.is_empty() { Ok(()) } else { Err(why.join("; ")) }
@@ -267,7 +285,9 @@ fn run_case(
             standin.args(opts);
         }
         RealFault::ServerDown(back) => {
-            standin.args(["--server-down-after", &format!("{}", 12.0 + args.fault_at_s)]);
+            // ≈ 7 s from the stand-in's start to every drone streaming (launch, take-off,
+            // the go_to to the starts), then the fault time
+            standin.args(["--server-down-after", &format!("{}", 7.0 + args.fault_at_s)]);
             if let Some(b) = back {
                 standin.args(["--server-back-after", &b.to_string()]);
             }
@@ -562,5 +582,15 @@ mod tests {
         assert!(judge(&term, &ok, 0.8, 0.5, Some(1), "SIGTERM", Some(0)).is_err());
         let kill = cases().into_iter().find(|c| c.name == "launcher-sigkill").expect("case");
         assert_eq!(judge(&kill, &ok, 0.8, 0.5, None, "", Some(0)), Ok(()));
+        let rec = cases().into_iter().find(|c| c.name == "recorder-sigkill").expect("case");
+        assert_eq!(judge(&rec, &ok, 0.8, 0.5, Some(1), "recorder died", None), Ok(()), "recovered: no stats");
+        assert!(judge(&case, &ok, 0.8, 0.5, Some(1), "bridge died", None).is_err(), "no stats elsewhere");
+        let gone = cases().into_iter().find(|c| c.name == "server-killed").expect("case");
+        let fell = [Err("level-out at 9 s".to_string()), Ok("landed")];
+        assert_eq!(judge(&gone, &fell, 0.8, 0.5, Some(1), "cf1 link-lost", Some(0)), Ok(()));
+        assert!(judge(&gone, &fell, 0.8, 0.5, Some(0), "", Some(0)).is_err(), "must fail naming link-lost");
+        let em = cases().into_iter().find(|c| c.name == "emergency").expect("case");
+        let locked = [Ok("locked"), Ok("locked")];
+        assert_eq!(judge(&em, &locked, 0.2, 0.5, Some(1), "emergency stop", Some(0)), Ok(()));
     }
 }
