@@ -45,6 +45,8 @@ pub struct WorldLog {
     pub plans: Vec<Plan>,
     /// `ibr/round` messages seen by the "recorder".
     pub rounds: usize,
+    /// Of each of them: cycle, publication and deadline (`CLOCK_MONOTONIC` ns).
+    pub round_times: Vec<(u64, u64, u64)>,
 }
 
 /// What a finished stack saw.
@@ -251,7 +253,10 @@ fn spawn_world(run_id: String, starts: Vec<Vector3<f64>>, dt_s: f64, stop: Arc<A
                 *current = Some(p);
             }
             recorder_plans.drain().expect("plans");
-            log.rounds += recorder_rounds.drain().expect("rounds").len();
+            for r in recorder_rounds.drain().expect("rounds") {
+                log.rounds += 1;
+                log.round_times.push((r.header.cycle, r.header.mono_ns, r.deadline_mono_ns));
+            }
         };
         while began.elapsed() < AT_MOST {
             let stopping = stop.load(Ordering::Relaxed);

@@ -57,6 +57,7 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
     // 2 s of plans at 10 Hz, each from the latest mocap state.
     let mut latest = first;
     let mut velocities = Vec::new();
+    let mut first_plan_ns = None;
     for cycle in 1..=20 {
         for s in states.drain().expect("drain") {
             if cycle > 15 && s.valid[0] {
@@ -64,14 +65,21 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
             }
             latest = s;
         }
-        plans.publish(&plan_from(&bus, cycle, &latest, &[start0, start1])).expect("publish plan");
+        let plan = plan_from(&bus, cycle, &latest, &[start0, start1]);
+        first_plan_ns.get_or_insert(plan.header.mono_ns);
+        plans.publish(&plan).expect("publish plan");
         thread::sleep(Duration::from_millis(100));
     }
     let end = wait_for(&states, Duration::from_secs(1), |s| s.valid[0] && s.valid[1]).expect("still tracked");
     let moved0 = Vector3::from(end.position_m[0]) - start0;
     let moved1 = Vector3::from(end.position_m[1]) - start1;
+    // At 0.5 m/s from the first plan to the last state: no farther than that, from the
+    // messages' own timestamps (a loaded machine stretches the 20 sleeps of 100 ms, and
+    // the flight with them), and at least 0.6 m of the 1 m of 2 s (the speed-up lags).
     // (the sim's 2 mm-per-step disturbance makes the drones jitter by ≈ 1 cm)
-    assert!(moved0.y > 0.6 && moved0.y < 1.1, "agent 0 moved {moved0:?} (0.5 m/s for 2 s)");
+    let flown_s = end.header.mono_ns.saturating_sub(first_plan_ns.expect("a plan")) as f64 * 1e-9;
+    assert!(moved0.y > 0.6, "agent 0 moved {moved0:?} (0.5 m/s for 2 s)");
+    assert!(moved0.y < SPEED_MPS * flown_s + 0.05, "agent 0 moved {moved0:?} in {flown_s:.2} s at {SPEED_MPS} m/s");
     assert!(moved0.x.abs() < 0.05 && moved0.z.abs() < 0.05, "agent 0 left its line: {moved0:?}");
     assert!(moved1.norm() < 0.05, "agent 1 drifted {moved1:?}");
     assert!(velocities.len() > 20, "{} states in the last 0.5 s", velocities.len());

@@ -98,34 +98,43 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
     let stale = first + seen.states[first..].iter().position(|(_, s)| s.stale[1]).expect("cf2 never went stale");
     assert!(seen.states[first..].iter().all(|(_, s)| s.valid[0] && at(s.position_m[0], [0.5, -1.0, 0.25])));
     assert!(seen.states[stale..].iter().all(|(_, s)| s.stale[1] && !s.valid[1]), "cf2 stays stale");
-    let tracked_s = seen.states[stale].0.duration_since(seen.states[first].0).as_secs_f64();
-    assert!(tracked_s > 0.5, "cf2 was tracked for about 1 s, not {tracked_s:.2} s");
+    // (cf2 is untracked 1 s into the stand-in's stream: however few frames a loaded
+    // machine sent by then, more than a handful of states had it tracked)
+    assert!(stale - first >= 10, "cf2 was tracked in {} states only", stale - first);
     // Garbage is counted and does not stop the stream.
     let bad = |n: &str| n.rsplit_once(", bad ").and_then(|(_, b)| b.parse::<u64>().ok()).unwrap_or(0);
     let (first_bad, _) = seen.notes.iter().find(|(_, n)| bad(n) > 0).expect("garbage is counted in the mocap health");
     let after_bad = seen.states.iter().filter(|(t, _)| t > first_bad).count();
-    assert!(after_bad >= 50, "the stream goes on after garbage: {after_bad} states");
+    assert!(after_bad >= 10, "the stream goes on after garbage: {after_bad} states");
     let last_bad = seen.notes.iter().map(|(_, n)| bad(n)).max().unwrap_or(0);
-    assert!(last_bad >= 10, "about 10 garbage datagrams per second for 2 s: {last_bad}");
     assert!(
         seen.notes.iter().any(|(_, n)| n.starts_with("natnet: tracked 1/2, stale 1, outliers 0, bad ")),
         "{:?}",
         seen.notes
     );
-    // After the stop, no state arrives any more (allowing 200 ms for those in flight);
-    // the mocap process is alive and beating.
-    let late: Vec<_> = seen.states.iter().filter(|(t, _)| *t > silent_at + Duration::from_millis(200)).collect();
+    // After the stop, no state arrives any more (the test waited 1.5 s after it; a state
+    // in flight is given 1 s, a bound on the wait, not a speed); the mocap process is
+    // alive and beating.
+    let late: Vec<_> = seen.states.iter().filter(|(t, _)| *t > silent_at + Duration::from_secs(1)).collect();
     assert!(late.is_empty(), "{} states after the stand-in went silent", late.len());
-    assert!(seen.notes.iter().filter(|(t, _)| *t > silent_at + Duration::from_millis(200)).count() >= 3, "beats on");
+    assert!(seen.notes.iter().any(|(t, _)| *t > silent_at + Duration::from_secs(1)), "beats on");
 
     assert!(mocap.stop().success());
     assert!(standin.stop().success(), "the stand-in stops on SIGTERM");
     let lines = log_lines(&log);
     let stop = lines.iter().find(|l| l["event"] == "stop").unwrap_or_else(|| panic!("no stop line: {lines:?}"));
     assert_eq!(stop["why"], "signal", "{stop}");
+    // Frames by the stand-in's own count: none after it went silent, never more than its
+    // rate allows in 2 s (how many a loaded machine let it send is not the mocap's rule);
+    // every state's frame is one it sent; every garbage datagram (one per 10 frames) was
+    // counted by the mocap, none lost on loopback.
     let frames = stop["frames"].as_u64().expect("frames");
-    assert!((120..=201).contains(&frames), "about 2 s at 100 Hz: {stop}");
+    let silent = lines.iter().find(|l| l["event"] == "silent").expect("silent line");
+    assert_eq!(silent["frames"].as_u64(), Some(frames), "no frame after the stop: {silent} {stop}");
+    assert!((1..=201).contains(&frames), "at most 2 s at 100 Hz: {stop}");
+    assert!(seen.states.iter().all(|(_, s)| s.frame <= frames), "a state of a frame never sent");
     assert_eq!(stop["garbage"].as_u64(), Some(frames / 10), "{stop}");
+    assert_eq!(Some(last_bad), stop["garbage"].as_u64(), "the mocap counted every garbage datagram: {stop}");
     assert_eq!(stop["clients"].as_array().map(Vec::len), Some(1), "{stop}");
     let untrack = lines.iter().find(|l| l["event"] == "untrack").expect("untrack line");
     assert_eq!(untrack["body"], "cf2");

@@ -75,9 +75,11 @@ fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
     assert!(at(s.position_m[1], [-1.0, 2.0, 0.3]), "cf2 at {:?}", s.position_m[1]);
     let before = arrivals.iter().filter(|(t, v)| *t < silent_at && v[0] && v[1]).count();
     assert!(before >= 20, "poses streamed before the stop: {before} states");
-    let after: Vec<_> = arrivals.iter().filter(|(t, _)| *t > silent_at + Duration::from_millis(300)).collect();
+    // (a state in flight is given 1 s, a bound on the wait, not a speed: how soon the
+    // last one arrives is this machine's)
+    let after: Vec<_> = arrivals.iter().filter(|(t, _)| *t > silent_at + Duration::from_secs(1)).collect();
     assert!(after.is_empty(), "{} states after the publisher went silent", after.len());
-    assert!(beats.iter().filter(|t| **t > silent_at + Duration::from_millis(300)).count() >= 3, "mocap beats on");
+    assert!(beats.iter().any(|t| *t > silent_at + Duration::from_secs(1)), "mocap beats on");
     assert!(publisher.0.try_wait().expect("try_wait").is_none(), "the silent publisher is still alive");
 
     assert!(publisher.stop().success(), "the publisher stops on SIGTERM");

@@ -2,15 +2,23 @@
 //! `brswarm launch` shows its processes, cycle figures and agents (and `--once` prints
 //! the same frame as text); `launch` on a terminal draws one live status line, redrawn
 //! in place; `launch --monitor` shows the view in its own terminal, ctrl-c in the view
-//! lands the run.
+//! lands the run. The flights are long (30 s at most) and end with a ctrl-c once the
+//! views were seen, so no check races the end of a flight on a loaded machine.
 
 use std::time::Duration;
 
 use brswarm_e2e::*;
 
-/// A 4-agent swap: 3 m circle, 2000 samples, at most 10 s of flight.
+/// A 4-agent swap: 3 m circle, 2000 samples, at most 30 s of flight (the drones hover at
+/// their goals until then: the tests end it).
 fn swap4(scratch: &Scratch) -> Vec<String> {
-    vec![scratch.run_dir_set(), "scenario.diameter_m=3.0".into(), "game.samples=2000".into(), "game.steps=50".into()]
+    vec![
+        scratch.run_dir_set(),
+        "scenario.diameter_m=3.0".into(),
+        "game.samples=2000".into(),
+        "game.steps=150".into(),
+        "game.goal_tolerance_m=1e-9".into(),
+    ]
 }
 
 fn launch_command(sets: &[String], run_id: &str, extra: &str) -> String {
@@ -39,6 +47,17 @@ fn shows_the_stack(screen: &str) -> bool {
         rows.iter().any(|w| w.len() > 4 && w[0] == i.to_string() && w[1] == format!("cf{}", i + 1) && w[2] == "0.100")
     });
     processes && agents && screen.contains("cycle time p50") && screen.contains("budget 90 ms")
+}
+
+/// The pid of `brswarm launch … --run-id RUN_ID`.
+fn launcher_pid(run_id: &str) -> Option<i32> {
+    std::fs::read_dir("/proc").ok()?.flatten().find_map(|e| {
+        let pid = e.file_name().to_string_lossy().parse::<i32>().ok()?;
+        let raw = std::fs::read(e.path().join("cmdline")).ok()?;
+        let args: Vec<String> = raw.split(|b| *b == 0).map(|a| String::from_utf8_lossy(a).into_owned()).collect();
+        let launch = args.get(1).is_some_and(|a| a == "launch");
+        (launch && args.windows(2).any(|w| w[0] == "--run-id" && w[1] == run_id)).then_some(pid)
+    })
 }
 
 #[test]
@@ -85,10 +104,16 @@ fn top_and_the_status_line_follow_a_live_launch_under_tmux() {
         "{launch}"
     );
 
-    // q quits top; the run goes on to its end
+    // q quits top; the run goes on until a ctrl-c in its terminal lands it
     tmux.send_keys("top", "q");
     let code = tmux.wait_exit("top", Duration::from_secs(5));
     assert_eq!(code, 0, "top exit status {code}:\n{}", tmux.screen("top"));
+    assert!(tmux.screen("launch").contains("· at goal"), "the run still flies:\n{}", tmux.screen("launch"));
+    // (SIGINT to the launcher itself: a terminal's ctrl-c would also echo "^C" into the
+    // status line; the terminal's key is the monitor test's below)
+    let launcher = launcher_pid(run_id).expect("the launcher runs");
+    // SAFETY: kill(2) on the launcher this test started (in its tmux window).
+    unsafe { libc::kill(launcher, libc::SIGINT) };
     let code = tmux.wait_exit("launch", Duration::from_secs(90));
     assert_eq!(code, 0, "launch exit status {code}:\n{}", tmux.history("launch"));
     let end = tmux.history("launch");
@@ -112,9 +137,7 @@ fn launch_monitor_shows_the_view_and_ctrl_c_in_it_lands() {
     let scratch = Scratch::new();
     let run_id = "e2e-monitor";
     let tmux = Tmux::new(200, 50);
-    let mut sets = swap4(&scratch);
-    sets.push("game.steps=150".into()); // long enough to be interrupted
-    tmux.window("launch", &workspace(), &launch_command(&sets, run_id, "--monitor"));
+    tmux.window("launch", &workspace(), &launch_command(&swap4(&scratch), run_id, "--monitor"));
     let view = tmux.wait_screen("launch", Duration::from_secs(30), "the live stack", shows_the_stack);
     assert!(view.contains("ctrl-c lands"), "{view}");
 

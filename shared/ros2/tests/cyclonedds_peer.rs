@@ -177,30 +177,31 @@ fn polled_calls_survive_late_and_lost_answers() {
     }
     assert!(emergency.is_service_available(&node));
     let policy = CallPolicy { attempts: 4, attempt_timeout: Duration::from_millis(250) };
-    // Drives a call to its end; returns (status, attempts, longest poll).
+    // Drives a call to its end; returns (status, attempts, polls).
     fn drive<Req: brswarm_ros2::ros2_client::Message + Clone + 'static>(
         caller: &brswarm_ros2::ServiceCaller<Req, EmptyResponse>,
         mut call: brswarm_ros2::PendingCall<Req>,
-    ) -> (CallStatus<EmptyResponse>, u32, Duration) {
-        let mut longest = Duration::ZERO;
+    ) -> (CallStatus<EmptyResponse>, u32, u32) {
+        let mut polls = 0;
         loop {
-            let t = Instant::now();
             let status = caller.poll_call(&mut call);
-            longest = longest.max(t.elapsed());
+            polls += 1;
             if status != CallStatus::Pending {
-                return (status, call.attempts_sent(), longest);
+                return (status, call.attempts_sent(), polls);
             }
             std::thread::sleep(Duration::from_millis(2));
         }
     }
     let dur = brswarm_ros2::Duration::from_secs_f64(1.0);
-    let (status, attempts, longest) = drive(
+    let (status, attempts, polls) = drive(
         &takeoff,
         takeoff.start_call(TakeoffRequest { group_mask: 0, height: 0.5, duration: dur }, policy).unwrap(),
     );
     assert_eq!(status, CallStatus::Answered(EmptyResponse::default()), "takeoff answered 0.7 s late");
     assert!(attempts >= 3, "the answer to attempt 1 came during attempt {attempts}");
-    assert!(longest < Duration::from_millis(20), "a poll took {longest:?}");
+    // polls do not wait for the answer (timing-free: a poll that waited out an attempt
+    // would make about one poll per attempt; a free one makes many per attempt)
+    assert!(polls > 3 * attempts, "{polls} polls for {attempts} attempts: a poll waited");
     let (status, attempts, _) =
         drive(&land, land.start_call(LandRequest { group_mask: 0, height: 0.04, duration: dur }, policy).unwrap());
     assert_eq!(

@@ -59,12 +59,20 @@ fn stack_bench_prints_and_writes_the_figures() {
     for key in ["ratio", "ratio_all", "in_process_ms_per_iteration", "stack_ms_per_iteration"] {
         assert!(c[key].as_f64().is_some_and(|x| x > 0.0), "{key} not positive: {f}");
     }
-    assert!(c["identical_cycles"].as_u64().is_some(), "{f}");
+    // A clean cycle (no deadline missed) of the stack is its in-process replay bit for
+    // bit: every one of them is identical, whatever the machine's load; the others may
+    // differ (a late answer changes the profile), never more of them than there are.
+    let count = |key: &str| c[key].as_u64().unwrap_or_else(|| panic!("{key} missing: {f}"));
+    assert_eq!(count("identical_clean_cycles"), count("cycles_compared"), "a clean cycle differed: {f}");
+    assert!(count("identical_cycles") >= count("identical_clean_cycles"), "{f}");
+    assert!(count("identical_cycles") <= count("cycles_all") && count("cycles_all") >= count("cycles_compared"), "{f}");
     for figure in ["exchange_latency", "coordinator_overhead"] {
         let p = &f[figure];
         assert!(p["count"].as_u64().is_some_and(|n| n >= 1), "{figure}: {f}");
-        assert!(p["p50_us"].is_number() && p["p99_us"].is_number(), "{figure}: {f}");
+        let (p50, p99) = (p["p50_us"].as_f64(), p["p99_us"].as_f64());
+        assert!(p50.is_some_and(|a| p99.is_some_and(|b| 0.0 <= a && a <= b)), "{figure}: p50 ≤ p99: {f}");
     }
-    assert!(f["load_average_before_stack"].is_number() || f["load_average_before_stack"].is_null());
+    // /proc/loadavg is there on Linux: the figure is the machine's load, ≥ 0
+    assert!(f["load_average_before_stack"].as_f64().is_some_and(|l| l >= 0.0), "{f}");
     assert!(Path::new(f["run_dir"].as_str().expect("run_dir")).join("run.mcap").exists(), "{f}");
 }
