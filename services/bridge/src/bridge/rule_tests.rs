@@ -277,6 +277,9 @@ impl Backend for RefusesLand {
     fn emergency(&mut self) -> Result<(), BackendError> {
         self.sim.emergency()
     }
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.sim.emergency_one(agent)
+    }
     fn phase(&self, agent: usize) -> DronePhase {
         self.sim.phase(agent)
     }
