@@ -102,6 +102,11 @@ struct Args {
     /// JSON-lines log file (start, connect, untrack, silent, stop).
     #[arg(long)]
     log: Option<PathBuf>,
+    /// Stream the bodies where run RUN_ID's simulated drones truly are (its `sim/truth`,
+    /// body i = agent i) once that arrives, as a real mocap sees real drones; before it,
+    /// at `--bodies`' positions.
+    #[arg(long, value_name = "RUN_ID")]
+    follow_run: Option<String>,
 }
 
 /// One rigid body of `--bodies`.
@@ -222,15 +227,21 @@ impl Plan {
     }
 
     /// The bodies of a frame sent `t` s after streaming began.
-    fn frame_bodies(&self, t: f64) -> Vec<PlannedBody> {
+    /// The bodies at stream time `t`, at `truth` (m, body i = agent i) where given, else
+    /// at their `--bodies` positions.
+    fn frame_bodies(&self, t: f64, truth: &[[f64; 3]]) -> Vec<PlannedBody> {
         self.args
             .bodies
             .0
             .iter()
             .zip(&self.untrack_at)
-            .map(|(b, until)| match until {
+            .enumerate()
+            .map(|(i, (b, until))| match until {
                 Some(at) if t >= *at => PlannedBody::dropout(b.id),
-                _ => PlannedBody::tracked(b.id, b.position_m, [0.0, 0.0, 0.0, 1.0]),
+                _ => {
+                    let at = truth.get(i).map_or(b.position_m, |p| [p[0] as f32, p[1] as f32, p[2] as f32]);
+                    PlannedBody::tracked(b.id, at, [0.0, 0.0, 0.0, 1.0])
+                }
             })
             .collect()
     }
@@ -318,6 +329,16 @@ fn run(plan: &Plan, log: &mut Log, stop: &AtomicBool) -> anyhow::Result<()> {
     let mut sent = Sent::default();
     let mut number = 0i32;
     let mut buf = [0u8; 2048];
+    // --follow-run: the run's sim/truth, read on its own bus
+    let follow = match &a.follow_run {
+        Some(run) => {
+            let bus = brswarm_msgs::Bus::open(run, "natnet-standin").context("--follow-run: joining the run's bus")?;
+            let sub = bus.subscriber(brswarm_msgs::topic::SIM_TRUTH).context("--follow-run: sim/truth")?;
+            Some((bus, sub))
+        }
+        None => None,
+    };
+    let mut truth: Vec<[f64; 3]> = Vec::new();
     let why = loop {
         if stop.load(Ordering::SeqCst) {
             break "signal";
@@ -366,8 +387,12 @@ fn run(plan: &Plan, log: &mut Log, stop: &AtomicBool) -> anyhow::Result<()> {
         // Catch up without a burst after a stall: the next frame is a period from now.
         next_frame = (next_frame + period).max(now);
         number = number.wrapping_add(1).max(1);
+        if let Some((_, sub)) = &follow {
+            sub.drain_with(|m: &brswarm_msgs::SimTruth| truth = m.position_m[..m.agent_count()].to_vec())
+                .context("--follow-run: reading sim/truth")?;
+        }
         let datagram = server
-            .datagram(number, t, &plan.frame_bodies(t))
+            .datagram(number, t, &plan.frame_bodies(t, &truth))
             .map_err(|e| anyhow::anyhow!("encoding frame {number}: {e}"))?;
         for c in &clients {
             let _ = socket.send_to(&datagram, c);
@@ -456,10 +481,14 @@ mod tests {
             .expect("args");
         let plan = Plan::new(args).expect("plan");
         let server = SyntheticServer::new(Version::V4_1, 10_000_000);
-        assert_eq!(plan.frame_bodies(0.5)[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
-        assert_eq!(plan.frame_bodies(1.0)[1], PlannedBody::dropout(2));
-        assert_eq!(plan.frame_bodies(1.0)[0], PlannedBody::tracked(1, [1.0, 2.0, 3.0], [0.0, 0.0, 0.0, 1.0]));
-        assert!(server.datagram(1, 1.0, &plan.frame_bodies(1.0)).is_ok());
+        assert_eq!(plan.frame_bodies(0.5, &[])[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(plan.frame_bodies(1.0, &[])[1], PlannedBody::dropout(2));
+        assert_eq!(plan.frame_bodies(1.0, &[])[0], PlannedBody::tracked(1, [1.0, 2.0, 3.0], [0.0, 0.0, 0.0, 1.0]));
+        // --follow-run: where the drones truly are, for the agents the truth has
+        let truth = [[7.0, 8.0, 0.0]];
+        assert_eq!(plan.frame_bodies(0.5, &truth)[0], PlannedBody::tracked(1, [7.0, 8.0, 0.0], [0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(plan.frame_bodies(0.5, &truth)[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
+        assert!(server.datagram(1, 1.0, &plan.frame_bodies(1.0, &[])).is_ok());
         assert!(plan.server_info().is_ok() && plan.model_def().is_ok());
     }
 }

@@ -386,6 +386,7 @@ fn start_standin(
     case: &Case,
     config: &RunConfig,
     out: &Path,
+    run_id: &str,
 ) -> anyhow::Result<Option<(Peer, Vec<String>)>> {
     let bodies: Vec<String> = config
         .scenario()
@@ -403,6 +404,9 @@ fn start_standin(
             anyhow::ensure!(exe.exists(), "{} is missing: cargo build --workspace --bins builds it", exe.display());
             let mut cmd = Process::new(&exe);
             cmd.arg("--bodies").arg(bodies.join(";")).arg("--command-port").arg("0").arg("--timeout").arg("120");
+            // the bodies where the simulated drones truly are (the bridge confirms their
+            // touch-downs by mocap)
+            cmd.arg("--follow-run").arg(run_id);
             cmd.arg("--log").arg(&log).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
             match f {
                 SourceFault::Silent => cmd.arg("--stop-after").arg(&at),
@@ -477,7 +481,7 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
     let run_id = format!("chaos-{}-{}", case.name, std::process::id());
     let run_dir = out.join("runs");
     let exe = std::env::current_exe().context("locating brswarm")?;
-    let standin = start_standin(args, case, config, out)?;
+    let standin = start_standin(args, case, config, out, &run_id)?;
     let mut cmd = Process::new(&exe);
     cmd.arg("launch").arg(&args.config).arg("--run-id").arg(&run_id);
     for s in args.set.iter().chain(standin.iter().flat_map(|(_, sets)| sets)) {
