@@ -47,15 +47,20 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let procs = poll_until(Duration::from_secs(20), || {
         let p = run_processes(run_id);
         let planners: Vec<&RunProcess> = p.iter().filter(|p| p.exe == "brswarm-planner").collect();
-        (planners.len() == 4 && p.len() == 8 && planners.iter().all(|p| pinned(p))).then_some(p)
+        // 4 planners, coordinator, mocap, bridge, the standby lander, recorder
+        (planners.len() == 4 && p.len() == 9 && planners.iter().all(|p| pinned(p))).then_some(p)
     })
-    .unwrap_or_else(|| panic!("expected 4 pinned planners + 4 services, saw {:?}", run_processes(run_id)));
+    .unwrap_or_else(|| panic!("expected 4 pinned planners + 5 services, saw {:?}", run_processes(run_id)));
     let planners: Vec<&RunProcess> = procs.iter().filter(|p| p.exe == "brswarm-planner").collect();
     let pids: std::collections::BTreeSet<u32> = planners.iter().map(|p| p.pid).collect();
     assert_eq!(pids.len(), 4, "each planner has its own PID: {planners:?}");
     for exe in ["brswarm-mocap", "brswarm-coordinator", "brswarm-bridge", "brswarm-recorder"] {
         assert!(procs.iter().any(|p| p.exe == exe), "{exe} runs: {procs:?}");
     }
+    assert!(
+        procs.iter().any(|p| p.exe == "brswarm-bridge" && p.cmdline.iter().any(|a| a == "--standby")),
+        "the standby lander runs beside the bridge: {procs:?}"
+    );
     let out = wait_output(child, RUN_TIMEOUT);
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -234,7 +239,8 @@ fn ctrl_c_mid_run_exits_zero_with_a_finalized_recording() {
     let scratch = Scratch::new();
     let run_id = "e2e-sigint";
     let child = spawn_launch("configs/swap4.toml", &small_swap(&scratch), &[], run_id);
-    poll_until(Duration::from_secs(20), || (run_processes(run_id).len() == 8).then_some(())).expect("stack starts");
+    // 4 planners, coordinator, mocap, bridge, the standby lander, recorder
+    poll_until(Duration::from_secs(20), || (run_processes(run_id).len() == 9).then_some(())).expect("stack starts");
     std::thread::sleep(Duration::from_secs(2));
     // SAFETY: kill(2) of our own child.
     unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
