@@ -138,6 +138,11 @@ impl Supervisor {
         }
     }
 
+    /// Its rules in numbers.
+    pub fn params(&self) -> &SupervisorParams {
+        &self.params
+    }
+
     /// Where the run is.
     pub fn phase(&self) -> Phase {
         self.phase

@@ -295,7 +295,10 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
     // Started in order; a process that cannot be started leaves the others to end on
     // SIGTERM (`Children`'s drop: a bridge already up lands what it took off).
     let children = Children::spawn_all(setup.specs)?;
-    let sup = Supervisor::new(SupervisorParams::from_launch(&config.launch));
+    // the landing wait comes from the bridge's own landing limit (one owner: land_wait)
+    let params =
+        SupervisorParams { land_wait_s: land_wait().as_secs_f64(), ..SupervisorParams::from_launch(&config.launch) };
+    let sup = Supervisor::new(params);
     let mut shell = Shell::new(
         children,
         ports,

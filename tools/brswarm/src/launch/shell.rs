@@ -373,7 +373,7 @@ impl Shell {
     fn last_resort(&mut self) {
         self.console.err("the launcher's supervision keeps failing: landing every drone, then stopping");
         self.publish(Command::Land, SafetyReason::ProcessFault);
-        let until = Instant::now() + super::land_wait();
+        let until = Instant::now() + Duration::from_secs_f64(self.sup.params().land_wait_s);
         while Instant::now() < until {
             let mut down = false;
             let _ = self.ports.safety.drain_with(|r: &SafetyReport| down = r.all_down());
