@@ -2,8 +2,8 @@
 //! bridge.backend=crazyswarm2 --dry-run` against a Crazyswarm2 stand-in written with
 //! PyPI `cyclonedds` (`tests/peers/crazyswarm2_server.py`, not our code) performs the
 //! whole flight sequence on the wire: wait for `/all/emergency`, per robot take-off and
-//! go_to its start, `cmd_full_state` streamed at `bridge.setpoint_hz`,
-//! `notify_setpoints_stop`, land; every high-level command to the dry-run group.
+//! go_to its start, `cmd_full_state` streamed at `bridge.setpoint_hz`, then the
+//! hand-over `land`, `notify_setpoints_stop`; every high-level command to the dry-run group.
 
 use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
@@ -21,15 +21,15 @@ const STARTS: [[f64; 3]; 6] =
 /// `full_state` collapsed into one) against the whole dry-run flight:
 ///
 /// ```text
-/// takeoff [go_to]  go_to*  full_state  (notify_setpoints_stop go_to* full_state)*  notify_setpoints_stop land
+/// takeoff [go_to]  go_to*  full_state  land notify_setpoints_stop
 /// ```
 ///
 /// The take-off, the `go_to` to its start when the drone sits away from it
-/// (`to_start`), the stream, and at the end `notify_setpoints_stop` and `land`. In
-/// between the bridge may hold a drone whose plans go stale (`notify_setpoints_stop` if
-/// it was streaming, then `go_to` the hold point; a hold's calls not yet sent when the
-/// stream resumes are dropped), before the stream starts too (then there is no
-/// `notify`). Returns the number of holds after the stream started, or what is wrong.
+/// (`to_start`), maybe hold `go_to`s before the stream starts (the drone is under the
+/// high-level commander then), the stream — a hold of a streaming drone is streamed
+/// (docs/safety.md), so it calls nothing — and at the end the hand-over: `land`, then
+/// `notify_setpoints_stop`. Returns the number of hold `go_to`s before the stream, or
+/// what is wrong.
 fn flight_holds(seq: &[String], to_start: bool) -> Result<usize, String> {
     let mut rest: Vec<&str> = seq.iter().map(String::as_str).collect();
     fn expect(what: &str, rest: &mut Vec<&str>) -> Result<(), String> {
@@ -44,46 +44,39 @@ fn flight_holds(seq: &[String], to_start: bool) -> Result<usize, String> {
     if to_start {
         expect("go_to", &mut rest).map_err(|e| format!("{e} (it starts away from its start)"))?;
     }
-    // the frame: the stream, then notify and land, nothing after
-    let n = rest.len();
-    if n < 3 || rest[n - 3..] != ["full_state", "notify_setpoints_stop", "land"] {
-        return Err("the flight does not end streaming, notify_setpoints_stop, land".into());
-    }
-    rest.truncate(n - 2);
+    let mut holds = 0;
     while rest.first() == Some(&"go_to") {
         rest.remove(0); // held before streaming
-    }
-    expect("full_state", &mut rest)?;
-    let mut holds = 0;
-    while !rest.is_empty() {
-        expect("notify_setpoints_stop", &mut rest).map_err(|e| format!("{e} after streaming"))?;
-        while rest.first() == Some(&"go_to") {
-            rest.remove(0);
-        }
-        expect("full_state", &mut rest).map_err(|e| format!("{e} after a hold"))?;
         holds += 1;
     }
-    Ok(holds)
+    expect("full_state", &mut rest)?;
+    expect("land", &mut rest).map_err(|e| format!("{e} after streaming (the hand-over starts with land)"))?;
+    expect("notify_setpoints_stop", &mut rest).map_err(|e| format!("{e} after land"))?;
+    match rest.first() {
+        None => Ok(holds),
+        Some(x) => Err(format!("{x} after the hand-over")),
+    }
 }
 
 #[test]
 fn the_flight_sequence_check_accepts_holds_and_rejects_anything_else() {
     let seq = |s: &str| s.split(' ').map(String::from).collect::<Vec<_>>();
-    let end = "full_state notify_setpoints_stop land";
+    let end = "full_state land notify_setpoints_stop";
     assert_eq!(flight_holds(&seq(&format!("takeoff go_to {end}")), true), Ok(0));
     assert_eq!(flight_holds(&seq(&format!("takeoff {end}")), false), Ok(0));
-    let held = format!("takeoff go_to full_state notify_setpoints_stop go_to full_state notify_setpoints_stop {end}");
-    assert_eq!(flight_holds(&seq(&held), true), Ok(2));
-    assert_eq!(flight_holds(&seq(&format!("takeoff go_to go_to {end}")), false), Ok(0), "held before streaming");
+    assert_eq!(flight_holds(&seq(&format!("takeoff go_to go_to go_to {end}")), true), Ok(2), "held before streaming");
     for wrong in [
-        format!("takeoff {end}"),                               // no go_to to its start
-        format!("go_to takeoff {end}"),                         // not the take-off first
-        format!("takeoff go_to {end} go_to"),                   // a call after the landing
-        "takeoff go_to full_state land".to_string(),            // land without notify
-        format!("takeoff go_to full_state go_to {end}"),        // a hold without notify
-        format!("takeoff go_to full_state takeoff {end}"),      // a second take-off
-        format!("takeoff go_to full_state emergency {end}"),    // an emergency
-        "takeoff go_to notify_setpoints_stop land".to_string(), // nothing streamed
+        format!("takeoff {end}"),                                              // no go_to to its start
+        format!("go_to takeoff {end}"),                                        // not the take-off first
+        format!("takeoff go_to {end} go_to"),                                  // a call after the landing
+        "takeoff go_to full_state notify_setpoints_stop land".to_string(),     // notify first: motors off
+        "takeoff go_to full_state land".to_string(),                           // never handed over
+        format!("takeoff go_to full_state go_to {end}"),                       // a go_to while streaming
+        format!("takeoff go_to full_state notify_setpoints_stop go_to {end}"), // an old-style hold
+        format!("takeoff go_to full_state takeoff {end}"),                     // a second take-off
+        format!("takeoff go_to full_state emergency {end}"),                   // an emergency
+        "takeoff go_to land notify_setpoints_stop".to_string(),                // nothing streamed
+        format!("takeoff go_to {end} full_state"),                             // a stream after the hand-over
     ] {
         assert!(flight_holds(&seq(&wrong), true).is_err(), "{wrong}");
     }
@@ -162,7 +155,7 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
             }
         }
         let holds = flight_holds(&seq, i == 0).unwrap_or_else(|e| panic!("{name}: {e}: {seq:?}"));
-        eprintln!("{name}: {} wire events, {holds} hold(s) mid-flight", seq.len());
+        eprintln!("{name}: {} wire events, {holds} hold go_to(s) before the stream", seq.len());
 
         let svc = |s: &str| -> Vec<&Value> {
             let full = format!("/{name}/{s}");

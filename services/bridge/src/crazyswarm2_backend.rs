@@ -14,6 +14,10 @@ use nalgebra::Vector3;
 
 use crate::{Backend, BackendError, BackendLink, CrazyfliesYaml, DronePhase, Setpoint, TrueState};
 
+pub mod fallback;
+
+use fallback::{Fallback, HANDOVER_S};
+
 const NAME: &str = "crazyswarm2";
 
 /// Climb rate of a take-off, m/s (its duration is the climb over this, at least 1 s).
@@ -176,9 +180,9 @@ impl Cmd {
         }
     }
 
-    /// Obsolete once the drone streams again (a hold's notify and go_to not yet sent).
+    /// Obsolete once the drone streams again (a hold's go_to not yet sent).
     fn is_hold(&self) -> bool {
-        matches!(self, Self::Notify | Self::GoTo { purpose: GoToPurpose::Hold, .. })
+        matches!(self, Self::GoTo { purpose: GoToPurpose::Hold, .. })
     }
 }
 
@@ -205,8 +209,15 @@ pub(crate) struct Robot {
     land_failed: bool,
     /// Why this robot's own `emergency` failed, if it did.
     emergency_failed: Option<String>,
-    /// Setpoints were streamed since the last high-level command.
+    /// The drone is under the low-level commander (setpoints were streamed since the
+    /// last high-level command, by the bridge or by [`Robot::fallback`]).
     streaming: bool,
+    /// What the backend streams itself for this drone, if anything.
+    fallback: Option<Fallback>,
+    /// A streaming drone's hand-over to the high-level commander under way (`land`,
+    /// then `notify_setpoints_stop`): its deadline on the bridge clock, s, and where the
+    /// drone was told to be, m (a streamed landing starts there if the deadline passes).
+    handover: Option<(f64, Vector3<f64>)>,
     /// Where the drone was last told to be, m.
     last_m: Vector3<f64>,
     /// Commands not sent yet, in order.
@@ -246,6 +257,8 @@ impl Robot {
             land_failed: false,
             emergency_failed: None,
             streaming: false,
+            fallback: None,
+            handover: None,
             last_m: initial_m,
             queue: VecDeque::new(),
             in_flight: None,
@@ -341,24 +354,36 @@ pub struct WireStats {
 /// services and `cmd_full_state` subscription; the drones start `Landed` at their
 /// `crazyflies.yaml` positions. `takeoff` calls `/<name>/takeoff` (climb at
 /// [`TAKEOFF_SPEED_MPS`]) and then `/<name>/go_to` to the scenario start; setpoints go
-/// to `/<name>/cmd_full_state` (FullState, frame `world`, yaw 0); `hold` and `land`
-/// first call `/<name>/notify_setpoints_stop` when the drone was streaming, then
-/// `go_to` / `land` (descent at [`CS2_LAND_SPEED_MPS`] to [`LAND_HEIGHT_M`]); `emergency`
-/// calls `/all/emergency`.
+/// to `/<name>/cmd_full_state` (FullState, frame `world`, yaw 0); `emergency` calls
+/// `/all/emergency`.
+///
+/// **A streaming drone is never without setpoints for the firmware's 0.5 s.** `hold` of
+/// a streaming drone streams the hold point itself ([`fallback::Fallback::Hold`], no
+/// service call); `hold` of a drone under the high-level commander (before the stream
+/// started) calls `go_to`. `land` of a streaming drone pauses its stream and hands it
+/// over: `/<name>/land` first (descent at [`CS2_LAND_SPEED_MPS`] to [`LAND_HEIGHT_M`];
+/// the firmware plans it and keeps the last setpoint meanwhile), then
+/// `/<name>/notify_setpoints_stop` once `land` is answered (the drone flies the plan
+/// with no gap). Both must be answered within [`fallback::HANDOVER_S`] of the pause (one
+/// attempt each); otherwise the backend lands the drone by streamed setpoints
+/// ([`fallback::Fallback::Descend`]: straight down at
+/// [`fallback::STREAMED_LAND_SPEED_MPS`], the floor for [`fallback::FLOOR_HOLD_S`], then
+/// `notify_setpoints_stop`: motors off), which needs no service answer at all. `land`
+/// of a drone under the high-level commander calls `land` alone.
 ///
 /// **Service calls never block the setpoint stream.** `takeoff`, `hold` and `land` only
 /// queue their calls; each robot has one queue, called in order, one call in flight at
-/// a time (notify before `land` / `go_to`), and [`Backend::poll`] (and each command)
-/// drives the calls without waiting: a response is taken when it is there, a request is
-/// resent after `bridge.service_timeout_s` and given up after `bridge.service_attempts`
-/// attempts (a late answer to an earlier attempt counts). Phases are honest about it: a
-/// drone whose take-off is queued or unanswered is `TakingOff`; its climb time starts
-/// when the server answered. A drone told to land is `Landing` at once and `Landed`
-/// only once `land` was answered and its duration (plus 0.2 s) passed. A
-/// `notify_setpoints_stop` that stays unanswered is reported and `land` (or `go_to`)
-/// is called all the same; a take-off or a go_to to the start that stays unanswered
-/// is reported and the drone is landed; a `land` that stays unanswered is reported and
-/// the drone stays `Landing` (it may be up): the next `land` (or the drop) retries it.
+/// a time, and [`Backend::poll`] (and each command) drives the calls without waiting: a
+/// response is taken when it is there, a request is resent after
+/// `bridge.service_timeout_s` and given up after `bridge.service_attempts` attempts (a
+/// late answer to an earlier attempt counts). Phases are honest about it: a drone whose
+/// take-off is queued or unanswered is `TakingOff`; its climb time starts when the
+/// server answered. A drone told to land is `Landing` at once and `Landed` only once
+/// `land` was answered and its duration (plus 0.2 s) passed, or its streamed landing is
+/// over. A take-off or a go_to to the start that stays unanswered is reported and the
+/// drone is landed; a `land` (not a hand-over's) that stays unanswered is reported and
+/// the drone stays `Landing` (it may be up, hovering under its last high-level plan):
+/// the next `land` (or the drop) retries it.
 /// `emergency` drops every queued and pending call and calls `/all/emergency` at once
 /// (it waits for the answer, at most attempts × timeout). `emergency_one` (the escalation
 /// of one drone's unconfirmed landing) drops that robot's calls and calls
@@ -404,6 +429,12 @@ impl std::fmt::Debug for Crazyswarm2Backend {
 fn ros(what: impl Into<String>) -> impl FnOnce(Ros2Error) -> BackendError {
     let what = what.into();
     move |source| BackendError::Ros2 { what, source }
+}
+
+/// One attempt of a hand-over call: 2 × [`HANDOVER_S`], so that the hand-over's
+/// deadline, not the call's own timeout, decides (one failure, always the same).
+fn handover_timeout() -> Duration {
+    Duration::from_secs_f64(2.0 * HANDOVER_S)
 }
 
 fn ros_duration(s: f64) -> brswarm_ros2::Duration {
@@ -483,13 +514,23 @@ impl Crazyswarm2Backend {
     }
 
     /// Lands every drone that is (or may be) up — including one whose `land` went
-    /// unanswered — and waits until every robot's calls are answered or given up, at
-    /// most long enough for a notify and a land with all their attempts (2 ×
-    /// `service_attempts` × `service_timeout_s` + 0.5 s). Does not wait for the descent
-    /// itself. Errors with [`BackendError::LandUnconfirmed`] naming the drones whose
-    /// landing was not answered. Dropping the backend calls it (when not called before).
+    /// unanswered — and waits until every robot's calls are answered or given up and
+    /// every streamed landing ([`fallback::Fallback::Descend`]) is over, at most long
+    /// enough for a notify and a land with all their attempts (2 × `service_attempts` ×
+    /// `service_timeout_s` + 0.5 s) plus the longest streamed descent. Does not wait for
+    /// a high-level descent itself. Errors with [`BackendError::LandUnconfirmed`] naming
+    /// the drones whose landing was not answered (or not streamed to its end). Dropping
+    /// the backend calls it (when not called before).
     pub fn shutdown(&mut self) -> Result<(), BackendError> {
         self.shut_down = true;
+        let floor_z_m = self.params.floor_z_m;
+        let descent_s = self
+            .robots
+            .iter()
+            .map(|r| (r.last_m.z - floor_z_m + fallback::BELOW_FLOOR_M).max(0.0) / fallback::STREAMED_LAND_SPEED_MPS)
+            .fold(0.0, f64::max)
+            + HANDOVER_S
+            + fallback::FLOOR_HOLD_S;
         for agent in 0..self.robots.len() {
             let up = match self.robots[agent].stage {
                 Stage::Down => false,
@@ -501,16 +542,33 @@ impl Crazyswarm2Backend {
             }
         }
         let policy = self.params.policy;
-        let wait = policy.attempt_timeout.mul_f64(2.0 * f64::from(policy.attempts.max(1))) + Duration::from_millis(500);
+        let wait = policy.attempt_timeout.mul_f64(2.0 * f64::from(policy.attempts.max(1)))
+            + Duration::from_millis(500)
+            + Duration::from_secs_f64(descent_s);
         let deadline = Instant::now() + wait;
-        while Instant::now() < deadline && !self.robots.iter().all(Robot::idle) {
+        let period = Duration::from_millis(20);
+        let mut next_stream = Instant::now();
+        let none = vec![false; self.robots.len()];
+        let busy = |r: &Robot| !r.idle() || r.fallback.is_some() || r.handover.is_some();
+        while Instant::now() < deadline && self.robots.iter().any(busy) {
             self.pump_all();
+            if Instant::now() >= next_stream {
+                next_stream += period;
+                if let Err(e) = self.drive_fallbacks(&none) {
+                    self.report(format!("crazyswarm2 backend: {e}"));
+                }
+            }
             std::thread::sleep(Duration::from_millis(2));
         }
         let unconfirmed: Vec<String> = self
             .robots
             .iter()
-            .filter(|r| r.land_failed || (!r.idle() && matches!(r.stage, Stage::Landing { until_s: None })))
+            .filter(|r| {
+                r.land_failed
+                    || r.fallback.is_some()
+                    || r.handover.is_some()
+                    || (!r.idle() && matches!(r.stage, Stage::Landing { until_s: None }))
+            })
             .map(|r| r.name.clone())
             .collect();
         if unconfirmed.is_empty() {
@@ -593,6 +651,10 @@ impl Crazyswarm2Backend {
                 continue;
             }
             let Some(cmd) = r.queue.pop_front() else { break };
+            // A hand-over's calls get one attempt each: its deadline is what counts.
+            let handing_over = r.handover.is_some() && matches!(cmd, Cmd::Land { .. } | Cmd::Notify);
+            let policy =
+                if handing_over { CallPolicy { attempts: 1, attempt_timeout: handover_timeout() } } else { policy };
             match r.start(cmd, mask, policy) {
                 Ok(call) => r.in_flight = Some((cmd, call)),
                 Err(e) => self.failed(agent, cmd, e, false),
@@ -622,6 +684,9 @@ impl Crazyswarm2Backend {
                 let text = format!("crazyswarm2 backend: /{}/emergency answered", r.name);
                 self.report(text);
             }
+            (Cmd::Notify, Stage::Landing { .. }) if r.handover.is_some() => {
+                r.handover = None; // handed over: the high-level commander flies the landing
+            }
             _ => {}
         }
     }
@@ -629,6 +694,12 @@ impl Crazyswarm2Backend {
     fn failed(&mut self, agent: usize, cmd: Cmd, e: Ros2Error, silence: bool) {
         let name = self.robots[agent].name.clone();
         let what = format!("{} of {name}", cmd.service());
+        if self.robots[agent].handover.is_some() && matches!(cmd, Cmd::Land { .. } | Cmd::Notify) {
+            let text = BackendError::Ros2 { what: what.clone(), source: e }.to_string();
+            self.fail(format!("{text}; the hand-over to the high-level commander failed"), silence);
+            self.stream_landing(agent, &format!("{what} failed"));
+            return;
+        }
         let consequence = match (cmd, self.robots[agent].stage) {
             (Cmd::Notify, _) => "; continuing with the next command",
             (Cmd::Takeoff { .. }, Stage::Climbing { .. }) | (Cmd::GoTo { .. }, Stage::ToStart { .. }) => {
@@ -665,6 +736,100 @@ impl Crazyswarm2Backend {
         let duration_s = ((goal_m - r.last_m).norm() / GO_TO_SPEED_MPS).max(1.0);
         r.last_m = goal_m;
         Cmd::GoTo { goal_m, duration_s, purpose }
+    }
+
+    /// Lands `agent` by streamed setpoints ([`Fallback::Descend`]) from where its
+    /// hand-over started (or where it was told to be): its calls are dropped (a late
+    /// answer is discarded; the stream stops a plan the firmware may have taken).
+    fn stream_landing(&mut self, agent: usize, why: &str) {
+        let now = self.clock_s();
+        let floor_z_m = self.params.floor_z_m;
+        let r = &mut self.robots[agent];
+        let from_m = r.handover.take().map_or(r.last_m, |(_, m)| m);
+        r.in_flight = None;
+        r.queue.clear();
+        r.streaming = true;
+        r.land_failed = false;
+        let f = Fallback::Descend { from_m, start_s: now, floor_z_m };
+        r.stage = Stage::Landing { until_s: f.ends_s().map(|end| end + SETTLE_S) };
+        r.fallback = Some(f);
+        r.last_m = Vector3::new(from_m.x, from_m.y, floor_z_m);
+        let text = format!(
+            "crazyswarm2 backend: {}: {why}; landing it by streamed setpoints from z = {:.2} m at {} m/s",
+            r.name,
+            from_m.z,
+            fallback::STREAMED_LAND_SPEED_MPS
+        );
+        self.report(text);
+        self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
+    }
+
+    /// Every hand-over past its deadline falls back to a streamed landing.
+    fn check_handovers(&mut self) {
+        let now = self.clock_s();
+        for agent in 0..self.robots.len() {
+            let r = &self.robots[agent];
+            let Some((by_s, _)) = r.handover else { continue };
+            if now < by_s {
+                continue;
+            }
+            let waiting = r.in_flight.as_ref().map_or("nothing", |(c, _)| c.service());
+            let why =
+                format!("hand-over to the high-level commander not done within {HANDOVER_S} s ({waiting} unanswered)");
+            let text = format!("{waiting} of {} unanswered within the hand-over's {HANDOVER_S} s", r.name);
+            self.fail(text, true);
+            self.stream_landing(agent, &why);
+        }
+    }
+
+    /// Streams each fallback of a drone not in `streamed` (its setpoint of this tick);
+    /// a streamed landing over gets its `notify_setpoints_stop` (motors off on the floor).
+    fn drive_fallbacks(&mut self, streamed: &[bool]) -> Result<(), BackendError> {
+        self.check_handovers();
+        let now = self.clock_s();
+        for agent in 0..self.robots.len() {
+            if streamed.get(agent).copied().unwrap_or(false) {
+                continue;
+            }
+            let Some(f) = self.robots[agent].fallback else { continue };
+            if f.ends_s().is_some_and(|end| now >= end) {
+                let r = &mut self.robots[agent];
+                r.fallback = None;
+                r.streaming = false;
+                if matches!(f, Fallback::Descend { .. }) && r.full_state.get_subscription_count(self.node.node()) == 0 {
+                    // nobody took the stream: the drone may still be up (land again to retry)
+                    r.land_failed = true;
+                    r.stage = Stage::Landing { until_s: None };
+                    let text = format!(
+                        "crazyswarm2 backend: {}: streamed landing unheard (no subscriber of its cmd_full_state)",
+                        r.name
+                    );
+                    self.fail(text, false);
+                }
+                self.enqueue(agent, Cmd::Notify);
+                continue;
+            }
+            self.publish(agent, &f.setpoint(now))?;
+        }
+        Ok(())
+    }
+
+    /// Publishes `sp` to `agent`'s `cmd_full_state`.
+    fn publish(&mut self, agent: usize, sp: &Setpoint) -> Result<(), BackendError> {
+        let r = &mut self.robots[agent];
+        let (p, v, a) = (sp.position_m, sp.velocity_m_s, sp.acceleration_m_s2);
+        let msg = FullState {
+            header: Header::now("world"),
+            pose: Pose { position: Point { x: p.x, y: p.y, z: p.z }, orientation: Quaternion::IDENTITY },
+            twist: Twist { linear: RosVector3 { x: v.x, y: v.y, z: v.z }, angular: RosVector3::default() },
+            acc: RosVector3 { x: a.x, y: a.y, z: a.z },
+        };
+        r.full_state.publish(msg).map_err(|e| BackendError::Ros2 {
+            what: format!("streaming to {}", r.name),
+            source: Ros2Error::Write { topic: format!("/{}/cmd_full_state", r.name), why: e.to_string() },
+        })?;
+        self.stats.full_states += 1;
+        Ok(())
     }
 
     /// Counts the server as lost when a robot's `cmd_full_state` has had no subscriber
@@ -704,6 +869,7 @@ impl Backend for Crazyswarm2Backend {
         self.now_s = now_s;
         self.polled_at = Instant::now();
         self.pump_all();
+        self.check_handovers();
         for agent in 0..self.robots.len() {
             match self.robots[agent].stage {
                 Stage::Climbing { until_s: Some(until_s) } if now_s >= until_s => {
@@ -740,29 +906,22 @@ impl Backend for Crazyswarm2Backend {
         if let Some(agent) = setpoints.iter().position(|sp| sp.is_some_and(|sp| !sp.is_finite())) {
             return Err(BackendError::NonFinite { backend: NAME, agent, what: "setpoint" });
         }
+        let mut streamed = [false; brswarm_msgs::MAX_AGENTS];
         for (agent, sp) in setpoints.iter().enumerate() {
             let Some(sp) = sp else { continue };
             let r = &mut self.robots[agent];
             if r.stage != Stage::Flying {
                 continue; // a setpoint never lifts a drone that is not flying
             }
-            // Streaming again: a hold's notify and go_to not sent yet are obsolete.
+            // Streaming again: a hold (streamed, or a go_to not sent yet) is over.
             r.queue.retain(|c| !c.is_hold());
-            let (p, v, a) = (sp.position_m, sp.velocity_m_s, sp.acceleration_m_s2);
-            let msg = FullState {
-                header: Header::now("world"),
-                pose: Pose { position: Point { x: p.x, y: p.y, z: p.z }, orientation: Quaternion::IDENTITY },
-                twist: Twist { linear: RosVector3 { x: v.x, y: v.y, z: v.z }, angular: RosVector3::default() },
-                acc: RosVector3 { x: a.x, y: a.y, z: a.z },
-            };
-            r.full_state.publish(msg).map_err(|e| BackendError::Ros2 {
-                what: format!("streaming to {}", r.name),
-                source: Ros2Error::Write { topic: format!("/{}/cmd_full_state", r.name), why: e.to_string() },
-            })?;
+            r.fallback = None;
             r.streaming = true;
-            r.last_m = p;
-            self.stats.full_states += 1;
+            r.last_m = sp.position_m;
+            self.publish(agent, sp)?;
+            streamed[agent] = true;
         }
+        self.drive_fallbacks(&streamed[..self.robots.len()])?;
         self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
         Ok(())
     }
@@ -779,8 +938,10 @@ impl Backend for Crazyswarm2Backend {
         // A newer hold point supersedes a queued one.
         r.queue.retain(|c| !matches!(c, Cmd::GoTo { purpose: GoToPurpose::Hold, .. }));
         if r.streaming {
-            r.streaming = false;
-            r.queue.push_back(Cmd::Notify);
+            // Streamed by the backend itself: no hand-over, nothing a lost call can drop.
+            r.fallback = Some(Fallback::Hold { at_m: position_m });
+            r.last_m = position_m;
+            return Ok(());
         }
         let cmd = self.go_to_cmd(agent, position_m, GoToPurpose::Hold);
         self.enqueue(agent, cmd);
@@ -795,18 +956,29 @@ impl Backend for Crazyswarm2Backend {
             Stage::Landing { .. } if !(r.land_failed && r.idle()) => return Ok(()),
             _ => {}
         }
-        // Whatever was queued (not sent) is obsolete; what is in flight finishes first.
+        // Whatever was queued (not sent) is obsolete; what is in flight finishes first,
+        // unless the drone streams: its hand-over has a deadline.
         r.queue.clear();
-        if r.streaming {
-            r.streaming = false;
-            r.queue.push_back(Cmd::Notify);
-        }
         r.land_failed = false;
         r.stage = Stage::Landing { until_s: None };
+        let streamed = std::mem::take(&mut r.streaming);
+        r.fallback = None;
+        let by_s = self.clock_s() + HANDOVER_S;
         let height_m = self.params.floor_z_m + LAND_HEIGHT_M;
         let duration_s = self.land_duration(agent);
-        self.robots[agent].last_m.z = self.params.floor_z_m;
-        self.enqueue(agent, Cmd::Land { height_m, duration_s });
+        let r = &mut self.robots[agent];
+        if streamed {
+            // `land` first (the firmware plans it and keeps the last setpoint meanwhile),
+            // then `notify_setpoints_stop` hands the drone to that plan with no gap.
+            r.in_flight = None;
+            r.handover = Some((by_s, r.last_m));
+            r.queue.push_back(Cmd::Land { height_m, duration_s });
+            r.last_m.z = self.params.floor_z_m;
+            self.enqueue(agent, Cmd::Notify);
+        } else {
+            r.last_m.z = self.params.floor_z_m;
+            self.enqueue(agent, Cmd::Land { height_m, duration_s });
+        }
         Ok(())
     }
 
@@ -824,6 +996,8 @@ impl Backend for Crazyswarm2Backend {
         r.stage = Stage::Climbing { until_s: None };
         r.last_m.z = height_m;
         r.streaming = false;
+        r.fallback = None;
+        r.handover = None;
         self.enqueue(agent, Cmd::Takeoff { height_m, duration_s });
         Ok(())
     }
@@ -835,6 +1009,8 @@ impl Backend for Crazyswarm2Backend {
             r.stage = Stage::Down;
             r.land_failed = false;
             r.streaming = false;
+            r.fallback = None;
+            r.handover = None;
         }
         self.link.pending_calls = 0;
         let result = self.emergency.start_call(EmptyRequest::default(), self.params.policy).and_then(|mut call| {
@@ -871,6 +1047,8 @@ impl Backend for Crazyswarm2Backend {
         r.stage = Stage::Down;
         r.land_failed = false;
         r.streaming = false;
+        r.fallback = None;
+        r.handover = None;
         r.emergency_failed = None;
         self.enqueue(agent, Cmd::Emergency);
         Ok(())
@@ -906,9 +1084,9 @@ impl Backend for Crazyswarm2Backend {
     }
 
     /// The lander's take-over: the drone counts as `Flying` at `position_m` (m) and as
-    /// streaming (the dead bridge may have been), so `land` calls
-    /// `notify_setpoints_stop`, then `land` from that height. Commands queued and not
-    /// sent yet are dropped.
+    /// streaming (the dead bridge may have been), so `land` hands it over (`land`, then
+    /// `notify_setpoints_stop`, or a streamed landing) from that height. Commands queued
+    /// and not sent yet are dropped.
     fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
         self.robot(agent)?;
         if !position_m.iter().all(|x| x.is_finite()) {
@@ -920,6 +1098,8 @@ impl Backend for Crazyswarm2Backend {
         r.stage = Stage::Flying;
         r.land_failed = false;
         r.streaming = true;
+        r.fallback = None;
+        r.handover = None;
         r.last_m = position_m;
         self.link.pending_calls = self.robots.iter().map(Robot::pending).sum();
         Ok(())

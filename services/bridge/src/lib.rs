@@ -76,6 +76,7 @@ pub use agent_mode::{AgentMode, BridgeState, HoldReason};
 pub use backend::{Backend, BackendLink, DronePhase, TrueState};
 pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
+pub use crazyswarm2_backend::fallback as crazyswarm2_fallback;
 pub use crazyswarm2_backend::{
     CS2_LAND_SPEED_MPS, Crazyswarm2Backend, Crazyswarm2Params, DRY_RUN_GROUP_MASK, GO_TO_SPEED_MPS, LAND_HEIGHT_M,
     REMAIN_VALID_MS, SERVER_LOST_AFTER_FAILED_CALLS, SERVER_LOST_AFTER_S, SERVER_UP_SERVICE, TAKEOFF_SPEED_MPS,

@@ -2,15 +2,16 @@
 //! `tests/peers/crazyswarm2_server.py` with `--delay` / `--drop` / `--refuse` /
 //! `--exit-after`), real DDS over loopback, one ROS domain per test:
 //!
-//! - (a) slow `notify_setpoints_stop` and `land` (2 s each) do not hold up the other
-//!   drone's `cmd_full_state` stream (by the order of events: `land()` returns before
-//!   any answer, bridge periods complete and the server receives cf2's setpoints while
-//!   each call is pending), and the landing drone counts `Landed` only after `land` was
-//!   answered and its duration passed;
-//! - (b) a `notify_setpoints_stop` that is never answered: `land` is called all the same;
-//! - (c) a `land` answered only from its 3rd request is retried until answered; one
-//!   never answered is reported after the bounded attempts; `emergency` is not stuck
-//!   behind it;
+//! - (a) a slow `land` (2 s) of a streaming drone: the hand-over does not wait for it
+//!   (one attempt, [`HANDOVER_S`]); the drone is landed by streamed setpoints that go
+//!   down to the floor, then `notify_setpoints_stop`; the other drone's stream never
+//!   stops, and the landing drone counts `Landed` only after the streamed descent;
+//! - (b) a `notify_setpoints_stop` that is never answered: the same streamed landing;
+//! - (c) a `land` of a drone under the high-level commander answered only from its 3rd
+//!   request is retried until answered; one never answered is reported after the
+//!   bounded attempts; `emergency` is not stuck behind it;
+//! - (c') a hold of a streaming drone streams the hold point (no service call) and a
+//!   `land` after it hands over: `land`, then `notify_setpoints_stop`;
 //! - (d) the server disappearing mid-stream sets `lost` within 2 s;
 //! - (e) a take-off that is never answered lands the drone (it may have lifted);
 //! - (f) a server that still subscribes but answers nothing is `lost` after two
@@ -26,6 +27,7 @@
 use std::sync::{Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
+use brswarm_bridge::crazyswarm2_fallback::{BELOW_FLOOR_M, HANDOVER_S};
 use brswarm_bridge::{Backend, BackendError, Crazyswarm2Backend, Crazyswarm2Params, DronePhase, Setpoint};
 use brswarm_ros2::{CallPolicy, DdsOptions};
 use brswarm_test_kit::{Crazyswarm2Peer, TestRun, install_signal_handler, peer_python};
@@ -125,14 +127,21 @@ impl Driver {
         false
     }
 
-    /// Takes every drone off and ticks until all are flying.
+    /// Takes every drone off and ticks until all are flying, streaming setpoints from
+    /// the tick they are (the drones are then under the low-level commander).
     fn fly_all(&mut self) {
+        self.fly_all_streaming(true);
+    }
+
+    /// Takes every drone off and ticks until all are flying; `stream`: setpoints from
+    /// then on, else none (the drones stay under the high-level commander).
+    fn fly_all_streaming(&mut self, stream: bool) {
         let n = self.backend.agent_count();
         for a in 0..n {
             self.backend.takeoff(a, HEIGHT_M).unwrap();
             assert_eq!(self.backend.phase(a), DronePhase::TakingOff, "a queued take-off is TakingOff");
         }
-        let all = vec![true; n];
+        let all = vec![stream; n];
         let ok = self.tick_until(&all, 8.0, |b| (0..n).all(|a| b.phase(a) == DronePhase::Flying));
         assert!(ok, "drones not flying after take-off: {:?}", self.backend.link());
     }
@@ -165,20 +174,49 @@ fn t(e: &Value) -> f64 {
     e["t"].as_f64().unwrap()
 }
 
-/// Asserts that `robot` got one `notify_setpoints_stop`, then one `land`; the `land`.
-fn stopped_then_landed_once<'a>(ev: &'a [Value], robot: &str) -> Vec<&'a Value> {
+/// Asserts that `robot` was handed over once: one `land`, then one
+/// `notify_setpoints_stop`; the `land`.
+fn handed_over_once<'a>(ev: &'a [Value], robot: &str) -> Vec<&'a Value> {
     let notify = services(ev, &format!("/{robot}/notify_setpoints_stop"));
     let land = services(ev, &format!("/{robot}/land"));
     assert!(notify.len() == 1 && land.len() == 1, "{robot}: {notify:?} {land:?}");
-    assert!(t(land[0]) > t(notify[0]), "{robot}: land before notify_setpoints_stop");
+    assert!(t(notify[0]) > t(land[0]), "{robot}: notify_setpoints_stop before land");
     land
 }
 
+/// `robot`'s streamed setpoints at the server after time `from` (s, its log): their
+/// times and heights.
+fn stream_after(ev: &[Value], robot: &str, from: f64) -> Vec<(f64, f64)> {
+    ev.iter()
+        .filter(|e| e["kind"] == "full_state" && e["robot"] == robot && t(e) > from)
+        .map(|e| (t(e), e["pos"][2].as_f64().unwrap()))
+        .collect()
+}
+
+/// Asserts that `robot` was landed by streamed setpoints after its `land` request:
+/// heights that never rise, from the flight height down to [`BELOW_FLOOR_M`] under the
+/// floor, the stream's first setpoint within [`HANDOVER_S`] + 0.1 s of the `land`
+/// request, then `notify_setpoints_stop` after the last one. Returns the streamed count.
+fn streamed_landing(ev: &[Value], robot: &str) -> usize {
+    let land = services(ev, &format!("/{robot}/land"));
+    assert!(!land.is_empty(), "{robot}: no land");
+    let from = t(land[0]);
+    let stream = stream_after(ev, robot, from);
+    assert!(stream.len() >= 50, "{robot}: {} streamed setpoints after land", stream.len());
+    let gap = stream[0].0 - from;
+    assert!(gap < HANDOVER_S + 0.1, "{robot}: the streamed landing began {gap:.3} s after land");
+    assert!(stream.windows(2).all(|w| w[1].1 <= w[0].1 + 1e-9), "{robot}: the descent rose: {stream:?}");
+    assert!((stream[0].1 - HEIGHT_M).abs() < 0.05, "{robot}: starts at {:.3} m", stream[0].1);
+    let last = stream.last().unwrap();
+    assert!((last.1 + BELOW_FLOOR_M).abs() < 1e-6, "{robot}: ends at {:.3} m", last.1);
+    let notify = services(ev, &format!("/{robot}/notify_setpoints_stop"));
+    assert!(notify.iter().any(|n| t(n) > last.0), "{robot}: no notify_setpoints_stop after the stream");
+    stream.len()
+}
+
 #[test]
-fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
-    let Some((_serial, mut peer, mut drv)) =
-        start(0, &["cf1", "cf2"], &["--delay", "/cf1/notify_setpoints_stop=2", "--delay", "/cf1/land=2"], 5, 500)
-    else {
+fn a_slow_land_falls_back_to_a_streamed_landing_and_never_slows_the_stream() {
+    let Some((_serial, mut peer, mut drv)) = start(0, &["cf1", "cf2"], &["--delay", "/cf1/land=2"], 5, 500) else {
         return;
     };
     drv.fly_all();
@@ -186,30 +224,17 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
     for _ in 0..15 {
         drv.tick(&both);
     }
-    // cf1 lands (notify 2 s + land 2 s at the server) while cf2 keeps streaming.
+    // cf1 lands (land answered after 2 s at the server) while cf2 keeps streaming.
     let answered_before = drv.backend.link().answered_calls;
     let t_land = Instant::now();
     drv.backend.land(0).unwrap();
-    // land() does not wait for the server (which answers after 2 s): nothing was answered
-    // when it returned (a timing-free statement of "it does not block")
+    // land() does not wait for the server: nothing was answered when it returned
     assert_eq!(drv.backend.link().answered_calls, answered_before, "land() waited for an answer");
     assert_eq!(drv.backend.phase(0), DronePhase::Landing);
     let cf2_only = [false, true];
-    let mut land_answered_at: Option<Instant> = None;
     let mut landed_at: Option<Instant> = None;
-    // bridge periods completed while the notify, then the land, were pending
-    let mut ticks_pending = [0u32; 2];
     while t_land.elapsed() < Duration::from_secs(9) && landed_at.is_none() {
         drv.tick(&cf2_only);
-        let link = drv.backend.link();
-        match link.answered_calls.saturating_sub(answered_before) {
-            0 => ticks_pending[0] += 1,
-            1 => ticks_pending[1] += 1,
-            _ => {}
-        }
-        if land_answered_at.is_none() && link.answered_calls >= answered_before + 2 {
-            land_answered_at = Some(Instant::now());
-        }
         match drv.backend.phase(0) {
             DronePhase::Landing => {}
             DronePhase::Landed => landed_at = Some(Instant::now()),
@@ -218,63 +243,69 @@ fn slow_notify_and_land_do_not_slow_the_setpoint_stream() {
         assert_eq!(drv.backend.phase(1), DronePhase::Flying);
     }
     let link = drv.backend.link();
-    assert_eq!(link.failed_calls, 0, "delayed answers are not failures: {link:?}");
-    let (answered, landed) = (land_answered_at.expect("land answered"), landed_at.expect("cf1 landed"));
-    // (lower bounds: the server's own delays and the land's duration, which no machine
-    // makes shorter)
-    assert!(answered.duration_since(t_land) >= Duration::from_millis(3800), "notify + land take 4 s at the server");
-    // The land duration from 0.5 m: (0.5 - 0.04) / 0.25 m/s = 1.84 s, + 0.2 s.
-    assert!(landed.duration_since(answered) >= Duration::from_millis(1950), "Landed only after land's duration");
-    // A call that blocked the bridge period would let no period complete while it is
-    // pending (2 s each: ≈ 100 periods at 50 Hz when nothing blocks).
-    assert!(ticks_pending.iter().all(|n| *n >= 10), "bridge periods while each call was pending: {ticks_pending:?}");
+    let landed = landed_at.unwrap_or_else(|| panic!("cf1 not landed: {link:?}"));
+    // One failure, the hand-over's (its deadline, not the call's timeout, decides).
+    assert_eq!(link.failed_calls, 1, "{link:?}");
+    assert!(link.last_error.as_deref().is_some_and(|e| e.contains("land of cf1")), "{link:?}");
+    let mut reports = Vec::new();
+    drv.backend.take_reports(&mut reports);
+    assert!(reports.iter().any(|r| r.contains("cf1") && r.contains("streamed setpoints")), "{reports:?}");
+    // Landed only after the streamed descent: 0.25 s hand-over, (0.5 + 0.05) / 0.25 m/s
+    // = 2.2 s down, 0.3 s on the floor, 0.2 s settle (a lower bound: no machine is faster).
+    let landing_s = landed.duration_since(t_land).as_secs_f64();
+    assert!(landing_s >= HANDOVER_S + 2.2 + 0.3 + 0.2 - 0.05, "Landed after {landing_s:.2} s");
     // Dropping the backend lands cf2, still flying, and waits for the answers.
     drop(drv);
     let ev = peer.stop();
-    stopped_then_landed_once(&ev, "cf2"); // by the drop
-
-    let notify = services(&ev, "/cf1/notify_setpoints_stop");
-    let land = services(&ev, "/cf1/land");
-    assert!(!notify.is_empty() && !land.is_empty(), "{ev:?}");
-    // Ordering: land only after notify was answered.
-    let reply = |name: &str| {
-        ev.iter().find(|e| e["kind"] == "reply" && e["service"] == name).unwrap_or_else(|| panic!("{name} answered"))
-    };
-    let notify_reply = reply("/cf1/notify_setpoints_stop");
-    assert!(t(land[0]) >= t(notify_reply), "land is sent after notify's answer");
-    // At the server, in the order of its own log: cf2's setpoints kept arriving between
-    // each request and its reply (a blocked stream would leave these spans empty).
-    let cf2: Vec<f64> = ev.iter().filter(|e| e["kind"] == "full_state" && e["robot"] == "cf2").map(t).collect();
-    for (from, to) in [(t(notify[0]), t(notify_reply)), (t(land[0]), t(reply("/cf1/land")))] {
-        let during = cf2.iter().filter(|x| **x > from && **x < to).count();
-        let span = to - from;
-        eprintln!("cf2 setpoints at the server while a call was pending {span:.2} s: {during}");
-        assert!(during >= 10, "{during} cf2 setpoints in the {span:.2} s a call was pending");
-    }
+    handed_over_once(&ev, "cf2"); // by the drop
+    let n = streamed_landing(&ev, "cf1");
+    eprintln!("cf1: {n} streamed landing setpoints");
+    assert_eq!(services(&ev, "/cf1/land").len(), 1, "the hand-over's land has one attempt");
+    // cf2's setpoints kept arriving at the server while cf1's land was pending there.
+    let land = t(services(&ev, "/cf1/land")[0]);
+    let reply = ev.iter().find(|e| e["kind"] == "reply" && e["service"] == "/cf1/land").expect("land answered late");
+    let during = stream_after(&ev, "cf2", land).iter().filter(|(x, _)| *x < t(reply)).count();
+    assert!(during >= 10, "{during} cf2 setpoints while cf1's land was pending");
 }
 
 #[test]
-fn a_land_right_after_a_hold_still_sends_the_notify_the_hold_owed() {
-    // A land right after a hold, before the next poll: the hold's notify_setpoints_stop is
-    // under way, its go_to is dropped, and the land comes after the notify (a streaming
-    // drone that got no notify would ignore the land: the low-level stream has priority).
+fn a_hold_of_a_streaming_drone_is_streamed_and_a_land_after_it_hands_over() {
     let Some((_serial, mut peer, mut drv)) = start(7, &["cf1"], &[], 3, 300) else { return };
     drv.fly_all();
     for _ in 0..10 {
         drv.tick(&[true]);
     }
-    drv.backend.hold(0, Vector3::new(0.0, 0.0, HEIGHT_M)).unwrap();
+    let hold_m = Vector3::new(0.1, 0.2, HEIGHT_M + 0.1);
+    let streamed = drv.backend.stats().full_states;
+    drv.backend.hold(0, hold_m).unwrap();
+    assert_eq!(drv.backend.link().pending_calls, 0, "a streamed hold calls no service");
+    for _ in 0..25 {
+        drv.tick(&[false]); // the bridge sends nothing: the backend streams the hold
+    }
+    assert!(drv.backend.stats().full_states >= streamed + 25, "{:?}", drv.backend.stats());
+    assert_eq!(drv.backend.phase(0), DronePhase::Flying);
     drv.backend.land(0).unwrap();
     let landed = drv.tick_until(&[false], 6.0, |b| b.phase(0) == DronePhase::Landed);
     assert!(landed, "cf1 did not land: {:?}", drv.backend.link());
+    assert_eq!(drv.backend.link().failed_calls, 0, "{:?}", drv.backend.link());
     drop(drv);
     let ev = peer.stop();
-    stopped_then_landed_once(&ev, "cf1");
-    assert!(services(&ev, "/cf1/go_to").is_empty(), "the hold's go_to is obsolete once landing");
+    let land = handed_over_once(&ev, "cf1");
+    assert!(
+        services(&ev, "/cf1/go_to").iter().all(|g| t(g) < t(land[0]) - 0.5),
+        "a hold of a streaming drone calls no go_to"
+    );
+    let held: Vec<&Value> = ev
+        .iter()
+        .filter(|e| e["kind"] == "full_state" && e["robot"] == "cf1" && e["pos"][0].as_f64() == Some(0.1))
+        .collect();
+    assert!(held.len() >= 24, "{} hold setpoints streamed", held.len());
+    assert!(held.iter().all(|e| e["pos"][2].as_f64() == Some(HEIGHT_M + 0.1) && e["vel"][2].as_f64() == Some(0.0)));
+    assert!(stream_after(&ev, "cf1", t(land[0])).is_empty(), "nothing streamed after the hand-over's land");
 }
 
 #[test]
-fn unanswered_notify_still_lands() {
+fn an_unanswered_notify_falls_back_to_a_streamed_landing() {
     let Some((_serial, mut peer, mut drv)) = start(1, &["cf1"], &["--drop", "notify_setpoints_stop"], 3, 300) else {
         return;
     };
@@ -288,17 +319,15 @@ fn unanswered_notify_still_lands() {
     let mut reports = Vec::new();
     drv.backend.take_reports(&mut reports);
     assert!(landed, "cf1 did not land: {link:?} {reports:?}");
-    assert_eq!(link.failed_calls, 1, "{link:?}");
-    assert!(link.last_error.as_deref().is_some_and(|e| e.contains("notify_setpoints_stop of cf1")), "{link:?}");
-    assert!(reports.iter().any(|r| r.contains("notify_setpoints_stop of cf1")), "{reports:?}");
-    assert!(link.lost.is_none(), "one unanswered call is not a lost server: {link:?}");
+    assert!(link.failed_calls >= 1, "{link:?}");
+    assert!(
+        reports.iter().any(|r| r.contains("notify_setpoints_stop unanswered") && r.contains("streamed setpoints")),
+        "{reports:?}"
+    );
     drop(drv);
     let ev = peer.stop();
-    let notify = services(&ev, "/cf1/notify_setpoints_stop");
-    let land = services(&ev, "/cf1/land");
-    assert_eq!(notify.len(), 3, "3 attempts of notify: {notify:?}");
-    assert_eq!(land.len(), 1, "land called once, after the notify attempts: {land:?}");
-    assert!(t(land[0]) > t(notify[2]));
+    assert_eq!(services(&ev, "/cf1/land").len(), 1, "land called once, answered: {ev:?}");
+    streamed_landing(&ev, "cf1");
 }
 
 #[test]
@@ -309,7 +338,7 @@ fn land_is_retried_and_its_failure_reported() {
     else {
         return;
     };
-    drv.fly_all();
+    drv.fly_all_streaming(false); // under the high-level commander: land alone, retried
     drv.backend.land(0).unwrap();
     drv.backend.land(1).unwrap();
     let ok = drv.tick_until(&[false, false], 6.0, |b| b.phase(0) == DronePhase::Landed && b.link().failed_calls >= 1);
@@ -401,24 +430,22 @@ fn unanswered_takeoff_lands_the_drone() {
 
 #[test]
 fn a_server_that_answers_nothing_is_lost() {
-    let Some((_serial, mut peer, mut drv)) =
-        start(5, &["cf1"], &["--drop", "notify_setpoints_stop", "--drop", "land"], 2, 200)
-    else {
+    let Some((_serial, mut peer, mut drv)) = start(5, &["cf1", "cf2"], &["--drop", "land"], 2, 200) else {
         return;
     };
-    drv.fly_all();
-    drv.tick(&[true]);
+    drv.fly_all_streaming(false);
     let t = Instant::now();
     drv.backend.land(0).unwrap();
-    let lost = drv.tick_until(&[false], 3.0, |b| b.link().lost.is_some());
+    drv.backend.land(1).unwrap();
+    let lost = drv.tick_until(&[false, false], 3.0, |b| b.link().lost.is_some());
     let link = drv.backend.link();
     assert!(lost, "{link:?}");
     eprintln!("silent server lost after {:.2} s: {:?}", t.elapsed().as_secs_f64(), link.lost);
-    // notify (2 × 0.2 s), then land (2 × 0.2 s): lost at the second failure.
-    assert!(t.elapsed() >= Duration::from_millis(750), "{:?}", t.elapsed());
+    // each land: 2 × 0.2 s; lost at the second failure in a row
+    assert!(t.elapsed() >= Duration::from_millis(350), "{:?}", t.elapsed());
     assert_eq!(link.failed_calls, 2);
     let why = link.lost.unwrap();
-    assert!(why.contains("2 service calls in a row") && why.contains("land of cf1"), "{why}");
+    assert!(why.contains("2 service calls in a row") && why.contains("land of cf"), "{why}");
     assert_eq!(drv.backend.phase(0), DronePhase::Landing, "never Landed without an answer");
     drop(drv);
     let ev = peer.stop();
@@ -438,7 +465,7 @@ fn a_drone_taken_over_as_airborne_is_landed() {
     assert!(landed, "{:?}", drv.backend.link());
     drop(drv);
     let ev = peer.stop();
-    let land = stopped_then_landed_once(&ev, "cf1");
+    let land = handed_over_once(&ev, "cf1");
     // From 1.0 m at 0.25 m/s: (1.0 - 0.04) / 0.25 = 3.84 s.
     let dur = &land[0]["request"]["duration"];
     assert_eq!((dur["sec"].as_i64(), dur["nanosec"].as_i64().map(|n| n / 10_000_000)), (Some(3), Some(84)), "{dur}");

@@ -5,9 +5,10 @@
 //! so that the bridge streams `cmd_full_state` to all six robots, then the bridge is
 //! SIGKILLed (or SIGSTOPped) mid-stream.
 //!
-//! Checked from the stand-in's log: every robot's `notify_setpoints_stop` and `land` come
-//! within 0.4 s of its last `cmd_full_state` (issue #22's acceptance; the firmware levels
-//! a drone out after 500 ms without setpoints), no `takeoff` or `go_to` after the stream
+//! Checked from the stand-in's log: every robot's `land`, then its `notify_setpoints_stop`
+//! (the hand-over to that landing), come within 0.4 s of its last `cmd_full_state` (issue
+//! #22's acceptance; the firmware levels a drone out after 500 ms without setpoints), and
+//! no further setpoint (no streamed fallback was needed), no `takeoff` or `go_to` after the stream
 //! stopped, every high-level command to the dry-run group. Those are the **recorded
 //! timestamps of a peer** (the stand-in's receive times), not a timing assertion on the
 //! speed of our code: they state what a Crazyflie would have lived through. From the bus:
@@ -231,10 +232,16 @@ fn bridge_fault_is_landed_by_the_standby(k: u16, signal: i32) -> Option<Vec<f64>
         let notify =
             notify.unwrap_or_else(|| panic!("{robot}: no notify_setpoints_stop after its last setpoint: {after:?}"));
         let land = land.unwrap_or_else(|| panic!("{robot}: no land after its last setpoint: {after:?}"));
-        assert!(notify < land, "{robot}: notify_setpoints_stop before land");
+        assert!(land < notify, "{robot}: notify_setpoints_stop before land (the drone would idle, motors off)");
         let gap = land - last_fs;
-        eprintln!("{robot}: last cmd_full_state → notify {:.3} s, land {gap:.3} s (stand-in log)", notify - last_fs);
+        eprintln!("{robot}: last cmd_full_state → land {gap:.3} s, notify {:.3} s (stand-in log)", notify - last_fs);
         assert!(gap <= HANDOVER_BOUND_S, "{robot}: land {gap:.3} s after its last setpoint\n{}", logs(&run));
+        let handed = notify - last_fs;
+        assert!(
+            handed <= HANDOVER_BOUND_S,
+            "{robot}: handed over {handed:.3} s after its last setpoint\n{}",
+            logs(&run)
+        );
         assert!(
             after.iter().all(|s| s.ends_with("/notify_setpoints_stop") || s.ends_with("/land")),
             "{robot}: only what a landing needs (no takeoff, no go_to): {after:?}"

@@ -122,13 +122,15 @@ pub struct RealRow {
 }
 
 /// Checks one robot's truth events (`mode`, `touchdown`, `locked` lines, in order) and its
-/// last truth sample `last` (`{pos, mode}`): for a landing, it ends `landed` on the floor,
-/// never levelled out, never fell (a motors-off gap ≤ [`MAX_HAND_OVER_S`] is the
-/// hand-over), touched down in `landed` at ≤ [`MAX_LANDING_VZ_M_S`]; for
+/// last truth sample `last` (`{pos, mode}`): for a landing, it never levelled out, never
+/// fell (a motors-off gap ≤ [`MAX_HAND_OVER_S`] is the hand-over) and touched down at ≤
+/// [`MAX_LANDING_VZ_M_S`], either in `landed` (the high-level `land`: outcome `landed`)
+/// or in `low-level` (the bridge's streamed landing: outcome `landed-streamed`), and ends
+/// on the floor in `landed` or, after a streamed landing, `floor` (motors off there); for
 /// `emergency`, it ends locked by the emergency. Returns the outcome word.
 pub fn judge_flight(events: &[&Value], last: &Value, emergency: bool) -> Result<&'static str, String> {
     let mut fall_since: Option<f64> = None;
-    let mut touched: Option<f64> = None;
+    let mut touched: Option<&'static str> = None;
     for e in events {
         let t = e["t"].as_f64().unwrap_or(0.0);
         match e["kind"].as_str() {
@@ -153,10 +155,15 @@ pub fn judge_flight(events: &[&Value], last: &Value, emergency: bool) -> Result<
             Some("touchdown") => {
                 let vz = e["vz"].as_f64().unwrap_or(f64::NAN);
                 let slow = vz.abs() <= MAX_LANDING_VZ_M_S; // false for NaN
-                if e["mode"] != "landed" || !slow {
+                let how = match e["mode"].as_str() {
+                    Some("landed") => "landed",
+                    Some("low-level") => "landed-streamed",
+                    _ => "",
+                };
+                if how.is_empty() || !slow {
                     return Err(format!("touched down at {t:.2} s in mode {} at {vz:.2} m/s", e["mode"]));
                 }
-                touched = Some(vz);
+                touched = Some(how);
             }
             _ => {}
         }
@@ -169,13 +176,14 @@ pub fn judge_flight(events: &[&Value], last: &Value, emergency: bool) -> Result<
     }
     let z = last["pos"][2].as_f64().unwrap_or(f64::NAN);
     let on_floor = z <= 0.01; // false for NaN
-    if last["mode"] != "landed" || !on_floor {
+    let end_mode = match touched {
+        Some("landed-streamed") => "floor",
+        _ => "landed",
+    };
+    if last["mode"] != end_mode || !on_floor {
         return Err(format!("ends {} at z = {z:.2} m", last["mode"]));
     }
-    match touched {
-        Some(_) => Ok("landed"),
-        None => Err("never touched down".into()),
-    }
+    touched.ok_or_else(|| "never touched down".into())
 }
 
 /// The smallest true distance between two airborne drones over the truth samples
@@ -539,6 +547,20 @@ mod tests {
         ] {
             assert!(judge_flight(&refs(&events), &down, false).is_err(), "{what} passed");
         }
+        // the streamed landing: down in low-level, motors off on the floor
+        let mut streamed = flight()[..2].to_vec();
+        streamed.push(ev("touchdown", 8.0, json!({"mode": "low-level", "vz": -0.24})));
+        streamed.push(ev("mode", 8.4, json!({"mode": "floor"})));
+        let floor = json!({"pos": [1.0, 1.5, 0.0], "mode": "floor"});
+        assert_eq!(judge_flight(&refs(&streamed), &floor, false), Ok("landed-streamed"));
+        assert!(
+            judge_flight(&refs(&streamed), &down, false).is_err(),
+            "a streamed landing ends motors-off on the floor"
+        );
+        let mut fast = streamed.clone();
+        fast[2] = ev("touchdown", 8.0, json!({"mode": "low-level", "vz": -1.6}));
+        assert!(judge_flight(&refs(&fast), &floor, false).is_err(), "driven into the floor");
+        assert!(judge_flight(&refs(&flight()), &floor, false).is_err(), "a high-level landing ends landed");
         let up = json!({"pos": [1.0, 1.5, 0.3], "mode": "high-level"});
         assert!(judge_flight(&refs(&flight()), &up, false).is_err(), "ends in the air");
         assert!(judge_flight(&refs(&flight()[..5]), &down, false).is_err(), "no touch-down");
