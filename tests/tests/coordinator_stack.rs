@@ -18,6 +18,10 @@ steps = 20
 ibr_order = \"ORDER\"
 [coordinator]
 iteration_deadline_ms = 30
+[mocap]
+# the world publishes every 10 ms; how stale a state gets at a cycle start is this
+# machine's load, so the staleness rule (unit-tested in the coordinator) is kept out
+stale_after_ms = 5000.0
 ";
 
 fn config(order: &str) -> String {
@@ -45,10 +49,9 @@ fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
         assert_eq!(p.n_agents, 3);
         assert!(p.position_m[0][2] > 0.0, "snapshot positions are in the plan");
     }
-    // The world publishes mocap every 10 ms; on a loaded machine a state may be older
-    // than mocap.stale_after_ms (100 ms) at a cycle start and count as invalid.
+    // Every cycle starts from a valid state of every agent (the world never stops).
     let valid = log.plans.iter().filter(|p| p.state_valid[..3].iter().all(|v| *v)).count();
-    assert!(valid * 10 >= log.plans.len() * 9, "{valid} of {} plans had valid states", log.plans.len());
+    assert_eq!(valid, log.plans.len(), "{valid} of {} plans had valid states", log.plans.len());
     for p in &log.plans[..log.plans.len() - 1] {
         assert!(p.iterations >= 1, "{p:?}");
         let full = p.stop_reason() != Ok(StopReason::BudgetExhausted);

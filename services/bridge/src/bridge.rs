@@ -151,6 +151,8 @@ pub struct Bridge<B: Backend> {
     /// Drones given their own emergency stop, and how many of those stops failed.
     escalated: usize,
     emergency_failures: usize,
+    /// Why the backend's link was lost, once it was ([`Bridge::watch_link`]).
+    link_lost: Option<String>,
 }
 
 impl<B: Backend> Bridge<B> {
@@ -205,6 +207,7 @@ impl<B: Backend> Bridge<B> {
             events: Vec::new(),
             escalated: 0,
             emergency_failures: 0,
+            link_lost: None,
         })
     }
 
@@ -498,6 +501,24 @@ impl<B: Backend> Bridge<B> {
         }
         self.backend.emergency()?;
         Ok(())
+    }
+
+    /// The `link-lost` rule (docs/safety.md): the first time the backend says its link to
+    /// the drones is lost ([`crate::BackendLink::lost`]), every drone lands at once (reason
+    /// `link-lost`); returns why, that once, for the caller to report. `None` after.
+    pub fn watch_link(&mut self, now_ns: u64) -> Option<String> {
+        if self.link_lost.is_some() {
+            return None;
+        }
+        let why = self.backend.link().lost?;
+        self.land_all(SafetyReason::LinkLost, self.time_s(now_ns));
+        self.link_lost = Some(why.clone());
+        Some(why)
+    }
+
+    /// Why the link was lost, if it was.
+    pub fn link_lost(&self) -> Option<&str> {
+        self.link_lost.as_deref()
     }
 
     /// Advances the backend to `now_ns` and applies time-driven transitions (stale plans,

@@ -65,7 +65,6 @@ pub(crate) struct RunLoop<B: Backend> {
     reports: Vec<String>,
     /// When the landing of every drone began (ns), once it has.
     pub landing_since_ns: Option<u64>,
-    link_lost: Option<String>,
     safety_ticker: Ticker,
     status_ticker: Ticker,
     publish_errors: u64,
@@ -104,7 +103,6 @@ impl<B: Backend> RunLoop<B> {
             commands: Vec::new(),
             reports: Vec::new(),
             landing_since_ns,
-            link_lost: None,
             safety_ticker: Ticker::heartbeat(),
             status_ticker: Ticker::heartbeat(),
             publish_errors: 0,
@@ -177,13 +175,9 @@ impl<B: Backend> RunLoop<B> {
         for e in &self.events {
             eprintln!("{}: {e}", self.log_name);
         }
-        if self.link_lost.is_none()
-            && let Some(why) = self.bridge.backend().link().lost
-        {
+        if let Some(why) = self.bridge.watch_link(now) {
             eprintln!("{}: link lost: {why}; landing every drone", self.log_name);
             ctx.report_error(&format!("link lost: {why}"))?;
-            self.bridge.land_all(SafetyReason::LinkLost, self.bridge.time_s(now));
-            self.link_lost = Some(why);
         }
         Ok(())
     }

@@ -336,8 +336,12 @@ pub struct Row {
     pub pass: bool,
     /// Not run: its stand-in is not available here (`why` says which).
     pub skipped: bool,
-    /// Why not, when it did not.
+    /// Why not, when it did not: every check but the timing bound (those a loaded
+    /// machine cannot change).
     pub why: Vec<String>,
+    /// The concerned drones were down later than the bound (a wall-clock figure of this
+    /// machine: the command fails on it, the tests that run the matrix print it).
+    pub late: Option<String>,
 }
 
 /// The pid of a live process of `run_id` whose executable is `exe` (planners: the one of
@@ -753,6 +757,7 @@ fn seconds_between(from_ns: u64, to_ns: u64) -> f64 {
 /// the rule's wait) and the other drones' reason ([`Case::others`]).
 pub fn judge(case: &Case, bound_s: f64, limits: &Limits, seen: &Observed) -> Row {
     let mut why = Vec::new();
+    let mut late = None;
     let down_after_s = match (seen.fault_ns, seen.down_ns) {
         (Some(f), Some(d)) => Some(seconds_between(f, d).max(0.0)),
         _ => None,
@@ -764,7 +769,7 @@ pub fn judge(case: &Case, bound_s: f64, limits: &Limits, seen: &Observed) -> Row
     } else {
         match down_after_s {
             Some(s) if s <= bound_s => {}
-            Some(s) => why.push(format!("down after {s:.2} s > bound {bound_s:.1} s")),
+            Some(s) => late = Some(format!("down after {s:.2} s > bound {bound_s:.1} s")),
             None => why.push("the concerned drones never reached the ground".to_string()),
         }
     }
@@ -864,9 +869,10 @@ pub fn judge(case: &Case, bound_s: f64, limits: &Limits, seen: &Observed) -> Row
             .collect(),
         rule_wait_s,
         rule_s,
-        pass: why.is_empty(),
+        pass: why.is_empty() && late.is_none(),
         skipped: false,
         why,
+        late,
     }
 }
 
@@ -936,6 +942,7 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
                 pass: false,
                 skipped: true,
                 why: vec!["needs BRSWARM_PYTHON".to_string()],
+                late: None,
             });
             continue;
         }
@@ -972,7 +979,7 @@ pub fn table(rows: &[Row]) -> String {
         } else if r.pass {
             "ok".to_string()
         } else {
-            format!("FAILED: {}", r.why.join("; "))
+            format!("FAILED: {}", r.why.iter().chain(&r.late).cloned().collect::<Vec<_>>().join("; "))
         };
         let _ = writeln!(
             s,

@@ -322,3 +322,100 @@ fn a_refused_land_is_retried_every_land_retry_s_until_taken() {
     assert_eq!(b.safety().reason(0), Ok(SafetyReason::Operator));
     assert_eq!(b.mode(1), Some(AgentMode::Tracking), "the other flies on");
 }
+
+/// The sim backend whose link to the drones is lost from `lose_at_s` on (its
+/// `BackendLink::lost`, as the Crazyswarm2 backend reports a server gone).
+struct LosesLink {
+    sim: SimBackend,
+    lose_at_s: f64,
+    now_s: f64,
+}
+
+impl Backend for LosesLink {
+    fn name(&self) -> &'static str {
+        "loses-link"
+    }
+    fn agent_count(&self) -> usize {
+        self.sim.agent_count()
+    }
+    fn poll(&mut self, now_s: f64) -> Result<(), BackendError> {
+        self.now_s = now_s;
+        self.sim.poll(now_s)
+    }
+    fn send_setpoints(&mut self, setpoints: &[Option<Setpoint>]) -> Result<(), BackendError> {
+        self.sim.send_setpoints(setpoints)
+    }
+    fn hold(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
+        self.sim.hold(agent, position_m)
+    }
+    fn land(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.sim.land(agent)
+    }
+    fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
+        self.sim.takeoff(agent, height_m)
+    }
+    fn emergency(&mut self) -> Result<(), BackendError> {
+        self.sim.emergency()
+    }
+    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
+        self.sim.emergency_one(agent)
+    }
+    fn phase(&self, agent: usize) -> DronePhase {
+        self.sim.phase(agent)
+    }
+    fn true_state(&self, agent: usize) -> Option<TrueState> {
+        self.sim.true_state(agent)
+    }
+    fn sim_step(&self) -> Option<u64> {
+        self.sim.sim_step()
+    }
+    fn link(&self) -> BackendLink {
+        let mut link = self.sim.link();
+        if self.now_s >= self.lose_at_s {
+            link.lost = Some("the server is gone (test)".into());
+        }
+        link
+    }
+}
+
+/// `link-lost`: the first poll that sees the backend's link lost lands every drone at
+/// once (reason `link-lost`, at that instant on the simulated clock), says why once, and
+/// the drones land.
+#[test]
+fn a_lost_link_lands_every_drone_at_the_poll_that_sees_it() {
+    let c = config(2);
+    let sim = SimBackend::from_config(&c).expect("sim");
+    let backend = LosesLink { sim, lose_at_s: 1.0, now_s: 0.0 };
+    let mut b = Bridge::new(backend, BridgeParams::from_config(&c), 0).expect("bridge");
+    let v = [Vector3::new(0.3, 0.0, 0.0), Vector3::new(-0.3, 0.0, 0.0)];
+    let mut out = BridgeSetpoints::ZERO;
+    let mut said = Vec::new();
+    let mut landing_at = [None; 2];
+    let mut t = 0;
+    while t < 5000 * MS {
+        t += 4 * MS;
+        b.poll(t).expect("poll");
+        if let Some(why) = b.watch_link(t) {
+            said.push((t, why));
+        }
+        for (i, at) in landing_at.iter_mut().enumerate() {
+            if at.is_none() && b.safety().state(i) == Ok(SafetyState::Landing) {
+                *at = Some(t);
+            }
+        }
+        if t.is_multiple_of(20 * MS) {
+            b.tick(t, &mut out).expect("tick");
+        }
+        if t.is_multiple_of(100 * MS) && t < 1000 * MS {
+            let plan = plan_from_truth(&b, t / (100 * MS), t, &v);
+            b.on_plan(&plan, t + 5 * MS);
+        }
+    }
+    assert_eq!(said, [(1000 * MS, "the server is gone (test)".to_string())], "said once, at the first poll at 1 s");
+    assert_eq!(b.link_lost(), Some("the server is gone (test)"));
+    for (i, at) in landing_at.iter().enumerate() {
+        assert_eq!(*at, Some(1000 * MS), "drone {i} landing at once");
+        assert_eq!(b.safety().reason(i), Ok(SafetyReason::LinkLost), "drone {i}");
+        assert_eq!(b.safety().state(i), Ok(SafetyState::Landed), "drone {i}");
+    }
+}

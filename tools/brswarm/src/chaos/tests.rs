@@ -55,7 +55,7 @@ fn verdict(case: &Case, seen: &Observed) -> Row {
 /// `row` failed, and one of its reasons contains `text`.
 fn fails_for(row: &Row, text: &str) {
     assert!(!row.pass, "{} passed: {row:#?}", row.case);
-    assert!(row.why.iter().any(|w| w.contains(text)), "{}: no {text:?} in {:?}", row.case, row.why);
+    assert!(row.why.iter().chain(&row.late).any(|w| w.contains(text)), "{}: no {text:?} in {:?}", row.case, row.why);
 }
 
 #[test]
@@ -144,7 +144,10 @@ fn a_fault_never_injected_or_drones_never_down_fail() {
     seen.down_ns = None;
     fails_for(&verdict(&c, &seen), "never reached the ground");
     seen.down_ns = Some(10 * S + 3100 * MS);
-    fails_for(&verdict(&c, &seen), "down after 3.10 s > bound 3.0 s");
+    let row = verdict(&c, &seen);
+    fails_for(&row, "down after 3.10 s > bound 3.0 s");
+    assert!(row.why.is_empty(), "late is the only failure, apart: {:?}", row.why);
+    assert_eq!(row.late.as_deref(), Some("down after 3.10 s > bound 3.0 s"));
     seen.fault_ns = None;
     fails_for(&verdict(&c, &seen), "the fault was never injected");
 }
