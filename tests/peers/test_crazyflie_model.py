@@ -1,6 +1,6 @@
 """Unit tests of the firmware-faithful Crazyflie model (crazyflie_model.py,
 crazyflie_planner.py, firmware_swarm.py): python -m unittest test_crazyflie_model,
-from tests/peers (tests/tests/crazyflie_model.rs runs it)."""
+from tests/peers (tests/tests/e2e/crazyflie_model.rs runs it)."""
 
 import json
 import math

@@ -3,7 +3,7 @@ client written here with PyPI `cyclonedds`: /poses and /<name>/status are publis
 Crazyswarm2 publishes them, a command reaches its drone only when answered (--latency,
 --refuse), and the fault knobs (--status-stop, --server-down-after, --poses-freeze-after)
 do what they say. python -m unittest test_standin_wire, from tests/peers, with the domain
-in STANDIN_TEST_DOMAIN (tests/tests/crazyflie_model.rs runs it)."""
+in STANDIN_TEST_DOMAIN (tests/tests/e2e/crazyflie_model.rs runs it)."""
 
 import json
 import os

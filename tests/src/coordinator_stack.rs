@@ -1,6 +1,6 @@
 //! The coordinator in-process against planner threads and a simulated world (mocap,
 //! bridge and recorder stand-ins) on a real iceoryx2 bus: the stack of the coordinator
-//! tests (`tests/tests/coordinator_stack.rs`) and of the `round_overhead` example.
+//! tests (`tests/tests/e2e/coordinator_stack.rs`) and of the `round_overhead` example.
 //!
 //! [`CoordinatorStack`] starts the world and the planners in the order they are asked
 //! for, runs the coordinator, and [`CoordinatorStack::finish`] ends the rest the way

@@ -75,8 +75,8 @@ pub struct BackendLink {
 /// Agents are indices `0..agent_count()` in the scenario's order (`cfN` names).
 ///
 /// Contract (checked by [`conformance`](crate::conformance) for the sim backend, in
-/// `services/bridge/tests/conformance.rs`; the Crazyswarm2 backend is checked against the
-/// Crazyswarm2 stand-in instead, `services/bridge/tests/crazyswarm2_faults.rs`):
+/// `services/bridge/tests/bridge/conformance.rs`; the Crazyswarm2 backend is checked against the
+/// Crazyswarm2 stand-in instead, `services/bridge/tests/bridge/crazyswarm2_faults.rs`):
 /// - `send_setpoints` takes one entry per drone; `None` sends nothing to that drone. A
 ///   drone that is not [`DronePhase::Flying`] ignores setpoints: a setpoint never makes a
 ///   landed drone take off.

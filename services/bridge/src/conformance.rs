@@ -4,12 +4,12 @@
 //! its drones really are) and call [`run_all`].
 //!
 //! Who runs it: the `sim` backend, through [`SimHarness`], in
-//! `services/bridge/tests/conformance.rs` (the default drone and a slow, laggy one on a
+//! `services/bridge/tests/bridge/conformance.rs` (the default drone and a slow, laggy one on a
 //! raised floor). The `crazyswarm2` backend does not (its clock is the wall clock and
 //! its drones are the server's): its calls and stream are tested against the
 //! Crazyswarm2 stand-in (`tests/peers/crazyswarm2_server.py`) in
-//! `services/bridge/tests/crazyswarm2_faults.rs` and, with the dry-run backend, in
-//! `tests/tests/crazyswarm2_dry_run.rs`.
+//! `services/bridge/tests/bridge/crazyswarm2_faults.rs` and, with the dry-run backend, in
+//! `tests/tests/e2e/crazyswarm2_dry_run.rs`.
 //!
 //! Test code: built with the crate's `conformance` feature only (off by default; the
 //! crate's own tests turn it on through a dev-dependency on the crate itself).

@@ -46,9 +46,9 @@
 mod body_filter;
 mod body_map;
 mod byte_reader;
-// The sources' conformance suite (test code): built with the `conformance` feature, and
-// in the docs always, so that the links to it resolve.
-#[cfg(any(feature = "conformance", doc))]
+// The sources' conformance suite: always built (it is small), so that a `cargo build`
+// and a `cargo test` of the workspace resolve the same features and share every
+// dependency's build (a test-only feature rebuilt this crate and all above it).
 pub mod conformance;
 mod error;
 mod frame;

@@ -1,15 +1,13 @@
 //! The recorder in-process against a real iceoryx2 bus: every sample of every topic ends up
 //! in the file, decodable without the types; losses are counted.
 
-mod common;
-
 use std::sync::Arc;
 
+use crate::common::*;
 use brswarm_config::RunConfig;
 use brswarm_msgs::{Bus, Command, Control, Payload, Publisher, TopicId, topic};
 use brswarm_record::Recording;
 use brswarm_recorder::{RecorderArgs, RecorderOutcome, RecorderProgress, StopCause};
-use common::*;
 
 /// Starts the recorder of `run` on its own thread (its iceoryx2 ports never leave it) and
 /// waits until it subscribed to everything.

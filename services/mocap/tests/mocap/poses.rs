@@ -2,7 +2,7 @@
 //! DDS (RustDDS through `brswarm-ros2`, in this process, with motion_capture_tracking's
 //! QoS: best effort, keep last 1, a 10 ms deadline offered). The peer we did not write
 //! (PyPI cyclonedds, `tests/peers/poses_publisher.py`) feeds the real mocap process in
-//! `process.rs` here and, going silent, in `tests/tests/poses_publisher.rs`.
+//! `process.rs` here and, going silent, in `tests/tests/e2e/poses_publisher.rs`.
 
 use std::sync::atomic::{AtomicU16, Ordering};
 use std::time::{Duration, Instant};

@@ -8,16 +8,14 @@
 //! `tests/requirements.txt`). Without it a developer's run skips loudly; under CI (`CI`
 //! set) or with `BRSWARM_PYTHON` set but unusable the test fails.
 
-mod support;
-
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
+use crate::support::natnet_peer::{Peer, PeerOptions, PeerRoute};
 use brswarm_msgs::{Bus, Health, MocapState, ProcessKind, topic};
 use brswarm_test_kit::{KillOnDrop, TestRun, peer_python, peer_script, service_command};
 use natnet::Version;
-use support::natnet_peer::{Peer, PeerOptions, PeerRoute};
 
 /// The mocap service of `run` with `sets` on three agents `cf1..cf3`, its log in the
 /// run's folder.

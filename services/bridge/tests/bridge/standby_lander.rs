@@ -41,8 +41,7 @@ const STARTS: [[f64; 3]; 6] =
 /// Issue #22: the landing reaches every robot within this of its last setpoint, s.
 const HANDOVER_BOUND_S: f64 = 0.4;
 
-/// Six robots, two processes and a python peer each: one test at a time.
-static SERIAL: Mutex<()> = Mutex::new(());
+use crate::SERIAL;
 
 /// One ROS domain per test, 100..=119 (the dry-run tests use 150..=220, the fault tests 20..=99).
 fn domain(k: u16) -> u16 {

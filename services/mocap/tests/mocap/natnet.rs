@@ -2,18 +2,16 @@
 //! over real UDP on loopback: the conformance suite, every bitstream version, multicast
 //! and both unicast routes, a lost ServerInfo reply, and garbage on the wire.
 
-mod support;
-
 use std::net::{Ipv4Addr, UdpSocket};
 use std::time::{Duration, Instant};
 
+use crate::support::natnet_peer::{Peer, PeerOptions, PeerRoute};
 use brswarm_config::NatnetConnection;
 use brswarm_mocap::conformance::{self, SourceHarness};
 use brswarm_mocap::{Frame, NatnetParams, NatnetSource, Source};
 use brswarm_msgs::monotonic_ns;
 use nalgebra::Vector3;
 use natnet::Version;
-use support::natnet_peer::{Peer, PeerOptions, PeerRoute};
 
 /// A free UDP port on loopback (bound and released).
 fn free_port() -> u16 {

@@ -65,7 +65,7 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "launch failed: {stdout}\n{stderr}");
-    // no terminal: no live status line (tests/tests/top.rs sees it on one)
+    // no terminal: no live status line (tests/tests/e2e/top.rs sees it on one)
     assert!(!stderr.contains("· at goal") && !stderr.contains('\r'), "a status line without a terminal: {stderr}");
     let s = summary_of(&scratch, run_id);
     assert_all_reached_without_collision(&s);

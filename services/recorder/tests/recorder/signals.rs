@@ -1,16 +1,14 @@
 //! The real binary: SIGTERM finalises the file and exits 0; after SIGKILL every closed chunk
 //! is recoverable.
 
-mod common;
-
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use crate::common::*;
 use brswarm_msgs::{Bus, Health, Payload, ProcessKind, Publisher, Subscriber, topic};
 use brswarm_record::{RecordError, Recording, recover};
 use brswarm_recorder::READY_MESSAGE;
 use brswarm_test_kit::{KillOnDrop, service_command};
-use common::*;
 
 /// How long the recorder may take to exit.
 const EXIT_WITHIN: Duration = Duration::from_secs(20);
