@@ -2,7 +2,6 @@
 //! file below share its threads). Each module is one file of tests.
 
 mod bridge_and_mocap;
-mod bridge_signal;
 mod check;
 mod coordinator_stack;
 mod crazyflie_model;

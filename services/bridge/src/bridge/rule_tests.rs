@@ -3,6 +3,7 @@
 //! landing time and its mocap variant, a planner back in time, the land retry, a drone
 //! that never had a plan, and the reasons of the `control` commands.
 
+use brswarm_config::RunConfig;
 use brswarm_msgs::{Header, SafetyState};
 
 use super::tests::{FirstSeen, MS, bridge_of, config, fly, fly_with_mocap, mocap_of, plan_from_truth};
@@ -238,17 +239,27 @@ fn control_commands_land_at_once_with_their_reason() {
     }
 }
 
-/// The sim backend, refusing the first `refusals` `land` calls; notes when each came.
-struct RefusesLand {
+/// The sim backend with faults: it refuses the first `refusals` `land` calls (and notes
+/// when each came), and its link to the drones is lost from `lose_at_s` on (its
+/// `BackendLink::lost`, as the Crazyswarm2 backend reports a server gone).
+struct FaultySim {
     sim: SimBackend,
     refusals: usize,
+    lose_at_s: f64,
     now_s: f64,
     land_calls_s: Vec<f64>,
 }
 
-impl Backend for RefusesLand {
+impl FaultySim {
+    fn new(c: &RunConfig) -> Self {
+        let sim = SimBackend::from_config(c).expect("sim");
+        Self { sim, refusals: 0, lose_at_s: f64::INFINITY, now_s: 0.0, land_calls_s: Vec::new() }
+    }
+}
+
+impl Backend for FaultySim {
     fn name(&self) -> &'static str {
-        "refuses-land"
+        "faulty-sim"
     }
     fn agent_count(&self) -> usize {
         self.sim.agent_count()
@@ -267,88 +278,8 @@ impl Backend for RefusesLand {
         self.land_calls_s.push(self.now_s);
         if self.refusals > 0 {
             self.refusals -= 1;
-            return Err(BackendError::UnknownAgent { backend: "refuses-land", agent, agents: 0 });
+            return Err(BackendError::UnknownAgent { backend: "faulty-sim", agent, agents: 0 });
         }
-        self.sim.land(agent)
-    }
-    fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
-        self.sim.takeoff(agent, height_m)
-    }
-    fn emergency(&mut self) -> Result<(), BackendError> {
-        self.sim.emergency()
-    }
-    fn emergency_one(&mut self, agent: usize) -> Result<(), BackendError> {
-        self.sim.emergency_one(agent)
-    }
-    fn phase(&self, agent: usize) -> DronePhase {
-        self.sim.phase(agent)
-    }
-    fn true_state(&self, agent: usize) -> Option<TrueState> {
-        self.sim.true_state(agent)
-    }
-    fn sim_step(&self) -> Option<u64> {
-        self.sim.sim_step()
-    }
-    fn link(&self) -> BackendLink {
-        self.sim.link()
-    }
-}
-
-/// A `land` the backend refuses is asked again every `LAND_RETRY_S` (0.5 s) until it is
-/// taken, counted in the errors, and the drone then lands; nothing is asked after that.
-#[test]
-fn a_refused_land_is_retried_every_land_retry_s_until_taken() {
-    let c = config(2);
-    let sim = SimBackend::from_config(&c).expect("sim");
-    let backend = RefusesLand { sim, refusals: 2, now_s: 0.0, land_calls_s: Vec::new() };
-    let mut b = Bridge::new(backend, BridgeParams::from_config(&c), 0).expect("bridge");
-    let v = [Vector3::new(0.3, 0.0, 0.0), Vector3::zeros()];
-    fly(&mut b, 0, 500 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
-    let mut land = Control::new(Header::ZERO, 1, Command::Land);
-    land.agents_mask = 0b01;
-    b.on_control(&land, 500 * MS).expect("land");
-    assert_eq!(b.safety().state(0), Ok(SafetyState::Landing), "landing from the first refusal on");
-    fly(&mut b, 500 * MS, 4000 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
-    let calls = &b.backend().land_calls_s;
-    assert_eq!(calls.len(), 3, "refused twice, taken the third time: {calls:?}");
-    for (k, t) in calls.iter().enumerate() {
-        let due = 0.5 + LAND_RETRY_S * k as f64;
-        // (the bridge is polled every 4 ms: a retry is due at the first poll at or after)
-        assert!(*t >= due - 1e-9 && *t < due + 0.004 + 1e-9, "call {k} at {t} s, due at {due} s: {calls:?}");
-    }
-    assert_eq!(b.errors(), 2);
-    assert!(b.last_error().is_some_and(|e| e.contains("landing drone 0")), "{:?}", b.last_error());
-    assert_eq!(b.safety().state(0), Ok(SafetyState::Landed));
-    assert_eq!(b.safety().reason(0), Ok(SafetyReason::Operator));
-    assert_eq!(b.mode(1), Some(AgentMode::Tracking), "the other flies on");
-}
-
-/// The sim backend whose link to the drones is lost from `lose_at_s` on (its
-/// `BackendLink::lost`, as the Crazyswarm2 backend reports a server gone).
-struct LosesLink {
-    sim: SimBackend,
-    lose_at_s: f64,
-    now_s: f64,
-}
-
-impl Backend for LosesLink {
-    fn name(&self) -> &'static str {
-        "loses-link"
-    }
-    fn agent_count(&self) -> usize {
-        self.sim.agent_count()
-    }
-    fn poll(&mut self, now_s: f64) -> Result<(), BackendError> {
-        self.now_s = now_s;
-        self.sim.poll(now_s)
-    }
-    fn send_setpoints(&mut self, setpoints: &[Option<Setpoint>]) -> Result<(), BackendError> {
-        self.sim.send_setpoints(setpoints)
-    }
-    fn hold(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
-        self.sim.hold(agent, position_m)
-    }
-    fn land(&mut self, agent: usize) -> Result<(), BackendError> {
         self.sim.land(agent)
     }
     fn takeoff(&mut self, agent: usize, height_m: f64) -> Result<(), BackendError> {
@@ -378,14 +309,41 @@ impl Backend for LosesLink {
     }
 }
 
+/// A `land` the backend refuses is asked again every `LAND_RETRY_S` (0.5 s) until it is
+/// taken, counted in the errors, and the drone then lands; nothing is asked after that.
+#[test]
+fn a_refused_land_is_retried_every_land_retry_s_until_taken() {
+    let c = config(2);
+    let backend = FaultySim { refusals: 2, ..FaultySim::new(&c) };
+    let mut b = Bridge::new(backend, BridgeParams::from_config(&c), 0).expect("bridge");
+    let v = [Vector3::new(0.3, 0.0, 0.0), Vector3::zeros()];
+    fly(&mut b, 0, 500 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
+    let mut land = Control::new(Header::ZERO, 1, Command::Land);
+    land.agents_mask = 0b01;
+    b.on_control(&land, 500 * MS).expect("land");
+    assert_eq!(b.safety().state(0), Ok(SafetyState::Landing), "landing from the first refusal on");
+    fly(&mut b, 500 * MS, 4000 * MS, |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)), |_, _| {});
+    let calls = &b.backend().land_calls_s;
+    assert_eq!(calls.len(), 3, "refused twice, taken the third time: {calls:?}");
+    for (k, t) in calls.iter().enumerate() {
+        let due = 0.5 + LAND_RETRY_S * k as f64;
+        // (the bridge is polled every 4 ms: a retry is due at the first poll at or after)
+        assert!(*t >= due - 1e-9 && *t < due + 0.004 + 1e-9, "call {k} at {t} s, due at {due} s: {calls:?}");
+    }
+    assert_eq!(b.errors(), 2);
+    assert!(b.last_error().is_some_and(|e| e.contains("landing drone 0")), "{:?}", b.last_error());
+    assert_eq!(b.safety().state(0), Ok(SafetyState::Landed));
+    assert_eq!(b.safety().reason(0), Ok(SafetyReason::Operator));
+    assert_eq!(b.mode(1), Some(AgentMode::Tracking), "the other flies on");
+}
+
 /// `link-lost`: the first poll that sees the backend's link lost lands every drone at
 /// once (reason `link-lost`, at that instant on the simulated clock), says why once, and
 /// the drones land.
 #[test]
 fn a_lost_link_lands_every_drone_at_the_poll_that_sees_it() {
     let c = config(2);
-    let sim = SimBackend::from_config(&c).expect("sim");
-    let backend = LosesLink { sim, lose_at_s: 1.0, now_s: 0.0 };
+    let backend = FaultySim { lose_at_s: 1.0, ..FaultySim::new(&c) };
     let mut b = Bridge::new(backend, BridgeParams::from_config(&c), 0).expect("bridge");
     let v = [Vector3::new(0.3, 0.0, 0.0), Vector3::new(-0.3, 0.0, 0.0)];
     let mut out = BridgeSetpoints::ZERO;

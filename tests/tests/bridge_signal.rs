@@ -1,5 +1,7 @@
 //! SIGTERM lands the sim drones and ends the bridge and the mocap (threads of this test)
-//! with success (its own test binary: the signal flag is process-wide).
+//! with success (its own test binary, the one file outside `tests/tests/e2e/`: the signal
+//! flag is process-wide, and the SIGTERM it sends itself would stop every in-process
+//! service of the tests beside it).
 
 use std::thread;
 use std::time::Duration;
