@@ -43,6 +43,16 @@ pub fn brswarm_ok(args: &[&str]) -> Output {
     out
 }
 
+/// A ROS 2 domain (`ROS_DOMAIN_ID`) of its own for every call in this test process: the
+/// tests of the e2e binary run side by side, and two DDS peers on one domain would hear
+/// each other. Domains 100..=229 in turn, starting at an offset from the pid (the bridge's
+/// binary uses 20..=99; binaries run one after the other).
+pub fn ros_domain() -> u16 {
+    static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+    let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    100 + ((std::process::id().wrapping_mul(7) + k) % 130) as u16
+}
+
 /// Serialises the real-time tests: on a 2-core machine two stacks at once would
 /// measure each other, not themselves. Tests that run stacks in parallel on purpose
 /// take the lock once for the pair.

@@ -81,15 +81,16 @@ pub struct BackendLink {
 ///   drone that is not [`DronePhase::Flying`] ignores setpoints: a setpoint never makes a
 ///   landed drone take off.
 /// - `hold(agent, p)` makes the drone hover at `p` *without further setpoints* until the
-///   next setpoint or command (Crazyswarm2: `notify_setpoints_stop`, then `go_to` at
-///   once). Crazyflie firmware 2025.02 (`src/modules/src/supervisor.c`): a flying drone
+///   next setpoint or command (Crazyswarm2: the backend streams `p` itself, or `go_to`
+///   for a drone under the high-level commander). Crazyflie firmware 2025.02 (`src/modules/src/supervisor.c`): a flying drone
 ///   without a new low-level setpoint for 500 ms levels out (roll and pitch 0: it slides
 ///   on with its velocity, no position hold), after 2000 ms its motors stop (free fall,
 ///   locked until rebooted); the high-level commander (`go_to`, `land`, ...) is not
 ///   subject to that watchdog. After `notify_setpoints_stop` the high-level commander is
 ///   in charge, its `remain_valid_millisecs` ignored, and until its next command it
-///   gives the null setpoint: motors off (`crtp_commander_high_level.c`). So the notify
-///   must be followed by the `go_to` (or `land`) without delay.
+///   gives the null setpoint: motors off (`crtp_commander_high_level.c`). So a streaming
+///   drone is handed over `land` first, then the notify (docs/safety.md, "The hand-over
+///   to the high-level commander").
 /// - `land(agent)` descends to the floor at ≤ 0.5 m/s and stops the motors; the drone
 ///   reports `Landing`, then `Landed`, and stays down until `takeoff`. `Landed` is the
 ///   backend's word (a simulation's touch-down, Crazyswarm2's `land` duration): the

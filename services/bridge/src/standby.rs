@@ -152,8 +152,8 @@ fn bridge_running(pid: u32) -> bool {
 /// feeds a [`Takeover`] every [`STANDBY_POLL`]. On its [`StandbyAction::TakeOver`] it
 /// SIGKILLs the bridge's pid (a bridge resumed from SIGSTOP can never stream again), lands
 /// exactly the drones not down from their last known positions (sim truth, else mocap,
-/// else the last setpoint; Crazyswarm2: `notify_setpoints_stop`, then `land`; no
-/// take-off, no `go_to`) with reason `bridge-lost`, publishes `bridge/safety` from then on
+/// else the last setpoint; Crazyswarm2: the hand-over, `land` then
+/// `notify_setpoints_stop`, or a streamed landing; no take-off, no `go_to`) with reason `bridge-lost`, publishes `bridge/safety` from then on
 /// (the drones already down with the bridge's last states), and runs the bridge's landing
 /// loop (touch-down confirmation, retries, escalation) with the health message
 /// `took over: …`. SIGTERM/SIGHUP or `control` Stop while standing by: it stands by until
@@ -285,7 +285,8 @@ pub fn run_standby(args: &ServiceArgs) -> Result<(), BridgeError> {
 
 /// The lander's bridge over `backend` (clock zero `epoch_ns`): the drones `report` has
 /// down are down (never commanded), and exactly `land` is landed now, reason
-/// `bridge-lost` (Crazyswarm2: `notify_setpoints_stop`, then `land`; nothing else).
+/// `bridge-lost` (Crazyswarm2: `land`, then `notify_setpoints_stop`, or a streamed
+/// landing; nothing else).
 pub(crate) fn lander_bridge<B: Backend>(
     backend: B,
     params: BridgeParams,

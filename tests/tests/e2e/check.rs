@@ -10,7 +10,7 @@ use std::net::UdpSocket;
 use std::process::{Command, Output, Stdio};
 use std::time::Duration;
 
-use brswarm_e2e::{Crazyswarm2Peer, KillOnDrop, Scratch, brswarm, peer_python, wait_line, workspace};
+use brswarm_e2e::{Crazyswarm2Peer, KillOnDrop, Scratch, brswarm, peer_python, ros_domain, wait_line, workspace};
 
 const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
 /// Where the lab's drones sit (`configs/crazyflies-lab-6cf.yaml`), m.
@@ -87,9 +87,9 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     let scratch = Scratch::new();
     // two servers: one with every service (the cases that must pass it), one without
     // cf4's go_to; no server at all on a third domain
-    let complete = 20 + (std::process::id() % 30) as u16;
-    let partial = 50 + (std::process::id() % 30) as u16;
-    let nobody = 225 + (std::process::id() % 7) as u16;
+    let complete = ros_domain();
+    let partial = ros_domain();
+    let nobody = ros_domain();
     let _full = Crazyswarm2Peer::start(&python, &ROBOTS, complete, 120, &[]);
     let _partial = Crazyswarm2Peer::start(&python, &ROBOTS, partial, 120, &["--omit", "/cf4/go_to"]);
     // the servers are up before the pre-flight looks for them (as in the lab)

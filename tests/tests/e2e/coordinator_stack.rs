@@ -190,8 +190,11 @@ fn child_args(env: &str) -> Option<brswarm_service::ServiceArgs> {
 /// This test binary running only `test` (an ignored child-side test), with `env` naming
 /// the stack's run and config.
 fn child(stack: &CoordinatorStack, env: &str, test: &str) -> std::process::Child {
+    // the test's full name in this binary: its module path without the crate's name
+    let module = module_path!().split_once("::").map_or("", |(_, m)| m);
+    let exact = if module.is_empty() { test.to_string() } else { format!("{module}::{test}") };
     std::process::Command::new(std::env::current_exe().expect("test binary"))
-        .args(["--exact", test, "--ignored", "--nocapture"])
+        .args(["--exact", &exact, "--ignored", "--nocapture"])
         .env(env, format!("{}|{}", stack.run_id(), stack.config().display()))
         .spawn()
         .expect("child runs")

@@ -12,7 +12,7 @@
 
 use std::process::Command;
 
-use brswarm_e2e::{peer_python, peer_script};
+use brswarm_e2e::{peer_python, peer_script, ros_domain};
 
 /// Runs `python -m unittest -v MODULE` in `tests/peers` with `env`; panics with its
 /// report unless it passed with at least `min_tests` tests. Returns how many ran.
@@ -45,6 +45,6 @@ fn the_crazyflie_models_unit_tests_pass() {
 
 #[test]
 fn the_firmware_standin_speaks_crazyswarm2_on_the_wire_and_its_fault_knobs_work() {
-    let domain = 220 + std::process::id() % 12;
+    let domain = ros_domain();
     unittest("test_standin_wire", "cyclonedds", &[("STANDIN_TEST_DOMAIN", domain.to_string())], 5);
 }

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, wait_output, workspace};
+use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, ros_domain, wait_output, workspace};
 use serde_json::Value;
 
 const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
@@ -101,7 +101,7 @@ fn dry_run_flies_the_whole_sequence_on_the_crazyswarm2_wire() {
     let yaml_path = scratch.path("crazyflies.yaml");
     std::fs::write(&yaml_path, yaml).unwrap();
 
-    let domain = 150 + (std::process::id() % 70) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &ROBOTS, domain, 150, &[]);
 
     let mut cmd = Command::new(brswarm());
@@ -231,7 +231,7 @@ fn plan_then_fly_uploads_and_starts_the_min_snap_trajectories() {
     assert!(rows[0].starts_with("duration,x^0,") && rows[0].ends_with(",yaw^7"), "{}", rows[0]);
     assert!(rows.len() >= 3 && rows[1].split(',').count() == 33, "{csv}");
 
-    let domain = 150 + ((std::process::id() + 37) % 70) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &ROBOTS, domain, 120, &[]);
     let mut fly = Command::new(brswarm());
     fly.current_dir(workspace())

@@ -13,7 +13,9 @@ use std::collections::BTreeMap;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, wait_line, wait_output, workspace};
+use brswarm_e2e::{
+    Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, ros_domain, wait_line, wait_output, workspace,
+};
 use serde_json::Value;
 
 const ROBOTS: [&str; 6] = ["cf1", "cf2", "cf3", "cf4", "cf5", "cf6"];
@@ -171,7 +173,7 @@ fn the_real_path_flies_the_firmware_standin_on_its_own_poses_and_lands_every_dro
     let scratch = Scratch::new();
     let yaml = workspace().join("configs/crazyflies-lab-6cf.yaml");
     let yaml = yaml.to_str().expect("a UTF-8 path");
-    let domain = 60 + (std::process::id() % 40) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start_firmware(&python, &ROBOTS, domain, 300, &["--crazyflies-yaml", yaml]);
     wait_line(peer.log(), "kind", "ready", Duration::from_secs(30));
 

@@ -284,7 +284,7 @@ fn a_second_ctrl_c_of_a_dry_run_calls_all_emergency_on_the_crazyswarm2_server() 
     let Some(python) = peer_python("cyclonedds") else { return };
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let domain = 100 + (std::process::id() % 40) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2", "cf3", "cf4"], domain, 120, &[]);
     let run_id = "e2e-cs2-emergency";
     let mut cmd = std::process::Command::new(brswarm());

@@ -161,7 +161,7 @@ fn the_emergency_gets_through_with_the_bridge_hung() {
     let Some(python) = peer_python("cyclonedds") else { return };
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let domain = 140 + (std::process::id() % 40) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2", "cf3", "cf4"], domain, 120, &[]);
     let run_id = "e2e-emergency-line";
     let child = dry_run(&scratch, run_id, domain);
@@ -188,7 +188,7 @@ fn brswarm_emergency_stops_a_run_from_another_terminal() {
     let Some(python) = peer_python("cyclonedds") else { return };
     let _rt = realtime_lock();
     let scratch = Scratch::new();
-    let domain = 180 + (std::process::id() % 40) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2", "cf3", "cf4"], domain, 120, &[]);
     let run_id = "e2e-emergency-cli";
     let child = dry_run(&scratch, run_id, domain);

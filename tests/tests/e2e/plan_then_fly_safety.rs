@@ -10,7 +10,9 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::{Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, wait_line, wait_output, workspace};
+use brswarm_e2e::{
+    Crazyswarm2Peer, Scratch, brswarm, peer_python, realtime_lock, ros_domain, wait_line, wait_output, workspace,
+};
 use serde_json::Value;
 
 /// Two drones 2 m apart at 0.5 m in the lab room.
@@ -83,7 +85,7 @@ fn fly_refuses_an_unsafe_plan_before_sending_anything() {
     // Head-on through the same point at the same time: 0 m apart at t = 2 s.
     line_csv(&scratch.path("traj/cf1.csv"), [-1.0, 0.0, 0.5], [1.0, 0.0, 0.5], 4.0);
     line_csv(&scratch.path("traj/cf2.csv"), [1.0, 0.0, 0.5], [-1.0, 0.0, 0.5], 4.0);
-    let domain = 150 + ((std::process::id() + 11) % 70) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2"], domain, 60, &[]);
     wait_line(peer.log(), "kind", "ready", Duration::from_secs(15));
     let out = wait_output(fly_command(&scratch, domain).spawn().expect("brswarm fly"), Duration::from_secs(60));
@@ -111,7 +113,7 @@ fn a_second_ctrl_c_mid_flight_reaches_all_emergency() {
     // A safe, slow plan: each drone 0.5 m along y in 8 s.
     line_csv(&scratch.path("traj/cf1.csv"), [-1.0, 0.0, 0.5], [-1.0, 0.5, 0.5], 8.0);
     line_csv(&scratch.path("traj/cf2.csv"), [1.0, 0.0, 0.5], [1.0, 0.5, 0.5], 8.0);
-    let domain = 150 + ((std::process::id() + 23) % 70) as u16;
+    let domain = ros_domain();
     let mut peer = Crazyswarm2Peer::start(&python, &["cf1", "cf2"], domain, 60, &[]);
     wait_line(peer.log(), "kind", "ready", Duration::from_secs(15));
     let mut child = fly_command(&scratch, domain).spawn().expect("brswarm fly");

@@ -9,7 +9,9 @@
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use brswarm_e2e::{KillOnDrop, TestRun, at, bin_dir, log_lines, peer_python, peer_script, service_command, wait_line};
+use brswarm_e2e::{
+    KillOnDrop, TestRun, at, bin_dir, log_lines, peer_python, peer_script, ros_domain, service_command, wait_line,
+};
 use brswarm_msgs::{Bus, Health, ProcessKind, topic};
 
 #[test]
@@ -17,7 +19,7 @@ fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
     let Some(python) = peer_python("cyclonedds") else { return };
     let run = TestRun::new("e2e-poses-stop");
     let dir = &run.dir;
-    let domain = 160 + std::process::id() % 40;
+    let domain = ros_domain();
     let bus = Bus::open(&run.id, "test-poses-stop").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
