@@ -5,6 +5,7 @@ use std::time::Duration;
 
 use brswarm_coordinator::{CoordinatorError, CoordinatorOptions, FailReason, RunEnd, StartupNeeds};
 use brswarm_e2e::coordinator_stack::{CoordinatorStack, Ending, StackEnd, spawn_planner, spawn_scripted_planner};
+use brswarm_e2e::realtime_lock;
 use brswarm_msgs::{AgentStatus, StopReason};
 use brswarm_planner::PlannerOptions;
 
@@ -30,6 +31,7 @@ fn config(order: &str) -> String {
 
 #[test]
 fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let mut stack =
         CoordinatorStack::new("coord-gs", &config("gauss-seidel")).planners(0..3, PlannerOptions::default());
     let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
@@ -88,6 +90,7 @@ fn a_gauss_seidel_run_flies_to_the_end_and_finishes() {
 
 #[test]
 fn jacobi_asks_everyone_in_one_round_per_iteration() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let toml = config("jacobi").replace("steps = 20", "steps = 5");
     let mut stack = CoordinatorStack::new("coord-jacobi", &toml).planners(0..3, PlannerOptions::default());
     let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
@@ -100,6 +103,7 @@ fn jacobi_asks_everyone_in_one_round_per_iteration() {
 
 #[test]
 fn a_slow_planner_is_late_a_silent_one_fails_a_leaving_one_fails() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let toml = "
 [scenario]
 agents = 4
@@ -147,6 +151,7 @@ dead_after = 3
 
 #[test]
 fn a_stop_ends_the_run_with_a_finished_plan() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let toml = config("gauss-seidel").replace("steps = 20", "steps = 200");
     let mut stack = CoordinatorStack::new("coord-stop", &toml).planners(0..3, PlannerOptions::default());
     let coordinator = stack.spawn_coordinator(CoordinatorOptions::default());
@@ -161,6 +166,7 @@ fn a_stop_ends_the_run_with_a_finished_plan() {
 
 #[test]
 fn start_up_times_out_naming_who_is_missing() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let mut stack =
         CoordinatorStack::new("coord-startup", &config("gauss-seidel")).planners([1], PlannerOptions::default());
     let options = CoordinatorOptions { startup_timeout: Duration::from_secs(2), ..CoordinatorOptions::default() };
@@ -173,6 +179,7 @@ fn start_up_times_out_naming_who_is_missing() {
 
 #[test]
 fn start_up_needs_can_be_relaxed_for_partial_stacks() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let needs = StartupNeeds { planners: 2, bridge: false, mocap: true, recorder: false };
     assert_eq!((needs.round_subscribers(), needs.plan_subscribers()), (2, 0));
 }
@@ -212,6 +219,7 @@ fn child_planner_that_dies() {
 
 #[test]
 fn a_killed_planner_is_found_dead() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let toml = config("gauss-seidel").replace("agents = 3", "agents = 2");
     let mut stack = CoordinatorStack::new("coord-killed", &toml).planners([0], PlannerOptions::default());
     let mut dying = child(&stack, CHILD_ENV, "child_planner_that_dies");
@@ -226,6 +234,7 @@ fn a_killed_planner_is_found_dead() {
 
 #[test]
 fn sixteen_planners_fit_the_bus_limits() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     let toml = "[scenario]\nagents = 16\n[game]\nsamples = 200\nsteps = 2\nibr_iterations = 2\n";
     let mut stack = CoordinatorStack::new("coord-sixteen", toml).planners(0..16, PlannerOptions::default());
     let report = stack.run_coordinator(CoordinatorOptions::default()).expect("coordinator runs");
@@ -250,6 +259,7 @@ fn child_planner_that_replaces() {
 
 #[test]
 fn a_killed_planner_rejoins_when_a_new_one_starts() {
+    let _rt = realtime_lock(); // in-process planners: CPU-heavy, never beside a stack test
     use brswarm_msgs::{Bus, ProcessKind, topic};
     let toml =
         config("gauss-seidel").replace("agents = 3", "agents = 2").replace("diameter_m = 2.0", "diameter_m = 3.0");
