@@ -524,13 +524,13 @@ impl Crazyswarm2Backend {
     pub fn shutdown(&mut self) -> Result<(), BackendError> {
         self.shut_down = true;
         let floor_z_m = self.params.floor_z_m;
+        // the longest streamed landing any drone may need (its descent and floor hold)
         let descent_s = self
             .robots
             .iter()
-            .map(|r| (r.last_m.z - floor_z_m + fallback::BELOW_FLOOR_M).max(0.0) / fallback::STREAMED_LAND_SPEED_MPS)
+            .filter_map(|r| Fallback::Descend { from_m: r.last_m, start_s: 0.0, floor_z_m }.ends_s())
             .fold(0.0, f64::max)
-            + HANDOVER_S
-            + fallback::FLOOR_HOLD_S;
+            + HANDOVER_S;
         for agent in 0..self.robots.len() {
             let up = match self.robots[agent].stage {
                 Stage::Down => false,
@@ -796,7 +796,8 @@ impl Crazyswarm2Backend {
                 let r = &mut self.robots[agent];
                 r.fallback = None;
                 r.streaming = false;
-                if matches!(f, Fallback::Descend { .. }) && r.full_state.get_subscription_count(self.node.node()) == 0 {
+                // (only a descent ends)
+                if r.full_state.get_subscription_count(self.node.node()) == 0 {
                     // nobody took the stream: the drone may still be up (land again to retry)
                     r.land_failed = true;
                     r.stage = Stage::Landing { until_s: None };
