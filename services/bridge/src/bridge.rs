@@ -9,7 +9,8 @@ use nalgebra::Vector3;
 
 use crate::{
     AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, HoldReason, LAND_RETRY_S,
-    MAX_RELANDS, PlanError, PlanTrack, Reference, Setpoint, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S, Touchdown,
+    MAX_RELANDS, Occupancy, PlanError, PlanTrack, Reference, SEPARATION_MARGIN_M, SeparationFilter, Setpoint,
+    TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S, Touchdown,
 };
 
 /// One agent's bookkeeping.
@@ -44,6 +45,11 @@ struct AgentSlot {
     unconfirmed_since_s: Option<f64>,
     /// The failure of this drone's own emergency stop was reported.
     emergency_failure_seen: bool,
+    /// Where the drone was last known to be without a fresh pose, m: its last streamed
+    /// setpoint, hold point or hover point (the separation filter's fallback).
+    known_m: Vector3<f64>,
+    /// The velocity of its last fresh mocap pose, m/s.
+    pose_velocity_m_s: Vector3<f64>,
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
@@ -153,6 +159,8 @@ pub struct Bridge<B: Backend> {
     emergency_failures: usize,
     /// Why the backend's link was lost, once it was ([`Bridge::watch_link`]).
     link_lost: Option<String>,
+    /// The separation filter over every drone's setpoints ([`SeparationFilter`]).
+    separation: SeparationFilter,
 }
 
 impl<B: Backend> Bridge<B> {
@@ -188,8 +196,11 @@ impl<B: Backend> Bridge<B> {
                 relands: 0,
                 unconfirmed_since_s: None,
                 emergency_failure_seen: false,
+                known_m: *s,
+                pose_velocity_m_s: Vector3::zeros(),
             })
             .collect();
+        let separation = SeparationFilter::new(params.starts.len(), params.separation_m + SEPARATION_MARGIN_M);
         let safety = SafetyReport { n_agents: params.starts.len() as u32, ..SafetyReport::ZERO };
         Ok(Self {
             backend,
@@ -208,6 +219,7 @@ impl<B: Backend> Bridge<B> {
             escalated: 0,
             emergency_failures: 0,
             link_lost: None,
+            separation,
         })
     }
 
@@ -299,6 +311,7 @@ impl<B: Backend> Bridge<B> {
             if state.valid[agent] && !state.stale[agent] {
                 let slot = &mut self.agents[agent];
                 slot.last_fresh_pose_s = Some(now_s);
+                slot.pose_velocity_m_s = Vector3::from(state.velocity_m_s[agent]);
                 slot.touchdown.on_pose(Vector3::from(state.position_m[agent]), floor, now_s);
             }
         }
@@ -531,22 +544,67 @@ impl<B: Backend> Bridge<B> {
     }
 
     /// One setpoint period at `now_ns`: applies transitions, samples every tracking
-    /// agent's reference, clamps it, streams it, and writes what was sent into `out`
-    /// (everything but `header`; `seq` counts ticks). Holding agents report their hold
-    /// point with `sent = false`.
+    /// agent's reference, clamps it ([`Envelope`](crate::Envelope)), passes every drone's
+    /// step through the [separation filter](SeparationFilter) (a drone that would close in
+    /// on another below `game.safety_distance_m` + [`SEPARATION_MARGIN_M`] brakes instead:
+    /// `CLAMP_SEPARATION`), streams it, and writes what was sent into `out` (everything but
+    /// `header`; `seq` counts ticks). Holding agents report their hold point with
+    /// `sent = false`.
     pub fn tick(&mut self, now_ns: u64, out: &mut BridgeSetpoints) -> Result<(), BridgeError> {
         let now_s = self.time_s(now_ns);
         self.update_modes(now_s);
         let header = out.header;
         *out = BridgeSetpoints { header, seq: self.seq, n_agents: self.agents.len() as u32, ..BridgeSetpoints::ZERO };
         self.seq += 1;
+        let n = self.agents.len();
+        let accel = self.params.limits.max_accel_mps2;
+        let floor = self.params.floor_z_m;
+        // Each drone's step as the envelope wants it, and its braking step instead.
+        let mut steps: [Option<(Setpoint, u8)>; MAX_AGENTS] = [None; MAX_AGENTS];
+        let mut brakes: [Option<(crate::Envelope, Setpoint, u8)>; MAX_AGENTS] = [None; MAX_AGENTS];
+        let mut candidate = [Occupancy::still(Vector3::zeros()); MAX_AGENTS];
+        let mut braked = [None; MAX_AGENTS];
+        for i in 0..n {
+            let measured = self.fresh_pose(i, now_s);
+            let streamed = self.agents[i].mode == AgentMode::Tracking && self.backend.phase(i) == DronePhase::Flying;
+            let p = &self.params;
+            let slot = &mut self.agents[i];
+            let here = measured.map_or(slot.known_m, |(p, _)| p);
+            candidate[i] = match slot.mode {
+                _ if streamed => {
+                    let mut stopping = slot.envelope;
+                    let sent = slot.envelope.step(&p.limits, &p.obstacles, &slot.reference.sample(now_s), now_s);
+                    steps[i] = Some(sent);
+                    if let Some((b, flags)) = stopping.brake(&p.limits, &p.obstacles, now_s) {
+                        braked[i] = Some(Occupancy::braking(&b, accel, measured));
+                        brakes[i] = Some((stopping, b, flags | BridgeSetpoints::CLAMP_SEPARATION));
+                    }
+                    Occupancy::braking(&sent.0, accel, measured)
+                }
+                AgentMode::Holding { .. } => Occupancy::towards(here, slot.hold_m),
+                AgentMode::Waiting | AgentMode::Tracking => Occupancy::towards(here, slot.reference.end_m()),
+                AgentMode::Landing | AgentMode::Emergency => {
+                    Occupancy::towards(here, Vector3::new(here.x, here.y, floor.min(here.z)))
+                }
+                AgentMode::Landed => Occupancy::still(here),
+            };
+        }
+        let brake = if self.params.separation_filter {
+            self.separation.resolve(&candidate[..n], &braked[..n], now_s)
+        } else {
+            [false; MAX_AGENTS]
+        };
         let mut setpoints = [None; MAX_AGENTS];
         for (i, slot) in self.agents.iter_mut().enumerate() {
             let shown = match slot.mode {
-                AgentMode::Tracking if self.backend.phase(i) == DronePhase::Flying => {
-                    let p = &self.params;
-                    let (sent, flags) =
-                        slot.envelope.step(&p.limits, &p.obstacles, &slot.reference.sample(now_s), now_s);
+                _ if steps[i].is_some() => {
+                    let (sent, flags) = match (brake[i], brakes[i]) {
+                        (true, Some((envelope, b, flags))) => {
+                            slot.envelope = envelope;
+                            (b, flags)
+                        }
+                        _ => steps[i].unwrap_or((Setpoint::hover(slot.known_m), 0)),
+                    };
                     setpoints[i] = Some(sent);
                     out.sent[i] = true;
                     out.clamps[i] = flags;
@@ -559,12 +617,36 @@ impl<B: Backend> Bridge<B> {
                 AgentMode::Waiting | AgentMode::Tracking => Setpoint::hover(slot.reference.end_m()),
                 AgentMode::Landing | AgentMode::Landed | AgentMode::Emergency => continue,
             };
+            slot.known_m = shown.position_m;
             out.position_m[i] = shown.position_m.into();
             out.velocity_m_s[i] = shown.velocity_m_s.into();
             out.acceleration_m_s2[i] = shown.acceleration_m_s2.into();
         }
-        self.backend.send_setpoints(&setpoints[..self.agents.len()])?;
+        for i in 0..n {
+            self.safety.separation_brakes[i] = self.separation.interventions(i);
+        }
+        self.backend.send_setpoints(&setpoints[..n])?;
         Ok(())
+    }
+
+    /// `agent`'s mocap pose (m) and velocity (m/s) when fresh at `now_s` (within
+    /// `safety.mocap_hold_s`).
+    fn fresh_pose(&self, agent: usize, now_s: f64) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        if !self.pose_fresh(agent, now_s) {
+            return None;
+        }
+        let slot = &self.agents[agent];
+        slot.touchdown.last_pose().map(|(_, p)| (p, slot.pose_velocity_m_s))
+    }
+
+    /// How many times the separation filter made `agent` brake (0 for an unknown agent).
+    pub fn separation_brakes(&self, agent: usize) -> u32 {
+        self.separation.interventions(agent)
+    }
+
+    /// Setpoint periods `agent` spent braking for the separation filter.
+    pub fn separation_braked_periods(&self, agent: usize) -> u64 {
+        self.separation.braked_periods(agent)
     }
 
     /// True when `agent` is down: `Landed` (touch-down confirmed by mocap where it has
@@ -883,3 +965,6 @@ mod tests;
 
 #[cfg(test)]
 mod landing_tests;
+
+#[cfg(test)]
+mod separation_tests;

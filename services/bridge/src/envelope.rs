@@ -160,6 +160,61 @@ impl Envelope {
         Setpoint::hover(p)
     }
 
+    /// Where the last streamed setpoint comes to rest braking at `max_accel_mps2` (m/s²)
+    /// straight along its velocity, m: |v|²/(2a) ahead of it. `None` when unseeded.
+    pub fn stop_point(&self, max_accel_mps2: f64) -> Option<Vector3<f64>> {
+        let a = limit(max_accel_mps2).max(1e-3);
+        self.state.map(|s| s.p + s.v * (s.v.norm() / (2.0 * a)))
+    }
+
+    /// One braking step at `now_s` (s) (the [separation filter](crate::SeparationFilter)):
+    /// the last setpoint decelerated at `max_accel_mps2` straight along its velocity, so
+    /// the step ends on the segment from the last setpoint to its
+    /// [`Envelope::stop_point`] and keeps that stopping point (exactly: constant
+    /// deceleration), at rest once the speed is below `max_accel_mps2 × dt`. A step that
+    /// would leave the fence or enter an obstacle is [`Envelope::step`] towards the
+    /// stopping point instead (the fence and obstacle limits come first). The state
+    /// counts as limited (`CLAMP_SEPARATION`: a replan joins it). Unseeded: `None`,
+    /// nothing changes.
+    pub fn brake(&mut self, limits: &SetpointLimits, obstacles: &[Aabb], now_s: f64) -> Option<(Setpoint, u8)> {
+        let prev = self.state?;
+        let dt = now_s - prev.t_s;
+        if dt.is_nan() || dt <= 0.0 {
+            return Some((
+                Setpoint { position_m: prev.p, velocity_m_s: prev.v, acceleration_m_s2: Vector3::zeros() },
+                0,
+            ));
+        }
+        let dt = dt.min(MAX_ENVELOPE_DT_S);
+        let a = limit(limits.max_accel_mps2).max(1e-3);
+        let speed = prev.v.norm();
+        let (q, v) = if speed <= a * dt {
+            (prev.p + prev.v * (speed / (2.0 * a)), Vector3::zeros())
+        } else {
+            let v = prev.v * ((speed - a * dt) / speed);
+            (prev.p + (prev.v + v) * (dt / 2.0), v)
+        };
+        let blocked = !finite(&q)
+            || limits.geofence.clamp(&q) != q
+            || shield(
+                prev.p,
+                q,
+                &obstacles.iter().filter(|b| !b.contains_strictly(&prev.p)).copied().collect::<Vec<_>>(),
+            )
+            .is_some();
+        if blocked {
+            let stop = limits.geofence.clamp(&(prev.p + prev.v * (speed / (2.0 * a))));
+            let (s, flags) = self.step(limits, obstacles, &Setpoint::hover(stop), now_s);
+            if let Some(st) = self.state.as_mut() {
+                st.flags |= BridgeSetpoints::CLAMP_SEPARATION;
+            }
+            return Some((s, flags));
+        }
+        let acc = cap_norm((v - prev.v) / dt, a).0;
+        self.state = Some(State { p: q, v, a: acc, t_s: now_s, flags: BridgeSetpoints::CLAMP_SEPARATION });
+        Some((Setpoint { position_m: q, velocity_m_s: v, acceleration_m_s2: acc }, 0))
+    }
+
     /// The setpoint to stream at `now_s` (s) for the reference sample `reference`, and
     /// which `BridgeSetpoints::CLAMP_*` bits the envelope applied. `obstacles` are the
     /// boxes (m) the drone's centre must stay out of (already inflated by half the

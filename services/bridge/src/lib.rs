@@ -62,6 +62,7 @@ mod plan_track;
 mod quintic;
 mod reference;
 mod run_loop;
+mod separation;
 mod service;
 mod setpoint;
 mod sim_backend;
@@ -101,6 +102,9 @@ pub use plan_fit::{FittedPlan, PEAK_SAMPLES_PER_PIECE, PlanFitError, STRETCH_MAR
 pub use plan_track::PlanTrack;
 pub use quintic::QuinticSegment;
 pub use reference::{REPLAN_BLEND_S, Reference};
+pub use separation::{
+    Occupancy, POSE_NOISE_M, RESPONSE_LAG_S, SEPARATION_MARGIN_M, SeparationFilter, segment_distance,
+};
 pub use service::{LANDER_NAME, PROCESS_NAME, make_backend, run, run_lander, run_with};
 pub use setpoint::Setpoint;
 pub use sim_backend::{MAX_CATCH_UP_S, SIM_NOISE_STREAM, SimBackend};

@@ -84,6 +84,9 @@ pub struct BridgeParams {
     /// workspace's lowest z, else 0, as the simulated drones land): where a touch-down is
     /// confirmed ([`Touchdown`](crate::Touchdown)).
     pub floor_z_m: f64,
+    /// The [separation filter](crate::SeparationFilter) is on (default `true`; no config
+    /// key turns it off: only the tests of the rules behind it do).
+    pub separation_filter: bool,
 }
 
 impl BridgeParams {
@@ -111,6 +114,7 @@ impl BridgeParams {
             separation_m: config.game.safety_distance_m,
             // as the simulated drones land (`SimDroneParams::from_config`)
             floor_z_m: scenario.floor_z_m.or(scenario.bounds.map(|b| b.min.z)).unwrap_or(0.0),
+            separation_filter: true,
         }
     }
 

@@ -31,7 +31,7 @@ pub struct BridgeSetpoints {
     pub sent: [bool; MAX_AGENTS],
     /// Per agent: which clamps were applied, a set of `CLAMP_*` bits (the position was
     /// rate-limited or kept in the fence, the velocity or its change limited, an
-    /// obstacle avoided).
+    /// obstacle avoided, braked for another drone).
     pub clamps: [u8; MAX_AGENTS],
 }
 
@@ -45,6 +45,9 @@ impl BridgeSetpoints {
     /// Clamp bit: the position was kept out of an obstacle (inflated by half the agent
     /// size): braked ahead of it, or the step cut at its face.
     pub const CLAMP_OBSTACLE: u8 = 1 << 3;
+    /// Clamp bit: the separation filter made the drone brake (its next setpoint would
+    /// have closed in on another drone below the safety distance + margin).
+    pub const CLAMP_SEPARATION: u8 = 1 << 4;
 
     /// All fields zero, nothing sent.
     pub const ZERO: Self = Self {

@@ -46,6 +46,9 @@ pub struct SafetyReport {
     pub since_mono_ns: [u64; MAX_AGENTS],
     /// Per agent: when the drone touched down, `CLOCK_MONOTONIC` ns (0: not landed).
     pub landed_mono_ns: [u64; MAX_AGENTS],
+    /// Per agent: how many times the bridge's separation filter made the drone brake
+    /// (braking episodes since start; `docs/safety.md`, "The separation filter").
+    pub separation_brakes: [u32; MAX_AGENTS],
 }
 
 impl SafetyReport {
@@ -60,6 +63,7 @@ impl SafetyReport {
         reasons: [0; MAX_AGENTS],
         since_mono_ns: [0; MAX_AGENTS],
         landed_mono_ns: [0; MAX_AGENTS],
+        separation_brakes: [0; MAX_AGENTS],
     };
 
     /// The decoded state of `agent` (`Flying` for an unused slot).

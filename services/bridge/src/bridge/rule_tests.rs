@@ -20,12 +20,15 @@ fn true_distance<B: Backend>(b: &Bridge<B>, i: usize, j: usize) -> f64 {
 /// 0.6 m apart: they fly the last plan on for the 0.3 s it takes to call it stale and
 /// hold about 0.4 m apart, inside `game.safety_distance_m` = 0.5 m (the 0.44 m near-miss of
 /// docs/safety.md). The bridge chooses hold points 0.55 m apart, and once the drones have
-/// settled on them (0.6 s) they stay ≥ 0.5 m apart, through their landing too.
+/// settled on them (0.6 s) they stay ≥ 0.5 m apart, through their landing too. The
+/// separation filter is off here: it would have braked them ≥ 0.55 m apart (the next
+/// test), and this is the rule behind it.
 #[test]
 fn two_crossing_drones_hold_at_points_kept_the_safety_distance_apart() {
     let mut c = config(2);
     c.game.safety_distance_m = 0.5;
     let mut b = bridge_of(&c);
+    b.params.separation_filter = false;
     let starts = b.params().starts.clone();
     let toward = |i: usize, j: usize| (starts[j] - starts[i]).normalize() * 0.4;
     let v = [toward(0, 1), toward(1, 0)];
@@ -65,6 +68,36 @@ fn two_crossing_drones_hold_at_points_kept_the_safety_distance_apart() {
         assert_eq!(b.safety().reason(i), Ok(SafetyReason::PlanStale));
         assert!(b.mode(i).is_some_and(|m| m.is_down_or_going_down()), "drone {i}: {:?}", b.mode(i));
     }
+}
+
+/// The same crossing with the separation filter on: the drones brake before their
+/// stopping segments come within 0.55 m, hold where they stopped, and their true centres
+/// never come within the 0.5 m safety distance.
+#[test]
+fn with_the_filter_two_crossing_drones_never_come_within_the_safety_distance() {
+    let mut c = config(2);
+    c.game.safety_distance_m = 0.5;
+    let mut b = bridge_of(&c);
+    let starts = b.params().starts.clone();
+    let toward = |i: usize, j: usize| (starts[j] - starts[i]).normalize() * 0.4;
+    let v = [toward(0, 1), toward(1, 0)];
+    let mut planning = true;
+    let mut min_m = f64::INFINITY;
+    fly(
+        &mut b,
+        0,
+        5000 * MS,
+        |b, cycle, t| {
+            planning &= true_distance(b, 0, 1) > 0.6;
+            planning.then(|| plan_from_truth(b, cycle, t, &v))
+        },
+        |b, _| min_m = min_m.min(true_distance(b, 0, 1)),
+    );
+    eprintln!("closest {min_m:.3} m, brakes {} / {}", b.separation_brakes(0), b.separation_brakes(1));
+    assert!(min_m >= 0.5, "true distance {min_m} m < 0.5 m");
+    assert!(b.separation_brakes(0) >= 1 && b.separation_brakes(1) >= 1, "the filter never braked");
+    let hold_gap = (b.agents[0].hold_m - b.agents[1].hold_m).norm();
+    assert!(hold_gap >= 0.55 - 1e-9, "hold points {hold_gap} m apart");
 }
 
 /// A drone whose plans come planned from an invalid state holds 3 cycle periods after the

@@ -345,7 +345,9 @@ fn the_agent_count_must_match_the_backend() {
 pub(super) fn mocap_of<B: Backend>(b: &Bridge<B>, fresh: impl Fn(usize) -> bool) -> MocapState {
     let mut m = MocapState { n_agents: b.agent_count() as u32, ..MocapState::ZERO };
     for i in 0..b.agent_count() {
-        m.position_m[i] = b.backend().true_state(i).expect("drone").position_m.into();
+        let truth = b.backend().true_state(i).expect("drone");
+        m.position_m[i] = truth.position_m.into();
+        m.velocity_m_s[i] = truth.velocity_m_s.into();
         m.valid[i] = fresh(i);
         m.stale[i] = !fresh(i);
     }
