@@ -33,6 +33,9 @@ pub struct AgentSafety {
     pub changed: bool,
     /// True once the drone touched down (landed or cut).
     pub landed: bool,
+    /// How many times the bridge's separation filter made the drone brake (episodes).
+    #[serde(default)]
+    pub separation_brakes: u32,
 }
 
 /// The JSON Schema (draft 2020-12) of [`Safety`], the channel's schema data.

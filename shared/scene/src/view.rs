@@ -297,6 +297,7 @@ impl RunView {
                 reason: r.reason(i).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()),
                 changed: r.changed & (1 << i) != 0,
                 landed: r.landed_mono_ns[i] != 0,
+                separation_brakes: r.separation_brakes[i],
             })
             .collect();
         let safety = Safety { seq: r.seq, transitions: r.transitions, agents };

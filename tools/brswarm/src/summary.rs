@@ -62,6 +62,10 @@ pub struct AgentSummary {
     /// `link-lost`, `emergency`, `unexpected`; `none` while flying normally).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
+    /// `launch` only: how many times the bridge's separation filter made the drone brake
+    /// (braking episodes; `docs/safety.md`, "The separation filter").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub separation_brakes: Option<u32>,
 }
 
 /// IBR statistics over the cycles of a run.
@@ -133,6 +137,11 @@ pub struct Summary {
     pub min_separation_m: f64,
     /// (step, pair) with centre distance below the safety distance.
     pub collisions: usize,
+    /// `launch` with simulated drones: the smallest true centre distance of two drones
+    /// in any `sim/truth` of the run (m; `min_separation_m` is the planners' view, at the
+    /// cycles' snapshots).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_true_separation_m: Option<f64>,
     /// Smallest distance between any agent and any uncontrolled body at any step (m;
     /// `launch`: at the cycles' snapshots); absent without `[[uncontrolled]]`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -190,6 +199,7 @@ impl Summary {
                 safety_state: None,
                 landed_at_s: None,
                 reason: None,
+                separation_brakes: None,
             })
             .collect();
         let cycles = ibr_iterations.len().max(1) as f64;
@@ -202,6 +212,7 @@ impl Summary {
             agents,
             min_separation_m: metrics.min_separation_m,
             collisions: metrics.collisions,
+            min_true_separation_m: None,
             min_separation_uncontrolled_m: metrics.min_separation_uncontrolled_m,
             uncontrolled_violations: metrics.min_separation_uncontrolled_m.map(|_| metrics.uncontrolled_violations),
             obstacle_penetrations: metrics.obstacle_penetrations,
@@ -227,6 +238,7 @@ impl Summary {
             agents: Vec::new(),
             min_separation_m: 0.0,
             collisions: 0,
+            min_true_separation_m: None,
             min_separation_uncontrolled_m: None,
             uncontrolled_violations: None,
             obstacle_penetrations: 0,
@@ -294,7 +306,7 @@ impl Summary {
             "min sep m"
         );
         if safety {
-            let _ = write!(s, "  {:<9} {:>8} reason", "safety", "down at");
+            let _ = write!(s, "  {:<9} {:>8} {:>6} reason", "safety", "down at", "brakes");
         }
         s.push('\n');
         for a in &self.agents {
@@ -321,7 +333,8 @@ impl Summary {
             if safety {
                 let down = a.landed_at_s.map_or_else(|| "-".to_string(), |t| format!("{t:.1} s"));
                 let state = a.safety_state.as_deref().unwrap_or("-");
-                let _ = write!(s, "  {state:<9} {down:>8} {}", a.reason.as_deref().unwrap_or("-"));
+                let brakes = a.separation_brakes.map_or_else(|| "-".to_string(), |n| n.to_string());
+                let _ = write!(s, "  {state:<9} {down:>8} {brakes:>6} {}", a.reason.as_deref().unwrap_or("-"));
             }
             s.push('\n');
         }
@@ -337,6 +350,10 @@ impl Summary {
             100.0 * self.ibr.converged_fraction,
             100.0 * self.ibr.cut_by_budget_fraction
         );
+        if let Some(d) = self.min_true_separation_m {
+            let brakes: u32 = self.agents.iter().filter_map(|a| a.separation_brakes).sum();
+            let _ = writeln!(s, "true min separation {d:.3} m (sim truth), separation filter brakes {brakes}");
+        }
         if let (Some(d), Some(v)) = (self.min_separation_uncontrolled_m, self.uncontrolled_violations) {
             let _ = writeln!(s, "min distance to uncontrolled bodies {d:.3} m, below the safety distance {v} times");
         }

@@ -61,6 +61,9 @@ pub fn summary(run: &RunFile) -> anyhow::Result<Summary> {
             for r in run.load::<brswarm_msgs::SafetyReport>(brswarm_msgs::TopicId::BridgeSafety)? {
                 log.push_safety(&r.value);
             }
+            for t in &run.truth {
+                log.push_truth(&t.value);
+            }
             stack_summary(&run.config_label, &run.config, &log)
         }
         RunSource::Sim => {

@@ -412,10 +412,12 @@ pub fn stack_summary(config_label: &str, config: &RunConfig, log: &PlanLog) -> a
             a.final_state = Some(log.final_state(a.id, config.coordinator.cycle_hz.ceil() as usize, floor).to_string());
         }
     }
+    summary.min_true_separation_m = log.min_true_separation_m;
     if let (Some(report), Some(t0)) = (log.safety, log.start_mono_ns()) {
         for a in summary.agents.iter_mut().filter(|a| a.id < report.agent_count()) {
             a.safety_state = Some(report.state(a.id).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()));
             a.reason = Some(report.reason(a.id).map_or_else(|e| e.to_string(), |s| s.as_str().to_string()));
+            a.separation_brakes = Some(report.separation_brakes[a.id]);
             let landed = report.landed_mono_ns[a.id];
             a.landed_at_s = (landed != 0).then(|| (landed.saturating_sub(t0) as f64 * 1e-9 * 1e3).round() / 1e3);
         }

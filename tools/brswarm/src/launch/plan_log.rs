@@ -1,6 +1,6 @@
 //! The committed plans of a run, one per cycle: the source of the run summary.
 
-use brswarm_msgs::{AgentStatus, Plan, SafetyReport, StopReason};
+use brswarm_msgs::{AgentStatus, Plan, SafetyReport, SimTruth, StopReason};
 use nalgebra::Vector3;
 
 use crate::summary::TimingSummary;
@@ -39,6 +39,9 @@ pub struct PlanLog {
     pub cycles: Vec<CycleRecord>,
     /// The bridge's latest safety report (the one with the most transitions).
     pub safety: Option<SafetyReport>,
+    /// The smallest true centre distance of two drones in any `sim/truth`, m (`None`
+    /// without simulated drones).
+    pub min_true_separation_m: Option<f64>,
 }
 
 impl PlanLog {
@@ -65,6 +68,21 @@ impl PlanLog {
                 .map(|b| Vector3::from(p.uncontrolled_position_m[b]))
                 .collect(),
         });
+    }
+
+    /// Adds a `sim/truth`: the simulated drones' true positions (valid ones) count in
+    /// [`PlanLog::min_true_separation_m`].
+    pub fn push_truth(&mut self, t: &SimTruth) {
+        let n = t.agent_count();
+        let mut min = self.min_true_separation_m.unwrap_or(f64::INFINITY);
+        for i in (0..n).filter(|i| t.valid[*i]) {
+            for j in (i + 1..n).filter(|j| t.valid[*j]) {
+                min = min.min((Vector3::from(t.position_m[i]) - Vector3::from(t.position_m[j])).norm());
+            }
+        }
+        if min.is_finite() {
+            self.min_true_separation_m = Some(min);
+        }
     }
 
     /// Adds a `bridge/safety` report: kept when it has at least as many transitions as

@@ -202,9 +202,10 @@ impl Shell {
             events.push(Event::Safety { report: Box::new(r), started: self.log.started(), at_s });
         }
         self.ports.health.drain_with(|h: &Health| events.push(Event::Heartbeat { pid: h.pid, at_s }))?;
-        let (pos, from_truth) = (&mut self.positions, &mut self.from_truth);
+        let (pos, from_truth, log) = (&mut self.positions, &mut self.from_truth, &mut self.log);
         self.ports.truth.drain_with(|t: &SimTruth| {
             *from_truth = true;
+            log.push_truth(t);
             for (i, p) in pos.iter_mut().enumerate().take(t.agent_count()) {
                 *p = t.position_m[i];
             }

@@ -153,6 +153,7 @@ fn agent_table(state: &TopState, now_ns: u64) -> Table<'static> {
                 Span::raw(or_dash(a.status, |s| s.as_str().to_string())),
                 Span::styled(or_dash(safety, |s| s.as_str().to_string()), safety_style(safety)),
                 Span::raw(or_dash(reason, |r| r.as_str().to_string())),
+                Span::raw(or_dash(report.filter(|r| i < r.agent_count()), |r| r.separation_brakes[i].to_string())),
                 Span::raw(or_dash(state.goal_distance_m(i), |d| format!("{d:.2}"))),
                 Span::raw(or_dash(pose, |(age, stale)| {
                     format!("{:.0}{}", age as f64 * 1e-6, if stale { " stale" } else { "" })
@@ -172,14 +173,15 @@ fn agent_table(state: &TopState, now_ns: u64) -> Table<'static> {
         Constraint::Length(7),
         Constraint::Length(9),
         Constraint::Length(14),
+        Constraint::Length(6),
         Constraint::Length(7),
         Constraint::Fill(1),
     ];
     Table::new(rows, widths)
         .header(
             Row::new([
-                "#", "agent", "β", "N", "ESS", "KL bits", "BR ms", "late", "planner", "safety", "reason", "goal m",
-                "pose ms",
+                "#", "agent", "β", "N", "ESS", "KL bits", "BR ms", "late", "planner", "safety", "reason", "brakes",
+                "goal m", "pose ms",
             ])
             .style(bold()),
         )
