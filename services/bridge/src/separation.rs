@@ -57,7 +57,7 @@ pub const POSE_NOISE_M: f64 = 0.002;
 /// let s = Setpoint { velocity_m_s: Vector3::new(1.0, 0.0, 0.0), ..Setpoint::hover(Vector3::zeros()) };
 /// let a = Occupancy::braking(&s, 2.0, None);
 /// assert!((a.stop_m.x - (0.25 + RESPONSE_LAG_S)).abs() < 1e-12);
-/// let b = Occupancy::still(Vector3::new(1.0, 0.3, 0.0));
+/// let b = Occupancy::still(Vector3::new(0.3, 0.3, 0.0));
 /// assert!((a.distance(&b) - 0.3).abs() < 1e-12);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
