@@ -734,31 +734,37 @@ impl<B: Backend> Bridge<B> {
     }
 
     /// `point` (m) moved, if it must, to at least the safety distance (+5 cm) from every
-    /// other holding drone's hold point and every other drone's last streamed position: holds
-    /// freeze the drones where their plans took them, which kept them apart by moving on
-    /// (docs/safety.md). The point stays in the fence and out of the inflated obstacles
-    /// (a push that would leave them is not made).
+    /// other drone **horizontally**: from every holding drone's hold point, every other
+    /// drone's last streamed position, and where landed, landing or cut drones are (their
+    /// last pose). Holds freeze the drones where their plans took them, which kept them
+    /// apart by moving on, and a hold ends in a vertical landing: a hold point above or
+    /// below another drone would end with one landing onto the other (docs/safety.md).
+    /// The point keeps its height, stays in the fence and out of the inflated obstacles (a
+    /// push that would leave them is not made).
     fn separated(&self, agent: usize, point: Vector3<f64>) -> Vector3<f64> {
         let d = self.params.separation_m + 0.05;
         let mut p = point;
         for _ in 0..4 {
             let mut moved = false;
             for (j, other) in self.agents.iter().enumerate() {
-                if j == agent || matches!(other.mode, AgentMode::Landed | AgentMode::Emergency) {
+                if j == agent {
                     continue;
                 }
                 let q = match other.mode {
                     AgentMode::Holding { .. } => other.hold_m,
+                    AgentMode::Landing | AgentMode::Landed | AgentMode::Emergency => {
+                        other.touchdown.last_pose().map_or(other.known_m, |(_, p)| p)
+                    }
                     // where it is now: its last streamed position (a waiting drone: its start)
                     _ => other.envelope.last().map_or(other.hold_m, |s| s.position_m),
                 };
-                let gap = p - q;
+                let gap = Vector3::new(p.x - q.x, p.y - q.y, 0.0);
                 let dist = gap.norm();
                 if dist >= d {
                     continue;
                 }
                 let dir = if dist > 1e-6 { gap / dist } else { Vector3::x() };
-                let candidate = self.params.limits.geofence.clamp(&(q + dir * d));
+                let candidate = self.params.limits.geofence.clamp(&Vector3::new(q.x + dir.x * d, q.y + dir.y * d, p.z));
                 if !self.params.obstacles.iter().any(|b| b.contains_strictly(&candidate)) {
                     p = candidate;
                     moved = true;

@@ -70,6 +70,43 @@ fn two_crossing_drones_hold_at_points_kept_the_safety_distance_apart() {
     }
 }
 
+/// A drone whose plans stop while it passes over another (0.7 m above it, so ≥ the
+/// distance apart in 3D) holds at a point pushed ≥ the safety distance + 5 cm from the
+/// other *horizontally*: their vertical landings after the hold never bring one onto the
+/// other (true distance ≥ 0.5 m to the end, both landed).
+#[test]
+fn a_drone_holding_above_another_is_moved_aside_before_both_land() {
+    let mut c = config(2);
+    c.game.safety_distance_m = 0.5;
+    let mut b = bridge_of(&c);
+    let starts = b.params().starts.clone();
+    let across = Vector3::new(starts[1].x - starts[0].x, starts[1].y - starts[0].y, 0.0);
+    let v = [across.normalize() * 0.8 + Vector3::new(0.0, 0.0, 0.7 * 0.8 / across.norm()), Vector3::zeros()];
+    let mut planning = true;
+    let mut min_m = f64::INFINITY;
+    fly(
+        &mut b,
+        0,
+        9000 * MS,
+        |b, cycle, t| {
+            let p = |k| b.backend().true_state(k).expect("a drone").position_m;
+            planning &= Vector3::new(p(0).x - p(1).x, p(0).y - p(1).y, 0.0).norm() > 0.15;
+            planning.then(|| plan_from_truth(b, cycle, t, &v))
+        },
+        |b, _| min_m = min_m.min(true_distance(b, 0, 1)),
+    );
+    let (h0, h1) = (b.agents[0].hold_m, b.agents[1].hold_m);
+    let apart = Vector3::new(h0.x - h1.x, h0.y - h1.y, 0.0).norm();
+    eprintln!("hold points {apart:.3} m apart horizontally (z {:.2} / {:.2}), closest {min_m:.3} m", h0.z, h1.z);
+    assert!(h0.z - h1.z > 0.4, "drone 0 was not above drone 1: z {} / {}", h0.z, h1.z);
+    assert!(apart >= 0.55 - 1e-9, "hold points {apart} m apart horizontally < 0.55 m");
+    assert!(min_m >= 0.5, "true distance {min_m} m < 0.5 m");
+    for i in 0..2 {
+        assert_eq!(b.mode(i), Some(AgentMode::Landed), "drone {i}");
+        assert_eq!(b.safety().reason(i), Ok(SafetyReason::PlanStale));
+    }
+}
+
 /// The same crossing with the separation filter on: the drones brake before their
 /// stopping segments come within 0.55 m, hold where they stopped, and their true centres
 /// never come within the 0.5 m safety distance.
