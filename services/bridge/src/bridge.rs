@@ -596,26 +596,27 @@ impl<B: Backend> Bridge<B> {
         };
         let mut setpoints = [None; MAX_AGENTS];
         for (i, slot) in self.agents.iter_mut().enumerate() {
-            let shown = match slot.mode {
-                _ if steps[i].is_some() => {
-                    let (sent, flags) = match (brake[i], brakes[i]) {
-                        (true, Some((envelope, b, flags))) => {
-                            slot.envelope = envelope;
-                            (b, flags)
-                        }
-                        _ => steps[i].unwrap_or((Setpoint::hover(slot.known_m), 0)),
-                    };
-                    setpoints[i] = Some(sent);
-                    out.sent[i] = true;
-                    out.clamps[i] = flags;
-                    if flags != 0 {
-                        slot.clamps += 1;
+            let shown = if let Some(step) = steps[i] {
+                let (sent, flags) = match brakes[i] {
+                    Some((envelope, b, flags)) if brake[i] => {
+                        slot.envelope = envelope;
+                        (b, flags)
                     }
-                    sent
+                    _ => step,
+                };
+                setpoints[i] = Some(sent);
+                out.sent[i] = true;
+                out.clamps[i] = flags;
+                if flags != 0 {
+                    slot.clamps += 1;
                 }
-                AgentMode::Holding { .. } => Setpoint::hover(slot.hold_m),
-                AgentMode::Waiting | AgentMode::Tracking => Setpoint::hover(slot.reference.end_m()),
-                AgentMode::Landing | AgentMode::Landed | AgentMode::Emergency => continue,
+                sent
+            } else {
+                match slot.mode {
+                    AgentMode::Holding { .. } => Setpoint::hover(slot.hold_m),
+                    AgentMode::Waiting | AgentMode::Tracking => Setpoint::hover(slot.reference.end_m()),
+                    AgentMode::Landing | AgentMode::Landed | AgentMode::Emergency => continue,
+                }
             };
             slot.known_m = shown.position_m;
             out.position_m[i] = shown.position_m.into();
@@ -642,11 +643,6 @@ impl<B: Backend> Bridge<B> {
     /// How many times the separation filter made `agent` brake (0 for an unknown agent).
     pub fn separation_brakes(&self, agent: usize) -> u32 {
         self.separation.interventions(agent)
-    }
-
-    /// Setpoint periods `agent` spent braking for the separation filter.
-    pub fn separation_braked_periods(&self, agent: usize) -> u64 {
-        self.separation.braked_periods(agent)
     }
 
     /// True when `agent` is down: `Landed` (touch-down confirmed by mocap where it has
@@ -717,7 +713,7 @@ impl<B: Backend> Bridge<B> {
         let v = slot.envelope.last().map_or_else(Vector3::zeros, |s| s.velocity_m_s);
         let mut here = slot.envelope.hold_point(&limits, &slot.reference.sample(now_s));
         let a = limits.max_accel_mps2.max(1e-3);
-        let stop = limits.geofence.clamp(&(here.position_m + v * (v.norm() / (2.0 * a))));
+        let stop = limits.geofence.clamp(&crate::envelope::braking_rest(here.position_m, v, a));
         if !self.params.obstacles.iter().any(|b| b.contains_strictly(&stop)) {
             here.position_m = stop;
         }

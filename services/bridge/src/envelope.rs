@@ -76,6 +76,12 @@ fn brake_speed(d: f64, a: f64, dt: f64) -> f64 {
     a * ((dt * dt + 2.0 * d / a).sqrt() - dt)
 }
 
+/// Where a body at `p` (m) moving at `v` (m/s) comes to rest braking at `a` (m/s², > 0)
+/// straight along its velocity, m: |v|²/(2a) ahead of it.
+pub(crate) fn braking_rest(p: Vector3<f64>, v: Vector3<f64>, a: f64) -> Vector3<f64> {
+    p + v * (v.norm() / (2.0 * a))
+}
+
 /// A finite, non-negative limit (anything else counts as 0).
 fn limit(x: f64) -> f64 {
     if x.is_finite() { x.max(0.0) } else { 0.0 }
@@ -164,7 +170,7 @@ impl Envelope {
     /// straight along its velocity, m: |v|²/(2a) ahead of it. `None` when unseeded.
     pub fn stop_point(&self, max_accel_mps2: f64) -> Option<Vector3<f64>> {
         let a = limit(max_accel_mps2).max(1e-3);
-        self.state.map(|s| s.p + s.v * (s.v.norm() / (2.0 * a)))
+        self.state.map(|s| braking_rest(s.p, s.v, a))
     }
 
     /// One braking step at `now_s` (s) (the [separation filter](crate::SeparationFilter)):
@@ -189,7 +195,7 @@ impl Envelope {
         let a = limit(limits.max_accel_mps2).max(1e-3);
         let speed = prev.v.norm();
         let (q, v) = if speed <= a * dt {
-            (prev.p + prev.v * (speed / (2.0 * a)), Vector3::zeros())
+            (braking_rest(prev.p, prev.v, a), Vector3::zeros())
         } else {
             let v = prev.v * ((speed - a * dt) / speed);
             (prev.p + (prev.v + v) * (dt / 2.0), v)
@@ -203,7 +209,7 @@ impl Envelope {
             )
             .is_some();
         if blocked {
-            let stop = limits.geofence.clamp(&(prev.p + prev.v * (speed / (2.0 * a))));
+            let stop = limits.geofence.clamp(&braking_rest(prev.p, prev.v, a));
             let (s, flags) = self.step(limits, obstacles, &Setpoint::hover(stop), now_s);
             if let Some(st) = self.state.as_mut() {
                 st.flags |= BridgeSetpoints::CLAMP_SEPARATION;

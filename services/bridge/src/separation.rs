@@ -279,13 +279,6 @@ impl SeparationFilter {
     pub fn braked_periods(&self, agent: usize) -> u64 {
         self.braked_periods.get(agent).copied().unwrap_or(0)
     }
-
-    /// Forgets drone `agent`'s last occupancy (it stopped streaming and starts again).
-    pub fn forget(&mut self, agent: usize) {
-        if let Some(o) = self.last.get_mut(agent) {
-            *o = None;
-        }
-    }
 }
 
 #[cfg(test)]
