@@ -16,6 +16,21 @@ fn true_distance<B: Backend>(b: &Bridge<B>, i: usize, j: usize) -> f64 {
     (p(i) - p(j)).norm()
 }
 
+/// Plans flying drones 0 and 1 of `b` towards each other's start at 0.4 m/s each, from
+/// their true positions, until their true centres are 0.6 m apart; none after.
+fn head_on_until_0_6_m_apart(
+    b: &Bridge<SimBackend>,
+) -> impl FnMut(&Bridge<SimBackend>, u64, u64) -> Option<Plan> + use<> {
+    let starts = b.params().starts.clone();
+    let toward = |i: usize, j: usize| (starts[j] - starts[i]).normalize() * 0.4;
+    let v = [toward(0, 1), toward(1, 0)];
+    let mut planning = true;
+    move |b, cycle, t| {
+        planning &= true_distance(b, 0, 1) > 0.6;
+        planning.then(|| plan_from_truth(b, cycle, t, &v))
+    }
+}
+
 /// Two drones crossing head-on (0.8 m/s closing) whose plans stop coming when they are
 /// 0.6 m apart: they fly the last plan on for the 0.3 s it takes to call it stale and
 /// hold about 0.4 m apart, inside `game.safety_distance_m` = 0.5 m (the 0.44 m near-miss of
@@ -29,32 +44,20 @@ fn two_crossing_drones_hold_at_points_kept_the_safety_distance_apart() {
     c.game.safety_distance_m = 0.5;
     let mut b = bridge_of(&c);
     b.params.separation_filter = false;
-    let starts = b.params().starts.clone();
-    let toward = |i: usize, j: usize| (starts[j] - starts[i]).normalize() * 0.4;
-    let v = [toward(0, 1), toward(1, 0)];
-    let mut planning = true;
+    let plans = head_on_until_0_6_m_apart(&b);
     let (mut held_at_ns, mut held_apart_m) = (None, f64::NAN);
     let mut min_settled_m = f64::INFINITY;
-    fly(
-        &mut b,
-        0,
-        5000 * MS,
-        |b, cycle, t| {
-            planning &= true_distance(b, 0, 1) > 0.6;
-            planning.then(|| plan_from_truth(b, cycle, t, &v))
-        },
-        |b, out| {
-            let t = (out.seq + 1) * 20 * MS; // the first tick (seq 0) is at 20 ms
-            let holding = (0..2).all(|i| matches!(b.mode(i), Some(AgentMode::Holding { .. })));
-            if holding && held_at_ns.is_none() {
-                held_at_ns = Some(t);
-                held_apart_m = true_distance(b, 0, 1);
-            }
-            if held_at_ns.is_some_and(|h| t >= h + 600 * MS) {
-                min_settled_m = min_settled_m.min(true_distance(b, 0, 1));
-            }
-        },
-    );
+    fly(&mut b, 0, 5000 * MS, plans, |b, out| {
+        let t = (out.seq + 1) * 20 * MS; // the first tick (seq 0) is at 20 ms
+        let holding = (0..2).all(|i| matches!(b.mode(i), Some(AgentMode::Holding { .. })));
+        if holding && held_at_ns.is_none() {
+            held_at_ns = Some(t);
+            held_apart_m = true_distance(b, 0, 1);
+        }
+        if held_at_ns.is_some_and(|h| t >= h + 600 * MS) {
+            min_settled_m = min_settled_m.min(true_distance(b, 0, 1));
+        }
+    });
     let held_at_ns = held_at_ns.expect("both drones held");
     let hold_gap = (b.agents[0].hold_m - b.agents[1].hold_m).norm();
     eprintln!("held {held_apart_m:.3} m apart, hold points {hold_gap:.3} m apart, settled ≥ {min_settled_m:.3} m");
@@ -115,21 +118,9 @@ fn with_the_filter_two_crossing_drones_never_come_within_the_safety_distance() {
     let mut c = config(2);
     c.game.safety_distance_m = 0.5;
     let mut b = bridge_of(&c);
-    let starts = b.params().starts.clone();
-    let toward = |i: usize, j: usize| (starts[j] - starts[i]).normalize() * 0.4;
-    let v = [toward(0, 1), toward(1, 0)];
-    let mut planning = true;
+    let plans = head_on_until_0_6_m_apart(&b);
     let mut min_m = f64::INFINITY;
-    fly(
-        &mut b,
-        0,
-        5000 * MS,
-        |b, cycle, t| {
-            planning &= true_distance(b, 0, 1) > 0.6;
-            planning.then(|| plan_from_truth(b, cycle, t, &v))
-        },
-        |b, _| min_m = min_m.min(true_distance(b, 0, 1)),
-    );
+    fly(&mut b, 0, 5000 * MS, plans, |b, _| min_m = min_m.min(true_distance(b, 0, 1)));
     eprintln!("closest {min_m:.3} m, brakes {} / {}", b.separation_brakes(0), b.separation_brakes(1));
     assert!(min_m >= 0.5, "true distance {min_m} m < 0.5 m");
     assert!(b.separation_brakes(0) >= 1 && b.separation_brakes(1) >= 1, "the filter never braked");

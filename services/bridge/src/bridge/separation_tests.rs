@@ -57,6 +57,13 @@ fn fly_towards(c: &RunConfig, targets: &[Vector3<f64>], speed: f64, seconds: f64
     (min_m, (0..n).map(|i| b.separation_brakes(i)).collect())
 }
 
+/// Prints what a case measured and asserts no two true centres came within the safety
+/// distance.
+fn assert_kept_apart(c: &RunConfig, case: &str, min_m: f64, brakes: &[u32]) {
+    eprintln!("{case}: closest {min_m:.3} m, brakes {brakes:?}");
+    assert!(min_m >= c.game.safety_distance_m, "true distance {min_m} m < {} m", c.game.safety_distance_m);
+}
+
 fn centre(c: &RunConfig) -> Vector3<f64> {
     let s = c.scenario();
     s.agents.iter().map(|a| a.start).sum::<Vector3<f64>>() / s.agents.len() as f64
@@ -66,8 +73,7 @@ fn centre(c: &RunConfig) -> Vector3<f64> {
 fn two_drones_sent_to_one_point_stop_the_safety_distance_apart() {
     let c = config(2);
     let (min_m, brakes) = fly_towards(&c, &[centre(&c), centre(&c)], 1.0, 4.0);
-    eprintln!("two to one point: closest {min_m:.3} m, brakes {brakes:?}");
-    assert!(min_m >= c.game.safety_distance_m, "true distance {min_m} m < {} m", c.game.safety_distance_m);
+    assert_kept_apart(&c, "two to one point", min_m, &brakes);
     assert!(brakes.iter().all(|n| *n >= 1), "the filter never braked: {brakes:?}");
 }
 
@@ -78,8 +84,7 @@ fn two_drones_head_on_at_full_speed_stop_the_safety_distance_apart() {
     let starts: Vec<Vector3<f64>> = c.scenario().agents.iter().map(|a| a.start).collect();
     let speed = c.bridge.max_speed_mps;
     let (min_m, brakes) = fly_towards(&c, &[starts[1], starts[0]], speed, 5.0);
-    eprintln!("head-on at {speed} m/s: closest {min_m:.3} m, brakes {brakes:?}");
-    assert!(min_m >= c.game.safety_distance_m, "true distance {min_m} m < {} m", c.game.safety_distance_m);
+    assert_kept_apart(&c, &format!("head-on at {speed} m/s"), min_m, &brakes);
     assert!(brakes.iter().all(|n| *n >= 1), "the filter never braked: {brakes:?}");
 }
 
@@ -89,8 +94,7 @@ fn a_whole_swarm_sent_to_the_centre_keeps_the_safety_distance() {
     c.scenario.diameter_m = 4.0;
     let targets = vec![centre(&c); 8];
     let (min_m, brakes) = fly_towards(&c, &targets, c.bridge.max_speed_mps, 5.0);
-    eprintln!("eight to the centre: closest {min_m:.3} m, brakes {brakes:?}");
-    assert!(min_m >= c.game.safety_distance_m, "true distance {min_m} m < {} m", c.game.safety_distance_m);
+    assert_kept_apart(&c, "eight to the centre", min_m, &brakes);
 }
 
 #[test]
@@ -101,12 +105,11 @@ fn targets_clamped_onto_one_fence_point_keep_the_safety_distance() {
     // both sent far outside the same corner: the plans are clamped onto one fence point
     let corner = Vector3::new(5.0, 5.0, 0.3);
     let (min_m, brakes) = fly_towards(&c, &[corner, corner], 1.0, 5.0);
-    eprintln!("clamped onto one corner: closest {min_m:.3} m, brakes {brakes:?}");
-    assert!(min_m >= c.game.safety_distance_m, "true distance {min_m} m < {} m", c.game.safety_distance_m);
+    assert_kept_apart(&c, "clamped onto one corner", min_m, &brakes);
     assert!(brakes.iter().any(|n| *n >= 1), "the filter never braked: {brakes:?}");
 }
 
-/// Plans that pass each other (parallel lanes 0.6 m apart) are never braked.
+/// Plans that pass each other (parallel lanes 0.7 m apart) are never braked.
 #[test]
 fn drones_passing_in_lanes_wider_than_the_distance_are_not_braked() {
     let mut c = config(2);
