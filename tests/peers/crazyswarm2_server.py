@@ -364,8 +364,9 @@ def main():
             xcdr1,
         )
         mocap = DataWriter(mocap_dp, Topic(mocap_dp, "rt/poses", NamedPoseArray, qos=poses_qos), qos=poses_qos)
-    emit(kind="ready", robots=robots, domain=args.domain)
     t_ready = time.monotonic()
+    # `wall`: the wall clock the headers are stamped with, so a peer can place them
+    emit(kind="ready", robots=robots, domain=args.domain, wall=time.time())
     received = {}  # service name -> requests received
     later = []  # (due time, service name, writer, response, delay, request)
     next_poses = next_status = 0.0
@@ -397,7 +398,7 @@ def main():
                 server = None
                 later.clear()  # the answers it owed die with it
                 down_at = since_ready
-                emit(kind="server-down", after_s=args.server_down_after)
+                emit(kind="server-down", after_s=args.server_down_after, wall=time.time())
         if server is None and args.server_back_after is not None and since_ready - down_at >= args.server_back_after:
             server = Server()
             emit(kind="server-up", after_s=args.server_back_after)

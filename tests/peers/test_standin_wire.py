@@ -94,9 +94,6 @@ class Wire(unittest.TestCase):
     def tearDownClass(cls):
         cls.dir.cleanup()
 
-    def at(self, kind):
-        return next(e["t"] for e in self.events if e["kind"] == kind)
-
     def test_poses_carry_every_robot_at_its_initial_position_then_flying(self):
         first = self.poses[0][1]
         self.assertEqual([p.name for p in first.poses], ["cf1", "cf2"])
@@ -128,15 +125,23 @@ class Wire(unittest.TestCase):
         self.assertGreaterEqual(up["t"], asked[1] + 0.2 - 0.006)
 
     def test_a_stopped_status_stops_for_that_robot_only_and_all_stop_with_the_server(self):
-        down = self.at("server-down")
-        ready = self.at("ready")
-        cf2_last = self.status["cf2"][-1][0]
-        cf1_last = self.status["cf1"][-1][0]
-        # the client's clock starts ~at `ready`: cf2 stops at 2 s, cf1 at the server's 5 s
-        self.assertLess(cf2_last, 2.5)
-        self.assertGreater(cf1_last, 4.0)
-        self.assertLess(cf1_last, down - ready + 0.5)
-        self.assertTrue(any(t > down - ready + 1.0 for t, _ in self.poses), "poses go on without the server")
+        # on the server's own clock (the headers' stamps against its `ready` and
+        # `server-down` lines), not on when this client happened to read them: cf2's
+        # status stops at 2 s, cf1's with the server at 5 s (at 5 Hz its last 0.2 s before;
+        # 1 s allowed for a stalled loop), /poses goes on
+        ready = next(e["wall"] for e in self.events if e["kind"] == "ready")
+        down = next(e["wall"] for e in self.events if e["kind"] == "server-down") - ready
+        self.assertGreaterEqual(down, 5.0)
+
+        def stamp(m):
+            return m.header.stamp.sec + m.header.stamp.nanosec * 1e-9 - ready
+
+        cf2_last = stamp(self.status["cf2"][-1][1])
+        cf1_last = stamp(self.status["cf1"][-1][1])
+        self.assertLess(cf2_last, 2.0)
+        self.assertLess(cf1_last, down)
+        self.assertGreater(cf1_last, down - 1.0)
+        self.assertTrue(any(stamp(p) > down + 1.0 for _, p in self.poses), "poses go on without the server")
 
     def test_frozen_poses_repeat_bit_identically_while_a_drifting_drone_moves(self):
         frozen = [p for t, p in self.poses if t > 6.5]

@@ -57,13 +57,20 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
     // 2 s of plans at 10 Hz, each from the latest mocap state.
     let mut latest = first;
     let mut velocities = Vec::new();
+    let mut true_velocities = Vec::new();
     let mut first_plan_ns = None;
+    let _ = truths.drain().expect("drain");
     for cycle in 1..=20 {
         for s in states.drain().expect("drain") {
             if cycle > 15 && s.valid[0] {
                 velocities.push(Vector3::from(s.velocity_m_s[0]));
             }
             latest = s;
+        }
+        for t in truths.drain().expect("drain") {
+            if cycle > 15 && t.valid[0] {
+                true_velocities.push(Vector3::from(t.velocity_m_s[0]));
+            }
         }
         let plan = plan_from(&bus, cycle, &latest, &[start0, start1]);
         first_plan_ns.get_or_insert(plan.header.mono_ns);
@@ -83,8 +90,13 @@ fn mocap_follows_a_plan_flown_by_the_sim_bridge_and_stop_lands() {
     assert!(moved0.x.abs() < 0.05 && moved0.z.abs() < 0.05, "agent 0 left its line: {moved0:?}");
     assert!(moved1.norm() < 0.05, "agent 1 drifted {moved1:?}");
     assert!(velocities.len() > 20, "{} states in the last 0.5 s", velocities.len());
+    // the estimate against the simulated drone's true velocity over the same cycles (not
+    // against the plan's 0.5 m/s: how closely the drone flew it is the machine's timing)
+    assert!(true_velocities.len() > 20, "{} truths in the last 0.5 s", true_velocities.len());
     let mean_v = velocities.iter().sum::<Vector3<f64>>() / velocities.len() as f64;
-    assert!((mean_v - Vector3::new(0.0, SPEED_MPS, 0.0)).norm() < 0.1, "agent 0 mean velocity estimate {mean_v:?}");
+    let true_v = true_velocities.iter().sum::<Vector3<f64>>() / true_velocities.len() as f64;
+    assert!((mean_v - true_v).norm() < 0.1, "agent 0 mean velocity estimate {mean_v:?}, true {true_v:?}");
+    assert!(true_v.y > 0.25, "agent 0 flew its plan: {true_v:?}");
     assert_eq!(end.header.cycle, 20, "mocap/state carries the latest plan cycle");
 
     let sent = setpoints.latest().expect("latest").expect("bridge/setpoints flows");

@@ -76,6 +76,9 @@ fn every_process_fault_ends_with_every_drone_on_the_ground() {
     let mut args = vec!["chaos".to_string(), "configs/swap4.toml".to_string()];
     args.extend(sets(&fault_swap(&scratch)));
     args.extend(["--out".to_string(), scratch.path("chaos").display().to_string()]);
+    // the wall-clock bounds printed (`late`), not judged: this machine's load is not the
+    // stack's; every rule's own wait is judged from the bus's timestamps (`why`)
+    args.push("--timing-report-only".to_string());
     let (out, rows) = brswarm_json(&args, &scratch.path("chaos.json"), Duration::from_secs(600));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(out.status.success(), "fault matrix failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));

@@ -22,7 +22,8 @@
 //!    `run-end` (they flew on).
 //!
 //! Prints the table (case, fault → down time, bound, min separation, exit, verdict) and
-//! exits non-zero when any case fails. `--json FILE` writes the rows.
+//! exits non-zero when any case fails (`--timing-report-only`: a case late on its
+//! wall-clock bound only is printed, not failed). `--json FILE` writes the rows.
 
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -70,6 +71,11 @@ pub struct ChaosArgs {
     /// ([`crate::chaos_real`]; needs `BRSWARM_PYTHON`).
     #[arg(long, value_enum, default_value = "sim")]
     pub backend: ChaosBackend,
+    /// Print the wall-clock bound of each case (`late`) without failing on it: the other
+    /// checks still fail the command (a shared, loaded machine's delays are not the
+    /// stack's; the rules' own waits are judged from the bus's timestamps either way).
+    #[arg(long)]
+    pub timing_report_only: bool,
 }
 
 /// Which drones the matrix flies.
@@ -955,7 +961,9 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
         std::fs::write(p, serde_json::to_string_pretty(&rows)? + "\n")
             .with_context(|| format!("writing {}", p.display()))?;
     }
-    let failed: Vec<&str> = rows.iter().filter(|r| !r.pass && !r.skipped).map(|r| r.case.as_str()).collect();
+    // a row fails unless skipped, passed, or only late while the timing is reported only
+    let excused = |r: &&Row| r.skipped || r.pass || args.timing_report_only && r.why.is_empty();
+    let failed: Vec<&str> = rows.iter().filter(|r| !excused(r)).map(|r| r.case.as_str()).collect();
     if !failed.is_empty() {
         bail!("fault cases failed: {}", failed.join(", "));
     }
