@@ -35,8 +35,9 @@ pub struct ServiceCli<X: Args = NoArgs> {
 pub struct NoArgs {}
 
 impl<X: Args> ServiceCli<X> {
-    /// Parses the process's arguments as binary `name` (`about` for `--help`); prints the
-    /// usage error and exits 2 on bad arguments, as clap does.
+    /// Parses the process's arguments as binary `name` (`about` for `--help`, which then
+    /// lists the arguments: the rustdoc of this type is not help text); prints the usage
+    /// error and exits 2 on bad arguments, as clap does.
     pub fn parse_as(name: &'static str, about: &'static str) -> Self {
         Self::try_parse_as(name, about, std::env::args_os()).unwrap_or_else(|e| e.exit())
     }
@@ -48,8 +49,40 @@ impl<X: Args> ServiceCli<X> {
         I: IntoIterator<Item = T>,
         T: Into<std::ffi::OsString> + Clone,
     {
-        let mut command = Self::command().name(name).bin_name(name).about(about).version(env!("CARGO_PKG_VERSION"));
+        // clap's derive takes `long_about` from this type's rustdoc (its example included):
+        // `about` alone is the help's text.
+        let mut command =
+            Self::command().name(name).bin_name(name).about(about).long_about(None).version(env!("CARGO_PKG_VERSION"));
         let matches = command.try_get_matches_from_mut(args)?;
         Self::from_arg_matches(&matches).map_err(|e| e.format(&mut command))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, Clone, PartialEq, Eq, Args)]
+    struct Extra {
+        /// Stand by beside the bridge.
+        #[arg(long)]
+        standby: bool,
+    }
+
+    #[test]
+    fn help_reads_as_help() {
+        for flag in ["--help", "-h"] {
+            let e = ServiceCli::<Extra>::try_parse_as("brswarm-bridge", "Streams the plans", ["brswarm-bridge", flag])
+                .unwrap_err();
+            assert_eq!(e.kind(), clap::error::ErrorKind::DisplayHelp);
+            let help = e.to_string();
+            assert!(help.starts_with("Streams the plans"), "{help}");
+            for rustdoc in ["# Example", "```", "use brswarm_service", "ServiceArgs"] {
+                assert!(!help.contains(rustdoc), "{flag} shows rustdoc ({rustdoc:?}):\n{help}");
+            }
+            for arg in ["--run-id", "--config", "--set", "--standby", "Stand by beside the bridge"] {
+                assert!(help.contains(arg), "{flag} lacks {arg}:\n{help}");
+            }
+        }
     }
 }
