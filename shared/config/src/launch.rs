@@ -68,9 +68,10 @@ pub struct LaunchConfig {
     /// doubles with each further restart of the same planner. Default 0.5.
     pub restart_backoff_s: f64,
     /// `launch.live`: where the recorder serves the run's Foxglove view live over the
-    /// Foxglove WebSocket protocol, `"HOST:PORT"` (an IP address: `0.0.0.0:8765` serves
-    /// the network, port 0 any free port), or `"off"`. Default `"127.0.0.1:8765"`, the
-    /// Foxglove app's default address (`docs/recording.md`, "Live view").
+    /// Foxglove WebSocket protocol, `"HOST:PORT"` (an IP address or a host name, resolved
+    /// when the config is loaded, e.g. `localhost:8765`; `0.0.0.0:8765` serves the network,
+    /// port 0 any free port), or `"off"`. Default `"127.0.0.1:8765"`, the Foxglove app's
+    /// default address (`docs/recording.md`, "Live view").
     pub live: String,
 }
 
@@ -95,19 +96,24 @@ pub const DEFAULT_LIVE: &str = "127.0.0.1:8765";
 pub const LIVE_OFF: &str = "off";
 
 impl LaunchConfig {
-    /// The live view's address, `None` when `launch.live = "off"` (or not an address, which
-    /// [`validate`](Self::validate) rejects).
+    /// The live view's address, `None` when `launch.live = "off"` (or when it does not
+    /// resolve, which loading the config rejects). A loaded config holds the address its
+    /// host name resolved to.
     pub fn live_addr(&self) -> Option<SocketAddr> {
-        self.live.trim().parse().ok()
+        match self.live.trim() {
+            LIVE_OFF => None,
+            live => crate::address::resolve("launch.live", live, false).ok(),
+        }
     }
 
     /// Checks every key of the section, naming the key, its value and why.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.live.trim() != LIVE_OFF && self.live_addr().is_none() {
+        if self.live.trim() != LIVE_OFF && crate::address::split_host_port(&self.live).is_none() {
             return Err(ConfigError::invalid(
                 "launch.live",
                 format!("{:?}", self.live),
-                "must be \"off\" or an address HOST:PORT with an IP host, e.g. \"127.0.0.1:8765\" or \"0.0.0.0:8765\"",
+                "must be \"off\" or HOST:PORT, an IP address or a host name and a port, e.g. \"127.0.0.1:8765\", \
+                 \"localhost:8765\" or \"0.0.0.0:8765\"",
             ));
         }
         for (k, core) in self.cores.iter().enumerate() {
@@ -156,11 +162,21 @@ mod tests {
     #[test]
     fn live_is_off_or_an_address() {
         let e = rejects(&["launch.live=localhost"], "launch.live");
-        assert!(e.to_string().contains("\"off\" or an address"), "{e}");
+        assert!(e.to_string().contains("\"off\" or HOST:PORT"), "{e}");
         rejects(&["launch.live=127.0.0.1"], "launch.live");
         let off = RunConfig::from_toml_str("[launch]\nlive = \"off\"\n", "ok").expect("off");
         assert_eq!(off.launch.live_addr(), None);
         let lan = RunConfig::from_toml_str("[launch]\nlive = \"0.0.0.0:9000\"\n", "ok").expect("lan");
         assert_eq!(lan.launch.live_addr(), Some("0.0.0.0:9000".parse().expect("addr")));
+    }
+
+    #[test]
+    fn live_takes_a_host_name() {
+        let c = RunConfig::from_toml_str("[launch]\nlive = \"localhost:8765\"\n", "ok").expect("localhost");
+        let addr = c.launch.live_addr().expect("an address");
+        assert!(addr.ip().is_loopback() && addr.port() == 8765, "{addr}");
+        assert_eq!(c.launch.live, addr.to_string(), "the loaded config holds the address");
+        let e = rejects(&["launch.live=foxglove.invalid:8765"], "launch.live");
+        assert!(e.to_string().contains("does not resolve"), "{e}");
     }
 }

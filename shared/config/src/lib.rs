@@ -8,9 +8,12 @@
 //! ([`RewardParams`], the game's type), `[prior]` ([`PriorConfig`]), `[workspace]`
 //! ([`WorkspaceConfig`]), `[[obstacles]]` ([`ObstacleConfig`]), `[agent.<i>]`
 //! ([`AgentConfig`]), `[coordinator]` ([`CoordinatorConfig`]), `[bridge]`
-//! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]), `[safety]` ([`SafetyConfig`]) and
-//! `[launch]` ([`LaunchConfig`]), and `[[uncontrolled]]` bodies ([`UncontrolledConfig`]).
-//! [`schema::KEYS`] lists every key.
+//! ([`BridgeConfig`]), `[mocap]` ([`MocapConfig`]), `[ros2]` ([`Ros2Config`]: the one ROS 2
+//! domain), `[safety]` ([`SafetyConfig`]) and `[launch]` ([`LaunchConfig`]), and
+//! `[[uncontrolled]]` bodies ([`UncontrolledConfig`]). [`schema::KEYS`] lists every key.
+//! Relative paths in a config file are taken from the file's folder ([`paths`]); host
+//! names are accepted where an address is, resolved when the config is built
+//! ([`RunConfig::load`]).
 //!
 //! # Example
 //! ```
@@ -33,6 +36,7 @@
 
 #![warn(missing_docs)]
 
+mod address;
 pub mod agent;
 pub mod bridge;
 mod check;
@@ -42,8 +46,10 @@ pub mod game;
 pub mod launch;
 pub mod mocap;
 pub mod obstacle;
+pub mod paths;
 pub mod prior;
 pub mod reward;
+pub mod ros2;
 pub mod run_config;
 pub mod safety;
 pub mod scenario;
@@ -65,6 +71,7 @@ pub use launch::{DEFAULT_LIVE, LIVE_OFF, LaunchConfig, RestartPolicy};
 pub use mocap::{MocapConfig, MocapSource, NATNET_VERSIONS, NatnetConnection};
 pub use obstacle::ObstacleConfig;
 pub use prior::PriorConfig;
+pub use ros2::{DomainOrigin, MAX_ROS_DOMAIN_ID, ROS_DOMAIN_ENV, Ros2Config, RosDomain};
 pub use run_config::RunConfig;
 pub use safety::SafetyConfig;
 pub use scenario::{ScenarioConfig, ScenarioKind};

@@ -79,8 +79,10 @@ pub struct MocapConfig {
     /// `mocap.stale_after_ms`: a pose older than this counts as lost (ms), at least one
     /// frame period 1000 / `rate_hz`. Default 100.0.
     pub stale_after_ms: f64,
-    /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"ip:port"`
-    /// (IPv4). Default `"127.0.0.1:1510"` (1510 is NatNet's command port).
+    /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"HOST:PORT"`,
+    /// HOST an IPv4 address or a host name (resolved to its IPv4 address when the config is
+    /// loaded with `mocap.source = "natnet"`). Default `"127.0.0.1:1510"` (1510 is NatNet's
+    /// command port).
     pub natnet_server: String,
     /// `mocap.natnet_local`: IPv4 address of the local interface that talks to the
     /// server (command socket, multicast membership). Default `"0.0.0.0"` (any; the
@@ -106,8 +108,11 @@ pub struct MocapConfig {
     /// `mocap.poses_topic`: the ROS 2 topic of `motion_capture_tracking`'s
     /// `NamedPoseArray` (source `poses`), absolute. Default `"/poses"`.
     pub poses_topic: String,
-    /// `mocap.ros_domain_id`: the ROS 2 domain of the `poses` source, 0..=232.
-    /// Default 0 (ROS 2's default).
+    /// `mocap.ros_domain_id`: deprecated spelling of `ros2.domain_id` (giving both with
+    /// different values is an error). After loading it holds the ROS 2 domain in force
+    /// ([`crate::ros2`]), which the `poses` source joins, 0..=232; it is not written back
+    /// (the effective config names the domain in `ros2.domain_id`). Default 0.
+    #[serde(skip_serializing)]
     pub ros_domain_id: u32,
     /// `mocap.replay_file`: the recorded run (`run.mcap`) whose `mocap/state` the
     /// `replay` source plays back; a path relative to the working directory. Default
@@ -209,12 +214,12 @@ impl MocapConfig {
 
     /// The keys of the real sources.
     fn validate_sources(&self) -> Result<(), ConfigError> {
-        let server_ok = self.natnet_server.parse::<std::net::SocketAddrV4>().is_ok_and(|a| a.port() != 0);
+        let server_ok = crate::address::split_host_port(&self.natnet_server).is_some_and(|(_, port)| port != 0);
         if !server_ok {
             return Err(ConfigError::invalid(
                 "mocap.natnet_server",
                 format!("{:?}", self.natnet_server),
-                "must be an IPv4 address with a port, e.g. \"192.168.1.10:1510\"",
+                "must be HOST:PORT, an IPv4 address or a host name and a port, e.g. \"192.168.1.10:1510\" or \"motive:1510\"",
             ));
         }
         if self.natnet_local.parse::<std::net::Ipv4Addr>().is_err() {
@@ -297,7 +302,7 @@ mod tests {
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
         for (set, key) in [
             ("mocap.natnet_server=10.0.0.1", "mocap.natnet_server"),
-            ("mocap.natnet_server=motive:1510", "mocap.natnet_server"),
+            ("mocap.natnet_server=motive", "mocap.natnet_server"),
             ("mocap.natnet_server=10.0.0.1:0", "mocap.natnet_server"),
             ("mocap.natnet_local=eth0", "mocap.natnet_local"),
             ("mocap.natnet_multicast_group=10.0.0.1", "mocap.natnet_multicast_group"),
@@ -319,5 +324,18 @@ mod tests {
             "ok",
         );
         assert!(ok.is_ok(), "{ok:?}");
+    }
+
+    #[test]
+    fn the_natnet_server_may_be_a_host_name() {
+        let c = RunConfig::from_toml_str("[mocap]\nsource = \"natnet\"\nnatnet_server = \"localhost:1510\"\n", "ok")
+            .expect("localhost");
+        let addr: std::net::SocketAddrV4 = c.mocap.natnet_server.parse().expect("resolved to an IPv4 address");
+        assert!(addr.ip().is_loopback() && addr.port() == 1510, "{addr}");
+        let e = rejects(&["mocap.source=natnet", "mocap.natnet_server=motive.invalid:1510"], "mocap.natnet_server");
+        assert!(e.to_string().contains("does not resolve"), "{e}");
+        // Only the source that uses it resolves it: a sim run does not need Motive's name.
+        let sim = RunConfig::from_toml_str("[mocap]\nnatnet_server = \"motive.invalid:1510\"\n", "ok").expect("sim");
+        assert_eq!(sim.mocap.natnet_server, "motive.invalid:1510");
     }
 }

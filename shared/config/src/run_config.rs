@@ -1,7 +1,7 @@
 //! The whole run config: every section, loading with `--set`, and the game it describes.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use brswarm_game::beta_estimate::EstimateParams;
 use brswarm_game::{AgentSpec, Game, GameParams, IbrParams, MAX_AGENTS, ProposalParams, RewardParams, Scenario};
@@ -10,8 +10,12 @@ use serde::{Deserialize, Serialize};
 use toml::Table;
 
 use crate::{
-    AgentConfig, BridgeConfig, ConfigError, CoordinatorConfig, GameConfig, LaunchConfig, MocapConfig, ObstacleConfig,
-    PriorConfig, SafetyConfig, ScenarioConfig, ScenarioKind, UncontrolledConfig, WorkspaceConfig, schema,
+    AgentConfig, BridgeConfig, ConfigError, CoordinatorConfig, GameConfig, LaunchConfig, MocapConfig, MocapSource,
+    ObstacleConfig, PriorConfig, Ros2Config, RosDomain, SafetyConfig, ScenarioConfig, ScenarioKind, UncontrolledConfig,
+    WorkspaceConfig, address,
+    paths::{PATH_KEYS, PathBase},
+    ros2::ROS_DOMAIN_ENV,
+    schema,
     set::apply_set,
 };
 
@@ -62,6 +66,8 @@ pub struct RunConfig {
     pub bridge: BridgeConfig,
     /// `[mocap]`: where poses come from.
     pub mocap: MocapConfig,
+    /// `[ros2]`: the ROS 2 domain of everything brswarm does on ROS 2.
+    pub ros2: Ros2Config,
     /// `[safety]`: when the bridge holds and lands drones on its own.
     pub safety: SafetyConfig,
     /// `[launch]`: core pinning, the run directory, the watchdog and restarts.
@@ -89,23 +95,66 @@ fn parse_table(text: &str, origin: &str) -> Result<Table, ConfigError> {
     })
 }
 
+/// Whether the table `table` holds the dotted `key`.
+fn has_key(table: &Table, key: &str) -> bool {
+    let mut node = Some(table);
+    let mut segs = key.split('.').peekable();
+    while let (Some(t), Some(seg)) = (node, segs.next()) {
+        match t.get(seg) {
+            Some(v) if segs.peek().is_none() => return !matches!(v, toml::Value::Table(_)),
+            Some(toml::Value::Table(inner)) => node = Some(inner),
+            _ => return false,
+        }
+    }
+    false
+}
+
+/// How a config is built: its origin, the `--set`s, the environment's `ROS_DOMAIN_ID` and,
+/// for a file, where its relative paths are taken from.
+struct Build<'a> {
+    origin: &'a str,
+    sets: &'a [String],
+    ros_domain_env: Option<&'a str>,
+    /// The file's folder and the working directory (both absolute), for a file.
+    paths: Option<(PathBuf, PathBuf)>,
+}
+
 impl RunConfig {
     /// Parses and validates a config from TOML text; `origin` names it in errors (a
-    /// file path, or e.g. `"inline"`).
+    /// file path, or e.g. `"inline"`). No environment is read (the ROS 2 domain is
+    /// `ros2.domain_id` or 0) and paths stay as written.
     pub fn from_toml_str(text: &str, origin: &str) -> Result<Self, ConfigError> {
         Self::from_toml_str_with_sets(text, origin, &[])
     }
 
     /// Parses TOML text, applies every `--set KEY=VALUE` in order, checks the result
-    /// against the schema and validates it.
+    /// against the schema and validates it (as [`from_toml_str`](Self::from_toml_str)).
     pub fn from_toml_str_with_sets(text: &str, origin: &str, sets: &[String]) -> Result<Self, ConfigError> {
+        Self::from_toml_str_env(text, origin, sets, None)
+    }
+
+    /// [`from_toml_str_with_sets`](Self::from_toml_str_with_sets) with `ROS_DOMAIN_ID` =
+    /// `ros_domain_env`.
+    pub(crate) fn from_toml_str_env(
+        text: &str,
+        origin: &str,
+        sets: &[String],
+        ros_domain_env: Option<&str>,
+    ) -> Result<Self, ConfigError> {
         let mut table = parse_table(text, origin)?;
-        Self::from_table(&mut table, origin, sets)
+        Self::from_table(&mut table, &Build { origin, sets, ros_domain_env, paths: None })
     }
 
     /// Reads the TOML file at `path`, applies every `--set KEY=VALUE` in order (VALUE
     /// parsed as a TOML value, else taken as a string; see [`crate::set`]) and
     /// validates the result.
+    ///
+    /// What a file on this machine means is decided here, once: relative paths the file
+    /// gives are taken from its folder, those of `--set`s and defaults from the working
+    /// directory, and every path key becomes absolute ([`crate::paths`]); the ROS 2 domain
+    /// is `ros2.domain_id`, else the environment's `ROS_DOMAIN_ID`, else 0, and is pinned
+    /// in `ros2.domain_id` ([`crate::ros2`]); host names in the addresses the run uses are
+    /// resolved (`launch.live`, `mocap.natnet_server` for the `natnet` source).
     ///
     /// # Example
     /// ```
@@ -113,36 +162,83 @@ impl RunConfig {
     /// # std::fs::write(&path, "[game]\nbeta = 0.05\n").unwrap();
     /// let c = brswarm_config::RunConfig::load(&path, &["game.samples=1000".into()]).unwrap();
     /// assert_eq!((c.game.beta, c.game.samples), (0.05, 1000));
+    /// assert!(c.launch.run_dir.is_absolute()); // the default `runs`, from the working directory
     /// # std::fs::remove_file(&path).unwrap();
     /// ```
     pub fn load(path: impl AsRef<Path>, sets: &[String]) -> Result<Self, ConfigError> {
         let path = path.as_ref();
         let text =
             std::fs::read_to_string(path).map_err(|source| ConfigError::Io { path: path.to_path_buf(), source })?;
-        Self::from_toml_str_with_sets(&text, &path.display().to_string(), sets)
+        let origin = path.display().to_string();
+        let mut table = parse_table(&text, &origin)?;
+        let io = |source| ConfigError::Io { path: path.to_path_buf(), source };
+        let file_dir = std::path::absolute(path).map_err(io)?.parent().map(Path::to_path_buf).unwrap_or_default();
+        let cwd = std::env::current_dir().map_err(io)?;
+        let env = std::env::var(ROS_DOMAIN_ENV).ok();
+        let build = Build { origin: &origin, sets, ros_domain_env: env.as_deref(), paths: Some((file_dir, cwd)) };
+        Self::from_table(&mut table, &build)
     }
 
-    fn from_table(table: &mut Table, origin: &str, sets: &[String]) -> Result<Self, ConfigError> {
-        let mut set_keys: Vec<(String, &str)> = Vec::with_capacity(sets.len());
-        for arg in sets {
+    fn from_table(table: &mut Table, build: &Build<'_>) -> Result<Self, ConfigError> {
+        let origin = build.origin;
+        let in_file: Vec<&str> = PATH_KEYS.iter().copied().filter(|k| has_key(table, k)).collect();
+        let mut set_keys: Vec<(String, &str)> = Vec::with_capacity(build.sets.len());
+        for arg in build.sets {
             set_keys.push((apply_set(table, arg)?, arg));
         }
-        let origin_of = |key: &str| -> String {
-            set_keys
-                .iter()
-                .rev()
-                .find(|(k, _)| {
-                    let under = |a: &str, b: &str| a.strip_prefix(b).is_some_and(|rest| rest.starts_with('.'));
-                    key == k || under(key, k) || under(k, key)
-                })
-                .map_or_else(|| origin.to_string(), |(_, arg)| format!("--set {arg}"))
-        };
+        let under = |a: &str, b: &str| a.strip_prefix(b).is_some_and(|rest| rest.starts_with('.'));
+        let set_by = |key: &str| set_keys.iter().rev().find(|(k, _)| key == k || under(key, k) || under(k, key));
+        let origin_of =
+            |key: &str| -> String { set_by(key).map_or_else(|| origin.to_string(), |(_, arg)| format!("--set {arg}")) };
         schema::check(table, &origin_of)?;
-        let config: Self = std::mem::take(table)
+        // `mocap.ros_domain_id` is the deprecated spelling of `ros2.domain_id`.
+        let alias = table.get_mut("mocap").and_then(toml::Value::as_table_mut).and_then(|m| m.remove("ros_domain_id"));
+        let mut config: Self = std::mem::take(table)
             .try_into()
             .map_err(|e: toml::de::Error| ConfigError::Schema { origin: origin.to_string(), message: e.to_string() })?;
+        if let Some(alias) = alias.and_then(|v| v.as_integer()) {
+            let alias = u32::try_from(alias).unwrap_or(u32::MAX);
+            match config.ros2.domain_id {
+                Some(d) if d != alias => {
+                    return Err(ConfigError::invalid(
+                        "mocap.ros_domain_id",
+                        alias,
+                        format!("contradicts ros2.domain_id = {d}: mocap.ros_domain_id is its old spelling, give one"),
+                    ));
+                }
+                _ => config.ros2.domain_id = Some(alias),
+            }
+            config.mocap.ros_domain_id = alias;
+        }
         config.validate()?;
+        let domain = config.ros2.resolve(build.ros_domain_env)?;
+        config.ros2.in_force = domain;
+        config.ros2.domain_id = (domain.origin != crate::DomainOrigin::Default).then_some(domain.id.into());
+        config.mocap.ros_domain_id = domain.id.into();
+        config.resolve_addresses()?;
+        if let Some((file_dir, cwd)) = &build.paths {
+            let from_file = |key: &str| in_file.contains(&key) && set_by(key).is_none();
+            config.resolve_paths(&PathBase { file_dir, cwd, from_file: &from_file })?;
+        }
         Ok(config)
+    }
+
+    /// Resolves the host names of the addresses the run uses ([`crate::address`]).
+    fn resolve_addresses(&mut self) -> Result<(), ConfigError> {
+        if self.launch.live.trim() != crate::LIVE_OFF {
+            self.launch.live = address::resolve("launch.live", &self.launch.live, false)?.to_string();
+        }
+        if self.mocap.source == MocapSource::Natnet {
+            self.mocap.natnet_server =
+                address::resolve("mocap.natnet_server", &self.mocap.natnet_server, true)?.to_string();
+        }
+        Ok(())
+    }
+
+    /// The ROS 2 domain in force and where it came from ([`crate::ros2`]): for a config
+    /// [loaded](Self::load) from a file, `ros2.domain_id` else `ROS_DOMAIN_ID` else 0.
+    pub fn ros_domain(&self) -> RosDomain {
+        self.ros2.in_force
     }
 
     /// The effective config as TOML text (every key, defaults included), e.g. to
@@ -520,7 +616,8 @@ mod tests {
         assert_eq!(game.params, c.game_params());
     }
 
-    /// Every file under `configs/` loads, validates and builds its game.
+    /// Every file under `configs/` loads, validates and builds its game, and the files it
+    /// names exist.
     #[test]
     fn every_shipped_config_loads() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
@@ -534,6 +631,9 @@ mod tests {
         for path in &paths {
             let c = RunConfig::load(path, &[]).unwrap_or_else(|e| panic!("{e}"));
             c.game().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            // the lab configs name their crazyflies.yaml beside them, whatever the working directory
+            let yaml = Path::new(&c.bridge.crazyflies_yaml);
+            assert!(c.bridge.crazyflies_yaml.is_empty() || yaml.is_file(), "{}: {}", path.display(), yaml.display());
             let text = c.to_toml_string().expect("serialises");
             assert_eq!(RunConfig::from_toml_str(&text, "re-parsed").expect("round trip"), c, "{}", path.display());
         }

@@ -200,6 +200,7 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.poses_topic", Str),
     key("mocap.ros_domain_id", Count),
     key("mocap.replay_file", Str),
+    key("ros2.domain_id", Count),
     key("mocap.replay_speed", Float),
     key("mocap.replay_loop", Bool),
     key("launch.cores", CountList),
@@ -532,6 +533,7 @@ mod tests {
         c.prior.hold = Some(1);
         c.game.kl_bits = Some(4.0);
         c.coordinator.cycle_budget_ms = Some(90.0);
+        c.ros2.domain_id = Some(7);
         c.coordinator.iteration_deadline_ms = Some(30.0);
         c.workspace.min_m = Some([-1.0; 3]);
         c.workspace.max_m = Some([1.0; 3]);
@@ -559,6 +561,8 @@ mod tests {
         let table = Value::Table(Table::try_from(&c).expect("a default config serialises"));
         let mut serde_keys = BTreeSet::new();
         leaf_patterns(&table, "", &mut serde_keys);
+        // read, never written back: the old spelling of ros2.domain_id
+        serde_keys.insert("mocap.ros_domain_id".into());
         let schema_keys: BTreeSet<String> = KEYS.iter().map(|k| k.key.to_string()).collect();
         assert_eq!(serde_keys, schema_keys);
     }

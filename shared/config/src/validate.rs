@@ -38,6 +38,7 @@ impl RunConfig {
         self.bridge.validate()?;
         self.validate_bridge_limits()?;
         self.mocap.validate()?;
+        self.ros2.validate()?;
         self.launch.validate()?;
         self.safety.validate()?;
         self.validate_plan_land()
