@@ -69,8 +69,9 @@ pub struct Crazyswarm2Params {
     pub policy: CallPolicy,
     /// How long to wait for the server (`bridge.server_timeout_s`).
     pub server_timeout: Duration,
-    /// DDS domain (`ROS_DOMAIN_ID`), interfaces (`bridge.dds_interface`,
-    /// `ROS_LOCALHOST_ONLY`) and service mapping (`bridge.service_mapping`).
+    /// DDS domain (the config's domain in force: `ros2.domain_id`, else `ROS_DOMAIN_ID`),
+    /// interfaces (`bridge.dds_interface`, `ROS_LOCALHOST_ONLY`) and service mapping
+    /// (`bridge.service_mapping`).
     pub dds: DdsOptions,
 }
 
@@ -103,12 +104,16 @@ impl Crazyswarm2Params {
         })
     }
 
-    /// How to join the server's ROS 2 graph: `ROS_DOMAIN_ID` and `ROS_LOCALHOST_ONLY`
-    /// from the environment, `bridge.dds_interface`, `bridge.service_mapping`.
+    /// How to join the server's ROS 2 graph: the config's ROS 2 domain
+    /// ([`RunConfig::ros_domain`]: `ros2.domain_id`, else `ROS_DOMAIN_ID`, else 0),
+    /// `ROS_LOCALHOST_ONLY` from the environment, `bridge.dds_interface`,
+    /// `bridge.service_mapping`.
     pub fn dds_from_config(config: &RunConfig) -> Result<DdsOptions, BackendError> {
         let b = &config.bridge;
         let ros = |source| BackendError::Ros2 { what: "reading the ROS 2 environment".into(), source };
-        let mut dds = DdsOptions::from_env().map_err(ros)?;
+        let local = std::env::var("ROS_LOCALHOST_ONLY").ok();
+        let mut dds = DdsOptions::from_values(None, local.as_deref()).map_err(ros)?;
+        dds.domain_id = config.ros_domain().id;
         if !b.dds_interface.is_empty() {
             dds.only_networks =
                 vec![brswarm_ros2::parse_interface("bridge.dds_interface", &b.dds_interface).map_err(ros)?];
@@ -1121,5 +1126,18 @@ impl Drop for Crazyswarm2Backend {
             eprintln!("crazyswarm2 backend: on exit: {e}");
         }
         let _ = &self.node;
+    }
+}
+
+#[cfg(test)]
+mod dds_tests {
+    use super::*;
+
+    #[test]
+    fn the_dds_domain_is_the_configs_domain_in_force() {
+        let c = RunConfig::from_toml_str("[ros2]\ndomain_id = 9\n", "t").expect("config");
+        assert_eq!(Crazyswarm2Params::dds_from_config(&c).expect("dds").domain_id, 9);
+        let c = RunConfig::from_toml_str("[mocap]\nros_domain_id = 4\n", "t").expect("config");
+        assert_eq!(Crazyswarm2Params::dds_from_config(&c).expect("dds").domain_id, 4, "one domain for all");
     }
 }
