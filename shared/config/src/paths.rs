@@ -3,11 +3,13 @@
 //! When a config file is loaded ([`RunConfig::load`](crate::RunConfig::load)), a relative
 //! path the **file** gives is taken from the file's own folder (`configs/lab.toml` saying
 //! `crazyflies_yaml = "crazyflies-lab-6cf.yaml"` means `configs/crazyflies-lab-6cf.yaml`,
-//! wherever brswarm is started); a relative path given by a **`--set`**, or a key's
-//! default, is taken from the working directory, as anything typed on a command line. Every
-//! path key is then absolute (empty ones stay empty), so the effective config the launcher
-//! writes into the run's folder means the same files for every process that loads it.
-//! The text constructors (`from_toml_str`) leave paths as written.
+//! wherever brswarm is started: the key then holds the absolute path); a relative path
+//! given by a **`--set`**, or a key's default (`launch.run_dir = "runs"`), is left as
+//! typed: the working directory's, as anything typed on a command line. The launcher
+//! records the effective config with every path absolute
+//! ([`RunConfig::make_paths_absolute`]), so `runs/<id>/config.toml` means the same files
+//! for every process that loads it. The text constructors (`from_toml_str`) leave paths as
+//! written.
 
 use std::path::{Path, PathBuf};
 
@@ -18,22 +20,20 @@ pub const PATH_KEYS: [&str; 3] = ["bridge.crazyflies_yaml", "mocap.replay_file",
 
 /// Where the relative paths of a loaded config are taken from.
 pub(crate) struct PathBase<'a> {
-    /// The config file's folder (absolute).
-    pub file_dir: &'a Path,
-    /// The working directory (absolute).
-    pub cwd: &'a Path,
-    /// Whether the file itself gives `key` (and no `--set` overrides it).
-    pub from_file: &'a dyn Fn(&str) -> bool,
+    /// The folder relative paths are taken from (absolute).
+    pub dir: &'a Path,
+    /// Whether `key` is resolved against `dir` (for a file: the file itself gives it and
+    /// no `--set` overrides it).
+    pub applies: &'a dyn Fn(&str) -> bool,
 }
 
 impl PathBase<'_> {
-    /// `value` (the value of `key`) made absolute.
+    /// `value` (the value of `key`) taken from `dir` when it is relative and the key applies.
     fn resolve(&self, key: &str, value: &Path) -> PathBuf {
-        if value.as_os_str().is_empty() || value.is_absolute() {
+        if value.as_os_str().is_empty() || value.is_absolute() || !(self.applies)(key) {
             return value.to_path_buf();
         }
-        let base = if (self.from_file)(key) { self.file_dir } else { self.cwd };
-        base.join(value)
+        self.dir.join(value)
     }
 
     fn resolve_string(&self, key: &str, value: &mut String) -> Result<(), ConfigError> {
@@ -47,7 +47,16 @@ impl PathBase<'_> {
 }
 
 impl RunConfig {
-    /// Makes every path key absolute by the rule of [`crate::paths`].
+    /// Every relative path key taken from the working directory: what the paths mean here,
+    /// written so that a config loaded elsewhere (the launcher's `runs/<id>/config.toml`)
+    /// means the same files. An error names the key when the working directory is gone.
+    pub fn make_paths_absolute(&mut self) -> Result<(), ConfigError> {
+        let cwd = std::env::current_dir()
+            .map_err(|e| ConfigError::invalid("launch.run_dir", format!("{:?}", self.launch.run_dir), e.to_string()))?;
+        self.resolve_paths(&PathBase { dir: &cwd, applies: &|_| true })
+    }
+
+    /// Takes the relative path keys `base` applies to from its folder.
     pub(crate) fn resolve_paths(&mut self, base: &PathBase<'_>) -> Result<(), ConfigError> {
         base.resolve_string("bridge.crazyflies_yaml", &mut self.bridge.crazyflies_yaml)?;
         base.resolve_string("mocap.replay_file", &mut self.mocap.replay_file)?;
@@ -90,15 +99,20 @@ mod tests {
     }
 
     #[test]
-    fn set_paths_and_defaults_are_taken_from_the_working_directory() {
+    fn set_paths_and_defaults_are_the_working_directorys() {
         let dir = scratch("set");
         let path = dir.0.join("lab.toml");
         std::fs::write(&path, "[bridge]\ncrazyflies_yaml = \"cf.yaml\"\n").expect("write");
-        let cwd = std::env::current_dir().expect("cwd");
         let c = RunConfig::load(&path, &["bridge.crazyflies_yaml=mine.yaml".into()]).expect("load");
-        assert_eq!(Path::new(&c.bridge.crazyflies_yaml), cwd.join("mine.yaml"));
-        assert_eq!(c.launch.run_dir, cwd.join("runs"), "the default run_dir is the working directory's runs");
+        assert_eq!(c.bridge.crazyflies_yaml, "mine.yaml", "as typed: the working directory's");
+        assert_eq!(c.launch.run_dir, PathBuf::from("runs"), "the default run_dir is the working directory's runs");
         assert_eq!(c.mocap.replay_file, "", "an empty path stays empty");
+        let mut absolute = c.clone();
+        absolute.make_paths_absolute().expect("absolute");
+        let cwd = std::env::current_dir().expect("cwd");
+        assert_eq!(Path::new(&absolute.bridge.crazyflies_yaml), cwd.join("mine.yaml"));
+        assert_eq!(absolute.launch.run_dir, cwd.join("runs"));
+        assert_eq!(absolute.mocap.replay_file, "");
         let c = RunConfig::load(&path, &["bridge.crazyflies_yaml=/etc/cf.yaml".into()]).expect("load");
         assert_eq!(c.bridge.crazyflies_yaml, "/etc/cf.yaml");
     }
@@ -108,7 +122,8 @@ mod tests {
         let dir = scratch("reload");
         let path = dir.0.join("lab.toml");
         std::fs::write(&path, "[bridge]\ncrazyflies_yaml = \"cf.yaml\"\n").expect("write");
-        let c = RunConfig::load(&path, &["mocap.replay_file=r.mcap".into()]).expect("load");
+        let mut c = RunConfig::load(&path, &["mocap.replay_file=r.mcap".into()]).expect("load");
+        c.make_paths_absolute().expect("absolute");
         let run = dir.0.join("runs").join("r1");
         std::fs::create_dir_all(&run).expect("run dir");
         std::fs::write(run.join("config.toml"), c.to_toml_string().expect("toml")).expect("write");

@@ -115,8 +115,8 @@ struct Build<'a> {
     origin: &'a str,
     sets: &'a [String],
     ros_domain_env: Option<&'a str>,
-    /// The file's folder and the working directory (both absolute), for a file.
-    paths: Option<(PathBuf, PathBuf)>,
+    /// The file's folder (absolute), for a file.
+    file_dir: Option<PathBuf>,
 }
 
 impl RunConfig {
@@ -142,7 +142,7 @@ impl RunConfig {
         ros_domain_env: Option<&str>,
     ) -> Result<Self, ConfigError> {
         let mut table = parse_table(text, origin)?;
-        Self::from_table(&mut table, &Build { origin, sets, ros_domain_env, paths: None })
+        Self::from_table(&mut table, &Build { origin, sets, ros_domain_env, file_dir: None })
     }
 
     /// Reads the TOML file at `path`, applies every `--set KEY=VALUE` in order (VALUE
@@ -150,8 +150,8 @@ impl RunConfig {
     /// validates the result.
     ///
     /// What a file on this machine means is decided here, once: relative paths the file
-    /// gives are taken from its folder, those of `--set`s and defaults from the working
-    /// directory, and every path key becomes absolute ([`crate::paths`]); the ROS 2 domain
+    /// gives are taken from its folder, those of `--set`s and defaults are left as typed
+    /// (the working directory's; [`crate::paths`]); the ROS 2 domain
     /// is `ros2.domain_id`, else the environment's `ROS_DOMAIN_ID`, else 0, and is pinned
     /// in `ros2.domain_id` ([`crate::ros2`]); host names in the addresses the run uses are
     /// resolved (`launch.live`, `mocap.natnet_server` for the `natnet` source).
@@ -162,7 +162,7 @@ impl RunConfig {
     /// # std::fs::write(&path, "[game]\nbeta = 0.05\n").unwrap();
     /// let c = brswarm_config::RunConfig::load(&path, &["game.samples=1000".into()]).unwrap();
     /// assert_eq!((c.game.beta, c.game.samples), (0.05, 1000));
-    /// assert!(c.launch.run_dir.is_absolute()); // the default `runs`, from the working directory
+    /// assert_eq!(c.launch.run_dir, std::path::PathBuf::from("runs")); // a default: the working directory's
     /// # std::fs::remove_file(&path).unwrap();
     /// ```
     pub fn load(path: impl AsRef<Path>, sets: &[String]) -> Result<Self, ConfigError> {
@@ -172,10 +172,9 @@ impl RunConfig {
         let origin = path.display().to_string();
         let mut table = parse_table(&text, &origin)?;
         let io = |source| ConfigError::Io { path: path.to_path_buf(), source };
-        let file_dir = std::path::absolute(path).map_err(io)?.parent().map(Path::to_path_buf).unwrap_or_default();
-        let cwd = std::env::current_dir().map_err(io)?;
+        let file_dir = std::path::absolute(path).map_err(io)?.parent().map(Path::to_path_buf);
         let env = std::env::var(ROS_DOMAIN_ENV).ok();
-        let build = Build { origin: &origin, sets, ros_domain_env: env.as_deref(), paths: Some((file_dir, cwd)) };
+        let build = Build { origin: &origin, sets, ros_domain_env: env.as_deref(), file_dir };
         Self::from_table(&mut table, &build)
     }
 
@@ -216,9 +215,9 @@ impl RunConfig {
         config.ros2.domain_id = (domain.origin != crate::DomainOrigin::Default).then_some(domain.id.into());
         config.mocap.ros_domain_id = domain.id.into();
         config.resolve_addresses()?;
-        if let Some((file_dir, cwd)) = &build.paths {
+        if let Some(dir) = &build.file_dir {
             let from_file = |key: &str| in_file.contains(&key) && set_by(key).is_none();
-            config.resolve_paths(&PathBase { file_dir, cwd, from_file: &from_file })?;
+            config.resolve_paths(&PathBase { dir, applies: &from_file })?;
         }
         Ok(config)
     }
@@ -634,6 +633,11 @@ mod tests {
             // the lab configs name their crazyflies.yaml beside them, whatever the working directory
             let yaml = Path::new(&c.bridge.crazyflies_yaml);
             assert!(c.bridge.crazyflies_yaml.is_empty() || yaml.is_file(), "{}: {}", path.display(), yaml.display());
+            // the ROS 2 domain is left to ROS_DOMAIN_ID, as the Crazyswarm2 server's
+            let domain = RunConfig::from_toml_str(&std::fs::read_to_string(path).expect("read"), "shipped")
+                .expect("text")
+                .ros_domain();
+            assert_eq!(domain.origin, crate::DomainOrigin::Default, "{}", path.display());
             let text = c.to_toml_string().expect("serialises");
             assert_eq!(RunConfig::from_toml_str(&text, "re-parsed").expect("round trip"), c, "{}", path.display());
         }

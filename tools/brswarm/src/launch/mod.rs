@@ -166,7 +166,10 @@ impl Setup {
         let run_dir = config.launch.run_dir.join(&run_id);
         std::fs::create_dir_all(run_dir.join("logs")).with_context(|| format!("creating {}", run_dir.display()))?;
         let config_path = run_dir.join("config.toml");
-        let toml = config.to_toml_string()?;
+        // every process of the run loads this file: its paths mean the same files for all
+        let mut recorded = config.clone();
+        recorded.make_paths_absolute()?;
+        let toml = recorded.to_toml_string()?;
         std::fs::write(
             &config_path,
             format!("# effective config of run {run_id}, from {}\n{toml}", args.config.display()),
