@@ -5,6 +5,8 @@
 //!
 //! - **config**: loads and validates the config with its `--set`s (every key's range
 //!   and the rules between keys, as `launch` does);
+//! - **ROS 2 domain**: the one in force (`ros2.domain_id`, else `ROS_DOMAIN_ID`, else
+//!   0) and where it came from; skipped (but shown) when nothing joins ROS 2;
 //! - **crazyflies.yaml** (`bridge.backend = "crazyswarm2"`): the bridge's reading of
 //!   `bridge.crazyflies_yaml`: every agent is an enabled robot of that name;
 //! - **mocap** (`natnet`, `poses`, `replay`; not `sim`): the mocap service's own source
@@ -17,7 +19,7 @@
 //! - **Crazyswarm2 server** and every **robot** (`crazyswarm2`): what the bridge's
 //!   connect waits for — `/all/emergency`, each robot's `takeoff`, `land`,
 //!   `notify_setpoints_stop` and `go_to` services and a `cmd_full_state` subscriber —
-//!   looked for on the ROS 2 graph (`ROS_DOMAIN_ID`, `bridge.dds_interface`,
+//!   looked for on the ROS 2 graph (that domain, `bridge.dds_interface`,
 //!   `bridge.service_mapping`): the server for up to `bridge.server_timeout_s` (as the
 //!   bridge waits), the robots for `--wait` seconds more. Nothing is called or sent.
 //!

@@ -38,6 +38,12 @@ pub fn preflight(config_path: &Path, sets: &[String], wait: Duration) -> Checkli
         ),
     );
     let crazyswarm2 = config.bridge.backend == BridgeBackend::Crazyswarm2;
+    let domain = config.ros_domain();
+    if crazyswarm2 || config.mocap.source == MocapSource::Poses {
+        list.pass("ROS 2 domain", format!("{domain}: the bridge, the poses source and brswarm emergency join it"));
+    } else {
+        list.skip("ROS 2 domain", format!("{domain}; unused: bridge.backend = sim and mocap.source is not poses"));
+    }
     let yaml_points = crazyflies_yaml(&mut list, &config, &names, crazyswarm2);
     let (mocap, server) = std::thread::scope(|s| {
         let mocap = s.spawn(|| probe_mocap(&config, wait));
@@ -151,7 +157,9 @@ fn probe_mocap(config: &RunConfig, wait: Duration) -> MocapOutcome {
 fn mocap_where(config: &RunConfig) -> String {
     match config.mocap.source {
         MocapSource::Natnet => format!(" from {}", config.mocap.natnet_server),
-        MocapSource::Poses => " on /poses".into(),
+        MocapSource::Poses => {
+            format!(" on {} in ROS 2 domain {}", config.mocap.poses_topic, config.mocap.ros_domain_id)
+        }
         MocapSource::Replay => format!(" from {}", config.mocap.replay_file),
         MocapSource::Sim => String::new(),
     }
@@ -237,7 +245,7 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
             return list;
         }
     };
-    let domain = dds.domain_id;
+    let domain = config.ros_domain();
     let server_timeout = Duration::from_secs_f64(config.bridge.server_timeout_s);
     let probe = match probe_crazyswarm2(names, &dds, server_timeout, wait) {
         Ok(p) => p,
@@ -250,7 +258,7 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         list.fail(
             "Crazyswarm2 server",
             format!(
-                "no {SERVER_UP_SERVICE} within bridge.server_timeout_s = {:.1} s on ROS_DOMAIN_ID {domain}: is \
+                "no {SERVER_UP_SERVICE} within bridge.server_timeout_s = {:.1} s in {domain}: is \
                  crazyflie_server running on that domain (and bridge.dds_interface, bridge.service_mapping = {} \
                  right)?",
                 probe.server_timeout_s,
@@ -260,7 +268,7 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         list.skip("robots", "need the server");
         return list;
     }
-    list.pass("Crazyswarm2 server", format!("{SERVER_UP_SERVICE} found on ROS_DOMAIN_ID {domain}"));
+    list.pass("Crazyswarm2 server", format!("{SERVER_UP_SERVICE} found in {domain}"));
     for r in probe.robots {
         let what = format!("robot {}", r.name);
         if r.missing.is_empty() {
