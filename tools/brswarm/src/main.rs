@@ -37,8 +37,21 @@ enum Command {
     Emergency(brswarm::emergency_cmd::EmergencyArgs),
 }
 
-fn main() -> anyhow::Result<()> {
-    match Cli::parse().command {
+/// Runs the command; an error is printed as its chain of causes on one line (`{:#}`),
+/// never with anyhow's backtrace (which `RUST_BACKTRACE` would add to `{:?}`): a failed
+/// run names its cause, a panic keeps its backtrace.
+fn main() -> std::process::ExitCode {
+    match run(Cli::parse().command) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("Error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(command: Command) -> anyhow::Result<()> {
+    match command {
         Command::Sim(a) => brswarm::sim::run(&a).map(|_| ()),
         Command::Launch(a) => brswarm::launch::run(&a),
         Command::Analyze(a) => brswarm::analyze::run(&a).map(|_| ()),

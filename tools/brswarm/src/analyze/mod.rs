@@ -114,6 +114,9 @@ pub fn recovered_path(path: &Path) -> PathBuf {
 
 /// Runs `brswarm analyze` and returns the summary.
 pub fn run(args: &AnalyzeArgs) -> anyhow::Result<Summary> {
+    // Argument errors before any work: a bad --resim is reported before recovering,
+    // reading or summarising anything.
+    let resim_keys = args.resim.iter().map(|s| resim::ResimKey::parse(s)).collect::<anyhow::Result<Vec<_>>>()?;
     let mut path = args.mcap.clone();
     if args.recover {
         let out = recovered_path(&path);
@@ -146,8 +149,7 @@ pub fn run(args: &AnalyzeArgs) -> anyhow::Result<Summary> {
         println!("plots: {}", files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>().join(", "));
     }
     let mut mismatches = 0;
-    for spec in &args.resim {
-        let key = resim::ResimKey::parse(spec)?;
+    for key in resim_keys {
         let report = resim::resim(&run, key)?;
         print!("{}", report.table());
         mismatches += usize::from(!report.identical());

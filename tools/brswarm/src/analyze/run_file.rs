@@ -52,12 +52,26 @@ pub struct RunFile {
     pub shield_interventions: usize,
 }
 
+/// Why `path` cannot be opened, with the one hint that helps: `--recover` only for an
+/// MCAP file cut short (no summary: the recorder was killed), not for a file that is no
+/// MCAP at all, nor for one that cannot be read.
+fn open_error(path: &Path, e: brswarm_record::RecordError) -> anyhow::Error {
+    let hint = match e {
+        brswarm_record::RecordError::Unfinished { .. } => format!(
+            "; it was cut short (the recorder killed?): `brswarm analyze --recover {}` recovers it up to its last \
+             complete chunk",
+            path.display()
+        ),
+        brswarm_record::RecordError::NotMcap { .. } => "; give a run's run.mcap (runs/<run-id>/run.mcap)".into(),
+        _ => String::new(),
+    };
+    anyhow::anyhow!("opening {}: {e}{hint}", path.display())
+}
+
 impl RunFile {
     /// Opens and loads `path`.
     pub fn open(path: &Path) -> anyhow::Result<Self> {
-        let recording = Recording::map(path).with_context(|| {
-            format!("opening {} (if the recorder was killed, try `brswarm analyze --recover`)", path.display())
-        })?;
+        let recording = Recording::map(path).map_err(|e| open_error(path, e))?;
         let metadata = recording.run_metadata()?.with_context(|| {
             format!("{}: no `{RUN_METADATA}` metadata: not a brswarm run recording", path.display())
         })?;

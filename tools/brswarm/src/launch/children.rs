@@ -248,10 +248,23 @@ impl Children {
     }
 }
 
-/// Spawns `spec` in its own process group with SIGTERM on the launcher's death.
-fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> {
+/// `spec`'s program and arguments, stdin closed, in its own process group. Unless the
+/// user set `RUST_LIB_BACKTRACE`, it is `0` for the child: an error a service returns is
+/// logged as its message and causes without a backtrace (anyhow captures one when
+/// `RUST_BACKTRACE` is set, and the log tail a failed run prints would be the backtrace),
+/// while a panic still prints its backtrace as `RUST_BACKTRACE` asks.
+fn command(spec: &ChildSpec) -> std::process::Command {
     let mut cmd = std::process::Command::new(&spec.program);
     cmd.args(&spec.args).stdin(Stdio::null()).process_group(0);
+    if std::env::var_os("RUST_LIB_BACKTRACE").is_none() {
+        cmd.env("RUST_LIB_BACKTRACE", "0");
+    }
+    cmd
+}
+
+/// Spawns `spec` in its own process group with SIGTERM on the launcher's death.
+fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> {
+    let mut cmd = command(spec);
     if let Some(log) = &spec.log {
         let f = File::options()
             .create(true)
@@ -284,7 +297,8 @@ fn start(spec: &ChildSpec, append: bool) -> anyhow::Result<std::process::Child> 
     }
     cmd.spawn().with_context(|| {
         format!(
-            "starting {} ({}); build the binaries first: cargo build --release --bins",
+            "starting {} ({}); install the binaries first (tools/install), or name their folder with \
+             --bin-dir or $BRSWARM_BIN_DIR",
             spec.name,
             spec.program.display()
         )
@@ -324,4 +338,21 @@ impl Drop for Children {
 /// the landing, and end by themselves once every drone is down.
 fn keeps_running(name: &str) -> bool {
     matches!(name, "bridge" | "bridge-lander" | "recorder" | "mocap")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::OsStr;
+
+    #[test]
+    fn children_log_errors_without_a_backtrace_unless_asked() {
+        let cmd = command(&ChildSpec::new("mocap", PathBuf::from("brswarm-mocap")));
+        let env: Vec<_> = cmd.get_envs().collect();
+        let ours = env.iter().find(|(k, _)| *k == OsStr::new("RUST_LIB_BACKTRACE")).map(|(_, v)| *v);
+        match std::env::var_os("RUST_LIB_BACKTRACE") {
+            None => assert_eq!(ours, Some(Some(OsStr::new("0"))), "{env:?}"),
+            Some(_) => assert_eq!(ours, None, "the user's RUST_LIB_BACKTRACE is left alone: {env:?}"),
+        }
+    }
 }
