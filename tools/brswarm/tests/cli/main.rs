@@ -3,3 +3,4 @@
 
 mod bench_stack;
 mod lab4cf_bridge_offline;
+mod lab_traps;
