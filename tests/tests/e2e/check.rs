@@ -163,7 +163,10 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     for r in ROBOTS {
         assert!(text.contains(&format!("✔ body {r} ")) && text.contains(&format!("✔ robot {r} ")), "{r}:\n{text}");
     }
-    assert!(text.contains("pre-flight: 18 ✔, 0 ✘, 0 skipped"), "{text}");
+    // the one domain in force, the server's: the environment's
+    assert!(text.contains("✔ ROS 2 domain"), "{text}");
+    assert!(text.contains(&format!("ROS 2 domain {complete} (from ROS_DOMAIN_ID)")), "{text}");
+    assert!(text.contains("pre-flight: 19 ✔, 0 ✘, 0 skipped"), "{text}");
 
     let (failed, text) = failures(out("bad config"));
     assert!(!out("bad config").status.success() && failed.len() == 1, "{text}");
