@@ -48,6 +48,7 @@ impl MocapSource {
 /// assert_eq!(m.dropout, 0.0);
 /// assert_eq!(m.rate_hz, 100.0);
 /// assert_eq!(m.stale_after_ms, 100.0);
+/// assert_eq!(m.frozen_frames, 30);
 /// assert_eq!(m.natnet_server, "127.0.0.1:1510");
 /// assert_eq!(m.natnet_local, "0.0.0.0");
 /// assert_eq!(m.natnet_connection, NatnetConnection::Auto);
@@ -79,6 +80,15 @@ pub struct MocapConfig {
     /// `mocap.stale_after_ms`: a pose older than this counts as lost (ms), at least one
     /// frame period 1000 / `rate_hz`. Default 100.0.
     pub stale_after_ms: f64,
+    /// `mocap.frozen_frames`: a body whose raw pose is bit-identical in this many
+    /// consecutive frames of a real source (`natnet`, `poses`) is frozen: published stale
+    /// until its pose changes (frames), 0 (off) or ≥ 2. Default 30: a real mocap's
+    /// measurement noise makes bit-identical poses of a tracked body in consecutive frames
+    /// practically impossible, and 30 frames is 0.08–0.25 s at 120–360 Hz (0.3 s at
+    /// 100 Hz), within the bridge's `safety.mocap_hold_s`. Not applied to `sim` (its
+    /// noise may be configured to 0, and a hovering simulated drone then repeats its pose
+    /// exactly) nor to `replay` (it plays recorded, filtered poses).
+    pub frozen_frames: u32,
     /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"ip:port"`
     /// (IPv4). Default `"127.0.0.1:1510"` (1510 is NatNet's command port).
     pub natnet_server: String,
@@ -162,6 +172,7 @@ impl Default for MocapConfig {
             dropout: 0.0,
             rate_hz: 100.0,
             stale_after_ms: 100.0,
+            frozen_frames: 30,
             natnet_server: "127.0.0.1:1510".into(),
             natnet_local: "0.0.0.0".into(),
             natnet_connection: NatnetConnection::Auto,
@@ -202,6 +213,13 @@ impl MocapConfig {
                     "is shorter than one frame ({frame_ms:?} ms at mocap.rate_hz = {:?}): every pose would be stale",
                     self.rate_hz
                 ),
+            ));
+        }
+        if self.frozen_frames == 1 {
+            return Err(ConfigError::invalid(
+                "mocap.frozen_frames",
+                self.frozen_frames,
+                "must be 0 (off) or at least 2: a single frame cannot repeat itself",
             ));
         }
         self.validate_sources()
@@ -295,6 +313,8 @@ mod tests {
         rejects(&["mocap.dropout=-0.01"], "mocap.dropout");
         assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
+        rejects(&["mocap.frozen_frames=1"], "mocap.frozen_frames");
+        assert!(RunConfig::from_toml_str("[mocap]\nfrozen_frames = 0\n", "ok").is_ok());
         for (set, key) in [
             ("mocap.natnet_server=10.0.0.1", "mocap.natnet_server"),
             ("mocap.natnet_server=motive:1510", "mocap.natnet_server"),

@@ -17,6 +17,8 @@ use crate::ConfigError;
 /// assert_eq!((s.mocap_hold_s, s.mocap_land_s), (0.3, 1.5));
 /// assert_eq!(s.plan_land_s, 1.5);
 /// assert_eq!(s.planner_land_s, 3.0);
+/// assert_eq!((s.tracking_error_m, s.tracking_error_s), (0.3, 1.0));
+/// assert_eq!((s.fence_margin_m, s.plan_start_m), (0.1, 0.5));
 /// assert!(s.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,11 +42,47 @@ pub struct SafetyConfig {
     /// unless the planner is back (s), > 0. Room for `launch.restart = "planners"`.
     /// Default 3.0.
     pub planner_land_s: f64,
+    /// `safety.tracking_error_m`: a flying drone's fresh pose farther than this from its
+    /// reference (the last streamed setpoint; holding: its hold point), m, > 0, ...
+    /// Default 0.3: a simulated drone flown at the bridge's limits (1.5 m/s, 3 m/s², an
+    /// about-turn every second) stays within 0.112 m of its streamed setpoints
+    /// (`docs/safety.md`, "Mocap integrity"); 0.3 m is also smaller than the lab's 0.5 m
+    /// boxes, so a drone that far off is in another's way.
+    pub tracking_error_m: f64,
+    /// `safety.tracking_error_s`: ... for this long without a pose within it holds, and
+    /// lands 1.0 s (`FAULT_LAND_S`) later (reason `tracking-error`), s, > 0. Default 1.0:
+    /// the longest a drone legitimately lags, braking from the speed limit onto a hold
+    /// point (1.5 m/s at 3 m/s², 0.5 s), with margin.
+    pub tracking_error_s: f64,
+    /// `safety.fence_margin_m`: a flying drone's fresh pose outside the geofence (the
+    /// workspace shrunk by half `scenario.agent_size_m`, which every setpoint is clamped
+    /// into) by more than this holds at once and lands 1.0 s later (reason
+    /// `pose-outside-fence`), m, ≥ 0. Default 0.1: setpoints never leave the fence, so a
+    /// drone tracking them is outside only by its tracking error at a wall (a few cm).
+    pub fence_margin_m: f64,
+    /// `safety.plan_start_m`: a plan whose start for a drone (its first point less its
+    /// first action's step, where the cycle planned from) is farther than this from the
+    /// drone's reference at the plan's snapshot time is refused for that drone: counted
+    /// as an error, the drone keeps its reference (and holds, then lands, by the plan rule
+    /// with reason `plan-far`), m, > 0. Default 0.5: the plan starts at the drone's mocap
+    /// pose, which the tracking rule keeps within `tracking_error_m` = 0.3 m of the
+    /// reference; 0.2 m more for the pose's latency at the speed limit (a cycle's
+    /// snapshot is up to ≈ 0.1 s old: 0.15 m).
+    pub plan_start_m: f64,
 }
 
 impl Default for SafetyConfig {
     fn default() -> Self {
-        Self { mocap_hold_s: 0.3, mocap_land_s: 1.5, plan_land_s: 1.5, planner_land_s: 3.0 }
+        Self {
+            mocap_hold_s: 0.3,
+            mocap_land_s: 1.5,
+            plan_land_s: 1.5,
+            planner_land_s: 3.0,
+            tracking_error_m: 0.3,
+            tracking_error_s: 1.0,
+            fence_margin_m: 0.1,
+            plan_start_m: 0.5,
+        }
     }
 }
 
@@ -57,10 +95,24 @@ impl SafetyConfig {
             ("safety.mocap_land_s", self.mocap_land_s),
             ("safety.plan_land_s", self.plan_land_s),
             ("safety.planner_land_s", self.planner_land_s),
+            ("safety.tracking_error_s", self.tracking_error_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ConfigError::invalid(key, format!("{v:?}"), "must be finite and > 0 (s)"));
             }
+        }
+        for (key, v) in [("safety.tracking_error_m", self.tracking_error_m), ("safety.plan_start_m", self.plan_start_m)]
+        {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(ConfigError::invalid(key, format!("{v:?}"), "must be finite and > 0 (m)"));
+            }
+        }
+        if !(self.fence_margin_m.is_finite() && self.fence_margin_m >= 0.0) {
+            return Err(ConfigError::invalid(
+                "safety.fence_margin_m",
+                format!("{:?}", self.fence_margin_m),
+                "must be finite and >= 0 (m)",
+            ));
         }
         if self.mocap_land_s <= self.mocap_hold_s {
             return Err(ConfigError::invalid(
@@ -85,6 +137,10 @@ mod tests {
             (SafetyConfig { mocap_land_s: 0.2, ..Default::default() }, "safety.mocap_land_s"),
             (SafetyConfig { plan_land_s: -1.0, ..Default::default() }, "safety.plan_land_s"),
             (SafetyConfig { planner_land_s: f64::INFINITY, ..Default::default() }, "safety.planner_land_s"),
+            (SafetyConfig { tracking_error_m: 0.0, ..Default::default() }, "safety.tracking_error_m"),
+            (SafetyConfig { tracking_error_s: -1.0, ..Default::default() }, "safety.tracking_error_s"),
+            (SafetyConfig { fence_margin_m: -0.01, ..Default::default() }, "safety.fence_margin_m"),
+            (SafetyConfig { plan_start_m: f64::NAN, ..Default::default() }, "safety.plan_start_m"),
         ] {
             let e = set.validate().unwrap_err().to_string();
             assert!(e.starts_with(key), "{e}");

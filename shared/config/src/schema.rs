@@ -190,6 +190,7 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.dropout", Float),
     key("mocap.rate_hz", Float),
     key("mocap.stale_after_ms", Float),
+    key("mocap.frozen_frames", Count),
     key("mocap.natnet_server", Str),
     key("mocap.natnet_local", Str),
     key("mocap.natnet_connection", Enum(NATNET_CONNECTIONS)),
@@ -213,6 +214,10 @@ pub const KEYS: &[KeySpec] = &[
     key("safety.mocap_land_s", Float),
     key("safety.plan_land_s", Float),
     key("safety.planner_land_s", Float),
+    key("safety.tracking_error_m", Float),
+    key("safety.tracking_error_s", Float),
+    key("safety.fence_margin_m", Float),
+    key("safety.plan_start_m", Float),
 ];
 
 /// What sits under a table at one key.

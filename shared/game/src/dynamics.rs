@@ -51,6 +51,36 @@ pub fn rollout(start: Vector3<f64>, actions: &[Vector3<f64>], dt_s: f64) -> Vec<
         .collect()
 }
 
+/// The farthest a body moving at `speed_mps` (m/s) can get from where it is in `dt_s`
+/// (s) when its acceleration is at most `max_accel_mps2` (m/s²) and its speed at most
+/// `max_speed_mps` (or its current speed, when faster): full acceleration up to the speed
+/// limit, then the limit, m. The mocap re-acquisition gate and the bridge's reference
+/// gate bound a drone's unobserved motion by it (`docs/safety.md`, "Mocap integrity").
+/// Non-finite or negative inputs count as 0, except an infinite limit, which makes the
+/// reach infinite (no bound).
+///
+/// # Example
+/// ```
+/// use brswarm_game::dynamics::reach_m;
+/// assert!((reach_m(0.0, 1.5, 3.0, 0.2) - 0.06).abs() < 1e-12); // ½·3·0.2²
+/// // at the speed limit after 0.5 s: 0.375 m, then 1.5 m/s
+/// assert!((reach_m(0.0, 1.5, 3.0, 1.0) - (0.375 + 0.75)).abs() < 1e-12);
+/// assert!((reach_m(1.5, 1.5, 3.0, 0.1) - 0.15).abs() < 1e-12);
+/// assert_eq!(reach_m(0.0, f64::INFINITY, 3.0, 0.1), f64::INFINITY);
+/// ```
+pub fn reach_m(speed_mps: f64, max_speed_mps: f64, max_accel_mps2: f64, dt_s: f64) -> f64 {
+    let clean = |x: f64| if x.is_finite() && x > 0.0 { x } else { 0.0 };
+    if max_speed_mps == f64::INFINITY || max_accel_mps2 == f64::INFINITY || dt_s == f64::INFINITY {
+        return f64::INFINITY;
+    }
+    let (v0, t, a) = (clean(speed_mps), clean(dt_s), clean(max_accel_mps2));
+    let vmax = clean(max_speed_mps).max(v0);
+    let t_up = if a > 0.0 { ((vmax - v0) / a).min(t) } else { t };
+    let speeding_up = v0 * t_up + 0.5 * a * t_up * t_up;
+    let at_limit = if a > 0.0 { vmax * (t - t_up) } else { v0 * (t - t_up) };
+    speeding_up + at_limit
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -87,6 +117,23 @@ mod tests {
             let p = Vector3::new(p.x, p.y, p.z.abs());
             let q = step(p, a, 0.2, 0.0, 1.0, Some(0.0));
             prop_assert!(q.z >= 0.0);
+        }
+
+        #[test]
+        fn reach_grows_with_time_and_bounds_every_limited_motion(
+            v0 in 0.0..3.0f64, vmax in 0.1..3.0f64, a in 0.1..10.0f64, t1 in 0.0..2.0f64, t2 in 0.0..2.0f64,
+        ) {
+            let (lo, hi) = (t1.min(t2), t1.max(t2));
+            prop_assert!(reach_m(v0, vmax, a, lo) <= reach_m(v0, vmax, a, hi) + 1e-12);
+            prop_assert!(reach_m(v0, vmax, a, hi) <= vmax.max(v0) * hi + 1e-12);
+            // a body accelerating straight at the limit (Euler, 1 ms) never gets farther
+            let (mut x, mut v, dt) = (0.0f64, v0, 1e-3);
+            let steps = (hi / dt) as usize;
+            for _ in 0..steps {
+                v = (v + a * dt).min(vmax.max(v0));
+                x += v * dt;
+            }
+            prop_assert!(x <= reach_m(v0, vmax, a, steps as f64 * dt) + 1e-9, "{x}");
         }
 
         #[test]

@@ -42,6 +42,10 @@ pub struct MocapState {
     pub uncontrolled_velocity_m_s: [[f64; 3]; MAX_UNCONTROLLED],
     /// The body was tracked, passed outlier rejection and is not stale.
     pub uncontrolled_valid: [bool; MAX_UNCONTROLLED],
+    /// Per agent: why its pose is not fresh beyond a plain loss, a set of `INTEGRITY_*`
+    /// bits (0: none; set only while the agent is not `valid`). Added after the first
+    /// recordings: a recording without it decodes by its embedded schema, every agent 0.
+    pub integrity: [u8; MAX_AGENTS],
 }
 
 impl MocapState {
@@ -59,7 +63,15 @@ impl MocapState {
         uncontrolled_position_m: [[0.0; 3]; MAX_UNCONTROLLED],
         uncontrolled_velocity_m_s: [[0.0; 3]; MAX_UNCONTROLLED],
         uncontrolled_valid: [false; MAX_UNCONTROLLED],
+        integrity: [0; MAX_AGENTS],
     };
+
+    /// Integrity bit: the body's raw pose was bit-identical in `mocap.frozen_frames`
+    /// consecutive frames (a frozen stream); it is published stale until it changes.
+    pub const INTEGRITY_FROZEN: u8 = 1 << 0;
+    /// Integrity bit: the body's re-acquired pose was farther from its last accepted
+    /// pose than the drone's braking reach allows (a swap, a ghost): rejected, still stale.
+    pub const INTEGRITY_JUMP: u8 = 1 << 1;
 
     /// `n_uncontrolled` clamped to [`MAX_UNCONTROLLED`] (safe to index with).
     pub fn uncontrolled_count(&self) -> usize {

@@ -40,5 +40,24 @@ u8_enum! {
         /// `land` sent again (state `landing`), or, past the bridge's limit, the drone's own
         /// emergency stop (state `emergency`).
         TouchdownUnconfirmed = 14 => "touchdown-unconfirmed",
+        /// This drone's mocap pose stopped changing: bit-identical in `mocap.frozen_frames`
+        /// consecutive frames of a real source (NatNet, `/poses`), so the mocap service
+        /// published it stale (`safety.mocap_hold_s`, `safety.mocap_land_s`).
+        MocapFrozen = 15 => "mocap-frozen",
+        /// This drone's pose came back (re-acquired) farther from where it can be than its
+        /// braking reach allows (a swap of two bodies, a ghost): rejected by the mocap
+        /// service's gate or by the bridge's against the drone's own reference, so it is
+        /// not fresh (`safety.mocap_hold_s`, `safety.mocap_land_s`).
+        PoseJump = 16 => "pose-jump",
+        /// This drone's pose is outside the geofence by more than `safety.fence_margin_m`:
+        /// held at once, landed `FAULT_LAND_S` (1.0 s) later.
+        PoseOutsideFence = 17 => "pose-outside-fence",
+        /// This drone's pose stayed farther than `safety.tracking_error_m` from its
+        /// reference for `safety.tracking_error_s`: held, landed `FAULT_LAND_S` (1.0 s) later.
+        TrackingError = 18 => "tracking-error",
+        /// Its plans started farther than `safety.plan_start_m` from the drone's reference:
+        /// refused (the drone keeps its reference), so it holds, then lands, by the plan rule
+        /// (`safety.plan_land_s`).
+        PlanFar = 19 => "plan-far",
     }
 }
