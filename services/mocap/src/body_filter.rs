@@ -1,6 +1,7 @@
 //! One body's track: alpha-beta filter, outlier rejection, stale detection.
 
-use brswarm_config::MocapConfig;
+use brswarm_config::{MocapConfig, MocapSource, RunConfig};
+use brswarm_game::dynamics::reach_m;
 use nalgebra::Vector3;
 
 /// Position gain α of the alpha-beta filter (per frame).
@@ -10,6 +11,10 @@ pub const ALPHA: f64 = 0.5;
 pub const OUTLIER_SPEED_MPS: f64 = 5.0;
 /// Slack added to the outlier gate for noise, m.
 pub const OUTLIER_SLACK_M: f64 = 0.01;
+/// Slack added to the re-acquisition gate (the braking reach), m (0.1 m: a drone lags
+/// its setpoints by a few cm, more while catching up after a hold, and the last accepted
+/// pose carries the noise).
+pub const REACQUIRE_SLACK_M: f64 = 0.1;
 
 /// The velocity gain β that goes with α for a constant-velocity target (the
 /// steady-state Kalman filter's relation, Kalata 1984): β = 2(2 − α) − 4√(1 − α).
@@ -33,6 +38,16 @@ pub fn beta_for_alpha(alpha: f64) -> f64 {
 /// assert!((p.beta - 0.1716).abs() < 1e-4);
 /// assert_eq!((p.outlier_speed_mps, p.outlier_slack_m), (5.0, 0.01));
 /// assert_eq!(p.stale_after_ns, 100_000_000);
+/// assert_eq!(p.frozen_frames, 0); // the sim source: no frozen detection
+/// assert_eq!(p.reacquire_max_speed_mps, f64::INFINITY); // no re-acquisition gate
+///
+/// // the agents of a NatNet run: frozen after 30 identical frames, re-acquired within
+/// // the braking reach of bridge.max_speed_mps = 1.5 m/s, bridge.max_accel_mps2 = 3 m/s²
+/// let mut config = brswarm_config::RunConfig::default();
+/// config.mocap.source = brswarm_config::MocapSource::Natnet;
+/// let p = FilterParams::for_agents(&config);
+/// assert_eq!(p.frozen_frames, 30);
+/// assert_eq!((p.reacquire_max_speed_mps, p.reacquire_max_accel_mps2), (1.5, 3.0));
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FilterParams {
@@ -47,6 +62,22 @@ pub struct FilterParams {
     /// No accepted measurement for longer than this: stale, ns (`mocap.stale_after_ms`,
     /// default 100 ms).
     pub stale_after_ns: u64,
+    /// A track whose raw pose was bit-identical in this many consecutive frames is
+    /// frozen ([`Update::Frozen`]): published stale until the pose changes (frames; 0: no
+    /// detection). `mocap.frozen_frames` (default 30) for the real sources (`natnet`,
+    /// `poses`), 0 for `sim` and `replay`.
+    pub frozen_frames: u32,
+    /// Speed bound of the re-acquisition gate, m/s: a stale track restarts only at a
+    /// pose within [`reach_m`] (this speed, [`FilterParams::reacquire_max_accel_mps2`],
+    /// the time since its last accepted pose) + [`FilterParams::reacquire_slack_m`] of its
+    /// last accepted pose, else [`Update::Jump`]. ∞: no gate (the default; uncontrolled
+    /// bodies). For agents `bridge.max_speed_mps` (default 1.5).
+    pub reacquire_max_speed_mps: f64,
+    /// Acceleration bound of the re-acquisition gate, m/s² (agents:
+    /// `bridge.max_accel_mps2`, default 3.0).
+    pub reacquire_max_accel_mps2: f64,
+    /// Slack of the re-acquisition gate, m (default [`REACQUIRE_SLACK_M`] = 0.1).
+    pub reacquire_slack_m: f64,
 }
 
 impl FilterParams {
@@ -59,12 +90,30 @@ impl FilterParams {
             outlier_speed_mps: OUTLIER_SPEED_MPS,
             outlier_slack_m: OUTLIER_SLACK_M,
             stale_after_ns: stale,
+            frozen_frames: 0,
+            reacquire_max_speed_mps: f64::INFINITY,
+            reacquire_max_accel_mps2: f64::INFINITY,
+            reacquire_slack_m: REACQUIRE_SLACK_M,
         }
     }
 
-    /// The parameters of `[mocap]`.
+    /// The parameters of `[mocap]` for any body: its stale time, and frozen detection
+    /// (`mocap.frozen_frames`) when the source is a real one (`natnet`, `poses`); no
+    /// re-acquisition gate (the uncontrolled bodies' parameters).
     pub fn from_config(mocap: &MocapConfig) -> Self {
-        Self::new(mocap.stale_after_ms)
+        let real = matches!(mocap.source, MocapSource::Natnet | MocapSource::Poses);
+        Self { frozen_frames: if real { mocap.frozen_frames } else { 0 }, ..Self::new(mocap.stale_after_ms) }
+    }
+
+    /// The agents' parameters: [`FilterParams::from_config`] with the re-acquisition gate
+    /// of the drones' limits (`bridge.max_speed_mps`, `bridge.max_accel_mps2`: the bridge
+    /// never streams faster).
+    pub fn for_agents(config: &RunConfig) -> Self {
+        Self {
+            reacquire_max_speed_mps: config.bridge.max_speed_mps,
+            reacquire_max_accel_mps2: config.bridge.max_accel_mps2,
+            ..Self::from_config(&config.mocap)
+        }
     }
 }
 
@@ -82,6 +131,12 @@ pub enum Update {
     Untracked,
     /// Captured no later than the last accepted one: ignored.
     OutOfOrder,
+    /// The raw pose was bit-identical in [`FilterParams::frozen_frames`] consecutive
+    /// frames: the stream is frozen, the track stale until the pose changes.
+    Frozen,
+    /// A stale track's pose farther from its last accepted pose than the braking reach
+    /// allows (a swap of two bodies, a ghost): rejected, the track stays stale.
+    Jump,
 }
 
 impl Update {
@@ -102,8 +157,13 @@ pub struct TrackState {
     pub stamp_mono_ns: u64,
     /// The last update used a measurement.
     pub valid: bool,
-    /// No accepted measurement for longer than `stale_after_ns` (or never).
+    /// No accepted measurement for longer than `stale_after_ns` (or never), or frozen.
     pub stale: bool,
+    /// The stream of this body is frozen ([`Update::Frozen`]) until its pose changes.
+    pub frozen: bool,
+    /// The last pose offered to the stale track was out of its braking reach
+    /// ([`Update::Jump`]); cleared when a pose is accepted.
+    pub jumped: bool,
 }
 
 /// One body's track: an alpha-beta filter on position and velocity.
@@ -115,8 +175,18 @@ pub struct TrackState {
 /// - afterwards r = z − x̂, x = x̂ + α·r, v = v + (β/Δt)·r.
 ///
 /// A track without an accepted measurement for `stale_after_ns` is stale; the next
-/// measurement restarts it without the outlier gate (so a body that really moved far,
-/// or a first measurement that was itself an outlier, is recovered after the stale time).
+/// measurement restarts it without the outlier gate, but within the **re-acquisition
+/// gate**: at most [`reach_m`]`(|v|, reacquire_max_speed_mps, reacquire_max_accel_mps2,
+/// Δt)` + `reacquire_slack_m` from the last accepted pose, Δt since it (else
+/// [`Update::Jump`], still stale). The reach grows with Δt, so a body that really moved
+/// far is recovered once it could have got there; a swapped body (a ghost) is not while
+/// its drone could not have (`docs/safety.md`, "Mocap integrity"). A first measurement
+/// ever is not gated.
+///
+/// **Frozen**: a finite raw pose bit-identical to the previous one in `frozen_frames`
+/// consecutive frames (misses in between do not break the run) is [`Update::Frozen`]:
+/// not used, and the track is stale until a different pose arrives, which is then
+/// re-acquired through the gate above.
 ///
 /// # Example
 /// ```
@@ -143,6 +213,13 @@ pub struct BodyFilter {
     /// Accepted measurements since the track (re)started (saturating).
     samples: u32,
     last_update: Update,
+    /// The last finite raw pose, and in how many consecutive frames it came (saturating).
+    last_raw: Option<[u64; 3]>,
+    repeats: u32,
+    /// The raw pose repeated `frozen_frames` times: stale until it changes.
+    frozen: bool,
+    /// The last pose offered to the stale track was out of reach.
+    jumped: bool,
 }
 
 impl BodyFilter {
@@ -155,6 +232,10 @@ impl BodyFilter {
             last_ns: None,
             samples: 0,
             last_update: Update::Untracked,
+            last_raw: None,
+            repeats: 0,
+            frozen: false,
+            jumped: false,
         }
     }
 
@@ -179,6 +260,9 @@ impl BodyFilter {
         let Some(z) = measurement.filter(|z| z.iter().all(|x| x.is_finite())) else {
             return Update::Untracked;
         };
+        if self.note_raw(&z) {
+            return Update::Frozen;
+        }
         let Some(last) = self.last_ns else {
             return self.restart(capture_ns, z);
         };
@@ -186,7 +270,7 @@ impl BodyFilter {
             return Update::OutOfOrder;
         }
         if capture_ns - last > self.params.stale_after_ns {
-            return self.restart(capture_ns, z);
+            return self.reacquire(capture_ns, last, z);
         }
         let dt = (capture_ns - last) as f64 * 1e-9;
         let predicted = self.position_m + self.velocity_m_s * dt;
@@ -211,18 +295,53 @@ impl BodyFilter {
         Update::Accepted
     }
 
+    /// Counts the raw pose `z` into the current run of bit-identical poses; true when the
+    /// stream is frozen (the run reached `frozen_frames`). A different pose ends the run
+    /// (and a freeze).
+    fn note_raw(&mut self, z: &Vector3<f64>) -> bool {
+        let bits = [z.x.to_bits(), z.y.to_bits(), z.z.to_bits()];
+        if self.last_raw == Some(bits) {
+            self.repeats = self.repeats.saturating_add(1);
+        } else {
+            self.last_raw = Some(bits);
+            self.repeats = 1;
+            self.frozen = false;
+        }
+        let n = self.params.frozen_frames;
+        if n >= 2 && self.repeats >= n {
+            self.frozen = true;
+        }
+        self.frozen
+    }
+
+    /// A stale track's measurement `z` at `capture_ns`, its last accepted one at `last_ns`:
+    /// restarted within the braking reach, else [`Update::Jump`].
+    fn reacquire(&mut self, capture_ns: u64, last_ns: u64, z: Vector3<f64>) -> Update {
+        let p = &self.params;
+        let dt = (capture_ns - last_ns) as f64 * 1e-9;
+        let reach = reach_m(self.velocity_m_s.norm(), p.reacquire_max_speed_mps, p.reacquire_max_accel_mps2, dt)
+            + p.reacquire_slack_m;
+        let distance = (z - self.position_m).norm();
+        if distance.is_nan() || distance > reach {
+            self.jumped = true;
+            return Update::Jump;
+        }
+        self.restart(capture_ns, z)
+    }
+
     fn restart(&mut self, capture_ns: u64, z: Vector3<f64>) -> Update {
         self.position_m = z;
         self.velocity_m_s = Vector3::zeros();
         self.last_ns = Some(capture_ns);
         self.samples = 1;
+        self.jumped = false;
         Update::Initialised
     }
 
     /// True when no measurement was accepted for longer than the stale time before
-    /// `now_ns` (or none ever).
+    /// `now_ns` (or none ever), or the stream is frozen.
     pub fn is_stale(&self, now_ns: u64) -> bool {
-        self.last_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.params.stale_after_ns)
+        self.frozen || self.last_ns.is_none_or(|t| now_ns.saturating_sub(t) > self.params.stale_after_ns)
     }
 
     /// The track as published at `now_ns` (`CLOCK_MONOTONIC` ns; the frame's capture time).
@@ -234,6 +353,8 @@ impl BodyFilter {
             stamp_mono_ns: self.last_ns.unwrap_or(0),
             valid: self.last_update.is_valid() && !stale,
             stale,
+            frozen: self.frozen,
+            jumped: self.jumped,
         }
     }
 }

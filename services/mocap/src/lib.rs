@@ -66,7 +66,8 @@ mod source;
 mod tracker;
 
 pub use body_filter::{
-    ALPHA, BodyFilter, FilterParams, OUTLIER_SLACK_M, OUTLIER_SPEED_MPS, TrackState, Update, beta_for_alpha,
+    ALPHA, BodyFilter, FilterParams, OUTLIER_SLACK_M, OUTLIER_SPEED_MPS, REACQUIRE_SLACK_M, TrackState, Update,
+    beta_for_alpha,
 };
 pub use body_map::BodyMap;
 pub use error::{MocapError, SourceError};

@@ -48,7 +48,7 @@ pub struct AgentProbe {
 pub fn probe(config: &RunConfig, wait: Duration) -> Result<MocapProbe, SourceError> {
     let mut source = make_source(config)?;
     let names: Vec<String> = config.scenario().agents.into_iter().map(|a| a.name).collect();
-    let mut tracker = Tracker::new(names.clone(), FilterParams::from_config(&config.mocap));
+    let mut tracker = Tracker::new(names.clone(), FilterParams::for_agents(config));
     tracker.set_body_names(source.body_names());
     let (mut frame, mut state) = (Frame::default(), MocapState::ZERO);
     let mut agents: Vec<AgentProbe> = names

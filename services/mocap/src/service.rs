@@ -56,7 +56,7 @@ pub fn run(args: &ServiceArgs) -> Result<(), MocapError> {
 pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<(), MocapError> {
     let names = ctx.config.scenario().agents.into_iter().map(|a| a.name).collect();
     let bodies = ctx.config.uncontrolled.iter().map(|b| b.name.clone()).collect();
-    let mut tracker = Tracker::new(names, FilterParams::from_config(&ctx.config.mocap)).with_uncontrolled(bodies);
+    let mut tracker = Tracker::new(names, FilterParams::for_agents(&ctx.config)).with_uncontrolled(bodies);
     tracker.set_body_names(source.body_names());
 
     let truth_sub = if source.wants_sim_truth() { Some(ctx.bus.subscriber(topic::SIM_TRUTH)?) } else { None };
@@ -100,6 +100,13 @@ pub fn run_with<S: Source>(ctx: &mut ServiceContext, mut source: S) -> Result<()
                 tracker.stale_count(at),
                 stats.outliers
             );
+            let frozen = tracker.frozen_count();
+            if frozen > 0 {
+                text.push_str(&format!(", frozen {frozen}"));
+            }
+            if stats.jumps > 0 {
+                text.push_str(&format!(", jumps {}", stats.jumps));
+            }
             if bad > 0 {
                 text.push_str(&format!(", bad {bad}"));
             }

@@ -17,6 +17,10 @@ pub struct TrackerStats {
     pub out_of_order: u64,
     /// Bodies in frames that map to no agent (or an index past the source's names).
     pub unknown_bodies: u64,
+    /// Measurements of a frozen stream (bit-identical for `mocap.frozen_frames` frames).
+    pub frozen: u64,
+    /// Re-acquisitions rejected as out of the braking reach.
+    pub jumps: u64,
 }
 
 /// Turns a source's frames into `mocap/state`: maps bodies to agents
@@ -98,12 +102,21 @@ impl Tracker {
     /// assert!(state.uncontrolled_valid[0]);
     /// assert_eq!(tracker.agent_count(), 1);
     /// ```
+    ///
+    /// The bodies are not flown by the bridge, so their tracks have no re-acquisition
+    /// gate (a person may move faster than `bridge.max_speed_mps`); frozen detection
+    /// applies to them as to the agents.
     pub fn with_uncontrolled(mut self, mut names: Vec<String>) -> Self {
         names.truncate(MAX_UNCONTROLLED);
         self.agent_names.truncate(self.agents);
         self.agent_names.extend(names);
         let n = self.agent_names.len();
-        self.filters = vec![BodyFilter::new(self.params); n];
+        let body = FilterParams {
+            reacquire_max_speed_mps: f64::INFINITY,
+            reacquire_max_accel_mps2: f64::INFINITY,
+            ..self.params
+        };
+        self.filters = (0..n).map(|i| BodyFilter::new(if i < self.agents { self.params } else { body })).collect();
         self.seen = vec![false; n];
         self.map = BodyMap::new(&self.agent_names, &self.body_names);
         self
@@ -178,6 +191,8 @@ impl Tracker {
             Update::Outlier => self.stats.outliers += 1,
             Update::Untracked => self.stats.untracked += 1,
             Update::OutOfOrder => self.stats.out_of_order += 1,
+            Update::Frozen => self.stats.frozen += 1,
+            Update::Jump => self.stats.jumps += 1,
             Update::Initialised | Update::Accepted => {}
         }
     }
@@ -205,12 +220,21 @@ impl Tracker {
             state.stamp_mono_ns[i] = s.stamp_mono_ns;
             state.valid[i] = s.valid;
             state.stale[i] = s.stale;
+            if !s.valid {
+                state.integrity[i] = if s.frozen { MocapState::INTEGRITY_FROZEN } else { 0 }
+                    | if s.jumped { MocapState::INTEGRITY_JUMP } else { 0 };
+            }
         }
     }
 
     /// Agents valid and not stale in the last processed frame.
     pub fn tracked_count(&self, now_ns: u64) -> usize {
         self.filters[..self.agents].iter().filter(|f| f.state(now_ns).valid).count()
+    }
+
+    /// Agents whose stream is frozen (bit-identical poses, [`Update::Frozen`]).
+    pub fn frozen_count(&self) -> usize {
+        self.filters[..self.agents].iter().filter(|f| f.state(0).frozen).count()
     }
 
     /// Agents stale at `now_ns`.

@@ -54,6 +54,8 @@ fn check(domain: u16, natnet_addr: &str, sets: &[String]) -> Output {
         .args(["check", "configs/lab-6cf-swap.toml", "--wait", "3", "--set", "bridge.backend=crazyswarm2"])
         // (a later `--set bridge.backend=sim` wins)
         .args(["--set", "mocap.source=natnet", "--set", "mocap.natnet_local=127.0.0.1"])
+        // the stand-in's poses are static, bit for bit (a frozen stream): not what is checked here
+        .args(["--set", "mocap.frozen_frames=0"])
         .args(["--set", "bridge.dds_interface=127.0.0.1", "--set", "bridge.server_timeout_s=8"])
         .arg("--set")
         .arg(format!("mocap.natnet_server={natnet_addr}"));

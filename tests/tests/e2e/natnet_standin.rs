@@ -49,7 +49,9 @@ fn the_mocap_process_follows_the_standin_through_untracking_garbage_and_silence(
     let bus = Bus::open(&run.id, "test-standin").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
-    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n");
+    // the stand-in streams static poses, bit for bit: a frozen stream to
+    // `mocap.frozen_frames`, which this test of the source's faults turns off
+    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n[mocap]\nfrozen_frames = 0\n");
     let sets = [
         "mocap.source=natnet".into(),
         format!("mocap.natnet_server={command_addr}"),

@@ -23,7 +23,9 @@ fn a_poses_publisher_that_stops_publishing_silences_the_mocap_process() {
     let bus = Bus::open(&run.id, "test-poses-stop").expect("bus");
     let states = bus.subscriber(topic::MOCAP_STATE).expect("sub");
     let health = bus.subscriber(topic::HEALTH).expect("sub");
-    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n");
+    // the publisher sends static poses, bit for bit: a frozen stream to
+    // `mocap.frozen_frames`, which this test of a silent source turns off
+    let config = run.write_config("[scenario]\nagents = 2\ndiameter_m = 2.0\n[mocap]\nfrozen_frames = 0\n");
     let sets = ["mocap.source=poses".into(), format!("mocap.ros_domain_id={domain}")];
     let mocap = KillOnDrop(
         service_command(&bin_dir().join("brswarm-mocap"), &run.id, &config, &sets)

@@ -86,3 +86,66 @@ fn odd_frames_do_not_panic() {
     assert_eq!(s.position_m[1][0], 1.0, "the first body named cf1 counts");
     assert_eq!(s.n_agents, 16);
 }
+
+#[test]
+fn the_integrity_bits_say_why_a_track_is_not_fresh() {
+    let mut c = brswarm_config::RunConfig::default();
+    c.mocap.source = brswarm_config::MocapSource::Natnet;
+    let mut t = Tracker::new(vec!["cf1".into(), "cf2".into()], FilterParams::for_agents(&c));
+    t.set_body_names(&["cf1".into(), "cf2".into()]);
+    let mut s = MocapState::ZERO;
+    for k in 0..60u64 {
+        // cf1 frozen from frame 0 (a stalled stream); cf2 moves, lost from frame 30, back
+        // 1.2 m away at frame 45 (a swap): out of its braking reach
+        let cf2 = if k < 45 { 0.001 * k as f64 } else { 1.2 + 0.001 * k as f64 };
+        let frame = Frame {
+            number: k,
+            capture_mono_ns: k * FRAME_NS,
+            bodies: vec![sample(0, 0.5, true), sample(1, cf2, !(30..45).contains(&k))],
+        };
+        t.process(&frame, &mut s);
+        assert_eq!(s.integrity[0] == MocapState::INTEGRITY_FROZEN, k >= 29, "frame {k}");
+        assert_eq!(s.stale[0], k >= 29, "frame {k}");
+        assert_eq!(s.integrity[1] == MocapState::INTEGRITY_JUMP, k >= 45, "frame {k}");
+        assert_eq!(s.valid[1], k < 30, "frame {k}");
+    }
+    assert_eq!(t.frozen_count(), 1);
+    assert_eq!((t.stats().frozen, t.stats().jumps), (31, 15));
+}
+
+/// The sim source without noise (`mocap.noise_m = 0`) shows a hovering simulated drone at
+/// bit-identical poses, which a real source never does: frozen detection is off for it,
+/// so such a drone stays tracked; the same frames counted as a NatNet stream freeze.
+#[test]
+fn a_hovering_sim_drone_without_noise_repeats_its_pose_and_is_not_frozen() {
+    use crate::{SimSource, SimSourceParams, Source};
+    let params = SimSourceParams { noise_m: 0.0, latency_ms: 5.0, dropout: 0.0, rate_hz: 100.0, seed: 1 };
+    let mut source = SimSource::new(params, vec!["cf1".into()]).expect("sim source");
+    let mut c = brswarm_config::RunConfig::default();
+    c.mocap.noise_m = 0.0;
+    let sim = FilterParams::for_agents(&c);
+    c.mocap.source = brswarm_config::MocapSource::Natnet;
+    let natnet = FilterParams::for_agents(&c);
+    let mut trackers = [sim, natnet].map(|p| Tracker::new(vec!["cf1".into()], p));
+    trackers.iter_mut().for_each(|t| t.set_body_names(source.body_names()));
+    let (mut frame, mut states) = (Frame::default(), [MocapState::ZERO; 2]);
+    let mut poses = Vec::new();
+    for k in 0..200u64 {
+        let now = k * 8_000_000; // sim/truth at 125 Hz, the drone hovering
+        let mut truth = brswarm_msgs::SimTruth { n_agents: 1, ..brswarm_msgs::SimTruth::ZERO };
+        truth.header.mono_ns = now;
+        truth.position_m[0] = [1.0, 0.0, 0.3];
+        truth.valid[0] = true;
+        source.on_sim_truth(&truth);
+        if source.poll_frame(now, &mut frame).expect("frame") {
+            poses.push(frame.bodies[0].position_m);
+            for (t, s) in trackers.iter_mut().zip(&mut states) {
+                t.process(&frame, s);
+            }
+            assert!(states[0].valid[0] && !states[0].stale[0], "sim frame {k} not tracked");
+        }
+    }
+    assert!(poses.len() > 100 && poses.windows(2).all(|w| w[0] == w[1]), "the sim repeats its pose exactly");
+    assert_eq!(trackers[0].stats().frozen, 0);
+    assert!(states[1].stale[0] && states[1].integrity[0] == MocapState::INTEGRITY_FROZEN);
+}

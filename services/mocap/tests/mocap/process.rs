@@ -20,7 +20,9 @@ use natnet::Version;
 /// The mocap service of `run` with `sets` on three agents `cf1..cf3`, its log in the
 /// run's folder.
 fn mocap(run: &TestRun, sets: &[String]) -> KillOnDrop {
-    let config = run.write_config("[scenario]\nagents = 3\ndiameter_m = 2.0\n");
+    // the peers stream static poses, bit for bit: a frozen stream to `mocap.frozen_frames`,
+    // which these tests of the sources turn off
+    let config = run.write_config("[scenario]\nagents = 3\ndiameter_m = 2.0\n[mocap]\nfrozen_frames = 0\n");
     let log = std::fs::File::create(run.path("mocap.log")).expect("log");
     let exe = Path::new(env!("CARGO_BIN_EXE_brswarm-mocap"));
     let mut cmd = service_command(exe, &run.id, &config, sets);
