@@ -16,6 +16,16 @@ pub enum HoldReason {
     MocapSilent,
     /// The coordinator planned from an invalid state of this drone (`state_valid = false`).
     StateInvalid,
+    /// This drone's pose is not fresh because its stream froze (bit-identical poses).
+    MocapFrozen,
+    /// This drone's pose is not fresh because its re-acquired pose was out of reach.
+    PoseJump,
+    /// This drone's pose was outside the geofence (latched: it lands).
+    OutsideFence,
+    /// This drone's pose stayed off its reference (latched: it lands).
+    TrackingError,
+    /// Its plans started too far from its reference and were refused.
+    PlanFar,
 }
 
 impl HoldReason {
@@ -27,6 +37,25 @@ impl HoldReason {
             Self::MocapStale => SafetyReason::MocapStale,
             Self::MocapSilent => SafetyReason::MocapSilent,
             Self::StateInvalid => SafetyReason::StateInvalid,
+            Self::MocapFrozen => SafetyReason::MocapFrozen,
+            Self::PoseJump => SafetyReason::PoseJump,
+            Self::OutsideFence => SafetyReason::PoseOutsideFence,
+            Self::TrackingError => SafetyReason::TrackingError,
+            Self::PlanFar => SafetyReason::PlanFar,
+        }
+    }
+
+    /// The hold reason of a mocap-side cause: a not-fresh pose (`mocap-stale`,
+    /// `mocap-frozen`, `pose-jump`) or a latched pose fault (`pose-outside-fence`,
+    /// `tracking-error`); `None` for any other reason.
+    pub const fn of_pose(reason: SafetyReason) -> Option<Self> {
+        match reason {
+            SafetyReason::MocapStale => Some(Self::MocapStale),
+            SafetyReason::MocapFrozen => Some(Self::MocapFrozen),
+            SafetyReason::PoseJump => Some(Self::PoseJump),
+            SafetyReason::PoseOutsideFence => Some(Self::OutsideFence),
+            SafetyReason::TrackingError => Some(Self::TrackingError),
+            _ => None,
         }
     }
 }

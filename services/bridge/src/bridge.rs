@@ -8,9 +8,11 @@ use brswarm_msgs::{
 use nalgebra::Vector3;
 
 use crate::{
-    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, HoldReason, LAND_RETRY_S,
-    MAX_RELANDS, PlanError, PlanTrack, Reference, Setpoint, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S, Touchdown,
+    AgentMode, Backend, BridgeError, BridgeParams, BridgeState, DronePhase, Envelope, FAULT_LAND_S, HoldReason,
+    LAND_RETRY_S, MAX_RELANDS, PlanError, PlanTrack, Reference, Setpoint, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S,
+    Touchdown,
 };
+use brswarm_game::dynamics::reach_m;
 
 /// One agent's bookkeeping.
 #[derive(Debug, Clone)]
@@ -44,6 +46,39 @@ struct AgentSlot {
     unconfirmed_since_s: Option<f64>,
     /// The failure of this drone's own emergency stop was reported.
     emergency_failure_seen: bool,
+    /// Mocap integrity (`docs/safety.md`, "Mocap integrity"), all set by `on_mocap`.
+    integrity: PoseIntegrity,
+}
+
+/// One drone's mocap integrity: why its pose is not fresh, the re-acquisition gate, the
+/// tracking-error run and a latched pose fault.
+#[derive(Debug, Clone)]
+struct PoseIntegrity {
+    /// Why the pose is not fresh when it is not: `mocap-stale`, `mocap-frozen`, `pose-jump`.
+    lost: SafetyReason,
+    /// The last `mocap/state` had this drone stale (or none had it yet).
+    was_stale: bool,
+    /// Its poses are rejected until one agrees with its reference within the reach.
+    gated: bool,
+    /// Since when its fresh poses have been off its reference, s.
+    off_since_s: Option<f64>,
+    /// A pose fault (`pose-outside-fence`, `tracking-error`) and when: it holds, then lands.
+    fault: Option<(SafetyReason, f64)>,
+    /// The last plan(s) since `last_plan_s` started too far from its reference.
+    plan_far: bool,
+}
+
+impl Default for PoseIntegrity {
+    fn default() -> Self {
+        Self {
+            lost: SafetyReason::MocapStale,
+            was_stale: true,
+            gated: false,
+            off_since_s: None,
+            fault: None,
+            plan_far: false,
+        }
+    }
 }
 
 /// The Crazyswarm bridge without the bus: turns each agent's plans into a smooth
@@ -66,6 +101,15 @@ struct AgentSlot {
 ///   fresh for [`BridgeParams::mocap_hold_s`] holds (`mocap-stale`; `mocap-silent` when no
 ///   `mocap/state` came at all), and lands [`BridgeParams::mocap_land_s`] after its last
 ///   fresh pose;
+/// - **mocap integrity** (`docs/safety.md`, "Mocap integrity"; [`Bridge::on_mocap`]): a
+///   pose lost because the mocap service found its stream frozen or its re-acquisition
+///   out of reach follows the mocap rule as `mocap-frozen` or `pose-jump`; so does a
+///   re-acquired pose out of reach of the drone's reference (`pose-jump`); a pose
+///   outside the fence (`pose-outside-fence`) or off the reference for
+///   [`BridgeParams::tracking_error_s`] (`tracking-error`) holds the drone and lands it
+///   [`FAULT_LAND_S`] later; a plan starting farther than [`BridgeParams::plan_start_m`]
+///   from the drone's reference is refused for it (counted in [`Bridge::errors`]), and
+///   plans refused so count as none for the plan rule (`plan-far`);
 /// - **planner lost**: an agent whose status is `Failed` holds, and lands
 ///   [`BridgeParams::planner_land_s`] after the failure unless its planner is back;
 /// - `Land` lands the addressed agents, `Stop` lands all, `Emergency` cuts every motor;
@@ -188,6 +232,7 @@ impl<B: Backend> Bridge<B> {
                 relands: 0,
                 unconfirmed_since_s: None,
                 emergency_failure_seen: false,
+                integrity: PoseIntegrity::default(),
             })
             .collect();
         let safety = SafetyReport { n_agents: params.starts.len() as u32, ..SafetyReport::ZERO };
@@ -288,19 +333,106 @@ impl<B: Backend> Bridge<B> {
     }
 
     /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision, notes
-    /// which drones' poses are fresh (valid and not stale) and feeds those poses to the
-    /// touch-down confirmation ([`Touchdown`]).
+    /// which drones' poses are fresh (valid and not stale, and not rejected by the gate
+    /// below) and feeds those poses to the touch-down confirmation ([`Touchdown`]).
+    ///
+    /// Mocap integrity (`docs/safety.md`, "Mocap integrity"), for a drone the bridge
+    /// commands (tracking or holding, airborne):
+    /// - a pose **re-acquired** (stale before) is accepted only within
+    ///   [`BridgeParams::tracking_error_m`] + the braking reach ([`reach_m`] from rest at
+    ///   `bridge.max_speed_mps`, `bridge.max_accel_mps2` over the time since its last
+    ///   accepted pose) of its reference; until one is, its poses are not fresh
+    ///   (`pose-jump`), and a landing drone's never are again (it lands on the backend's
+    ///   word);
+    /// - a fresh pose outside the geofence by more than [`BridgeParams::fence_margin_m`]
+    ///   is a fault (`pose-outside-fence`), and so are fresh poses off the reference by
+    ///   more than [`BridgeParams::tracking_error_m`] for
+    ///   [`BridgeParams::tracking_error_s`] (`tracking-error`): held, landed
+    ///   [`FAULT_LAND_S`] later;
+    /// - a pose not fresh is lost for the mocap service's reason: `mocap-frozen` or
+    ///   `pose-jump` by its [`MocapState::integrity`] bits, else `mocap-stale`.
     pub fn on_mocap(&mut self, state: &MocapState, now_ns: u64) {
         let now_s = self.time_s(now_ns);
         self.last_mocap_s = Some(now_s);
         self.mocap_armed_s.get_or_insert(now_s);
         let floor = self.params.floor_z_m;
         for agent in 0..state.agent_count().min(self.agents.len()) {
-            if state.valid[agent] && !state.stale[agent] {
-                let slot = &mut self.agents[agent];
-                slot.last_fresh_pose_s = Some(now_s);
-                slot.touchdown.on_pose(Vector3::from(state.position_m[agent]), floor, now_s);
+            let commanded = self.commanded_m(agent, now_s);
+            let p = &self.params;
+            let since = self.agents[agent].last_fresh_pose_s.or(self.mocap_armed_s).unwrap_or(now_s);
+            let reach =
+                p.tracking_error_m + reach_m(0.0, p.limits.max_speed_mps, p.limits.max_accel_mps2, now_s - since);
+            let (fence, margin) = (p.limits.geofence, p.fence_margin_m);
+            let (track_m, track_s) = (p.tracking_error_m, p.tracking_error_s);
+            let landing = self.agents[agent].mode == AgentMode::Landing;
+            let slot = &mut self.agents[agent];
+            let it = &mut slot.integrity;
+            if !state.valid[agent] || state.stale[agent] {
+                let bits = state.integrity[agent];
+                it.lost = if bits & MocapState::INTEGRITY_FROZEN != 0 {
+                    SafetyReason::MocapFrozen
+                } else if bits & MocapState::INTEGRITY_JUMP != 0 {
+                    SafetyReason::PoseJump
+                } else if it.gated {
+                    it.lost // still rejected by the bridge's gate
+                } else {
+                    SafetyReason::MocapStale
+                };
+                it.was_stale |= state.stale[agent];
+                continue;
             }
+            let pose = Vector3::from(state.position_m[agent]);
+            if std::mem::take(&mut it.was_stale) && commanded.is_some() {
+                it.gated = true;
+            }
+            if it.gated {
+                match commanded {
+                    Some(c) if (pose - c).norm() <= reach => it.gated = false,
+                    Some(_) => {
+                        it.lost = SafetyReason::PoseJump;
+                        continue;
+                    }
+                    None if landing => continue,
+                    None => it.gated = false,
+                }
+            }
+            it.lost = SafetyReason::MocapStale;
+            slot.last_fresh_pose_s = Some(now_s);
+            slot.touchdown.on_pose(pose, floor, now_s);
+            let Some(c) = commanded else {
+                it.off_since_s = None;
+                continue;
+            };
+            if it.fault.is_some() {
+                continue;
+            }
+            if (pose - fence.clamp(&pose)).norm() > margin {
+                it.fault = Some((SafetyReason::PoseOutsideFence, now_s));
+            } else if (pose - c).norm() > track_m {
+                let off = *it.off_since_s.get_or_insert(now_s);
+                if now_s - off >= track_s {
+                    it.fault = Some((SafetyReason::TrackingError, now_s));
+                }
+            } else {
+                it.off_since_s = None;
+            }
+        }
+    }
+
+    /// Where the bridge has `agent` now, m, when it commands it (tracking: the last
+    /// streamed setpoint, else its reference; holding: its hold point), airborne; `None`
+    /// otherwise (waiting for its first plan, taking off, landing, down).
+    fn commanded_m(&self, agent: usize, now_s: f64) -> Option<Vector3<f64>> {
+        let slot = &self.agents[agent];
+        if self.backend.phase(agent) != DronePhase::Flying {
+            return None;
+        }
+        match slot.mode {
+            AgentMode::Tracking => {
+                Some(slot.envelope.last().map_or_else(|| slot.reference.sample(now_s).position_m, |s| s.position_m))
+            }
+            AgentMode::Holding { .. } => Some(slot.hold_m),
+            _ => None,
         }
     }
 
@@ -337,15 +469,20 @@ impl<B: Backend> Bridge<B> {
     }
 
     /// Why `agent` cannot be flown on a plan now, if it cannot (mocap or planner lost).
+    /// A pose fault (outside the fence, off its reference) blocks for good: the drone
+    /// lands [`FAULT_LAND_S`] after it.
     fn blocking_cause(&self, agent: usize, now_s: f64) -> Option<HoldReason> {
         let slot = &self.agents[agent];
+        if let Some((reason, _)) = slot.integrity.fault {
+            return HoldReason::of_pose(reason);
+        }
         if let Some(armed) = self.last_mocap_s {
             if now_s - armed > self.params.mocap_hold_s {
                 return Some(HoldReason::MocapSilent);
             }
             let fresh = slot.last_fresh_pose_s.unwrap_or(f64::NEG_INFINITY);
             if now_s - fresh > self.params.mocap_hold_s {
-                return Some(HoldReason::MocapStale);
+                return Some(HoldReason::of_pose(slot.integrity.lost).unwrap_or(HoldReason::MocapStale));
             }
         }
         slot.failed_since_s.map(|_| HoldReason::Failed)
@@ -393,6 +530,18 @@ impl<B: Backend> Bridge<B> {
             if self.backend.phase(agent) != DronePhase::Flying || self.blocking_cause(agent, now_s).is_some() {
                 continue;
             }
+            if let Some(far_m) = self.plan_start_off_m(plan, agent, t0_s)
+                && far_m > self.params.plan_start_m
+            {
+                self.agents[agent].integrity.plan_far = true;
+                let bound = self.params.plan_start_m;
+                self.note_error(format!(
+                    "plan of cycle {} refused for drone {agent}: it starts {far_m:.2} m from the drone's reference \
+                     (safety.plan_start_m = {bound} m)",
+                    plan.header.cycle
+                ));
+                continue;
+            }
             match PlanTrack::from_plan(plan, agent, self.params.dt_s, t0_s) {
                 Ok(mut track) => {
                     let limits = self.params.limits;
@@ -405,6 +554,7 @@ impl<B: Backend> Bridge<B> {
                     slot.reference.replan_from(now_s, start, &track, self.params.blend_s);
                     slot.last_plan_s = Some(now_s);
                     slot.plan_state_invalid = false;
+                    slot.integrity.plan_far = false;
                     let resumed = matches!(slot.mode, AgentMode::Holding { .. });
                     slot.mode = AgentMode::Tracking;
                     if resumed {
@@ -416,6 +566,21 @@ impl<B: Backend> Bridge<B> {
             }
         }
         updated
+    }
+
+    /// How far `agent`'s part of `plan` starts from the drone's reference, m: where the
+    /// cycle planned from (the first point less the first action's step, `game.dt_s`)
+    /// against where the bridge had the drone at the plan's time `t0_s` (its last
+    /// streamed setpoint, hold point, or reference). `None` when the plan's numbers are
+    /// not finite (the plan's own check refuses those).
+    fn plan_start_off_m(&self, plan: &Plan, agent: usize, t0_s: f64) -> Option<f64> {
+        let first = Vector3::from(*plan.trajectories[agent].points.first()?);
+        let action = Vector3::from(*plan.actions[agent].actions.first()?);
+        let start = first - action * self.params.dt_s;
+        let here =
+            self.commanded_m(agent, t0_s).unwrap_or_else(|| self.agents[agent].reference.sample(t0_s).position_m);
+        let off = (start - here).norm();
+        off.is_finite().then_some(off)
     }
 
     /// Takes a `control` command at `now_ns`: `Land` lands the addressed agents, `Stop`
@@ -693,6 +858,11 @@ impl<B: Backend> Bridge<B> {
     fn landing_cause(&self, agent: usize, now_s: f64) -> Option<SafetyReason> {
         let slot = &self.agents[agent];
         let p = &self.params;
+        if let Some((reason, at)) = slot.integrity.fault
+            && now_s - at >= FAULT_LAND_S
+        {
+            return Some(reason);
+        }
         if let Some(armed) = self.last_mocap_s {
             if now_s - armed > p.mocap_land_s {
                 return Some(SafetyReason::MocapSilent);
@@ -700,7 +870,7 @@ impl<B: Backend> Bridge<B> {
             // a drone never seen since the mocap started counts from then
             let since = slot.last_fresh_pose_s.or(self.mocap_armed_s).unwrap_or(armed);
             if now_s - since > p.mocap_land_s {
-                return Some(SafetyReason::MocapStale);
+                return Some(slot.integrity.lost);
             }
         }
         if slot.failed_since_s.is_some_and(|t| now_s - t >= p.planner_land_s) {
@@ -712,9 +882,16 @@ impl<B: Backend> Bridge<B> {
         if plan_lost {
             // plans planned from a lost pose are the mocap's fault, not the coordinator's
             return Some(match self.blocking_cause(agent, now_s) {
-                Some(HoldReason::MocapSilent) => SafetyReason::MocapSilent,
-                Some(HoldReason::MocapStale) => SafetyReason::MocapStale,
+                Some(
+                    r @ (HoldReason::MocapSilent
+                    | HoldReason::MocapStale
+                    | HoldReason::MocapFrozen
+                    | HoldReason::PoseJump
+                    | HoldReason::OutsideFence
+                    | HoldReason::TrackingError),
+                ) => r.safety_reason(),
                 _ if slot.plan_state_invalid => SafetyReason::StateInvalid,
+                _ if slot.integrity.plan_far => SafetyReason::PlanFar,
                 _ => SafetyReason::PlanStale,
             });
         }
@@ -757,6 +934,8 @@ impl<B: Backend> Bridge<B> {
                     let cause =
                         self.blocking_cause(agent, now_s).or(plan_stale.then_some(if slot.plan_state_invalid {
                             HoldReason::StateInvalid
+                        } else if slot.integrity.plan_far {
+                            HoldReason::PlanFar
                         } else {
                             HoldReason::StalePlan
                         }));
@@ -883,3 +1062,6 @@ mod tests;
 
 #[cfg(test)]
 mod landing_tests;
+
+#[cfg(test)]
+mod integrity_tests;

@@ -92,7 +92,8 @@ pub use min_snap::{
     COEFFS, MAX_PIECES, Peaks, PiecewisePoly, PolyPiece, TrajectoryError, min_snap, poly_eval, thin_waypoints,
 };
 pub use params::{
-    BridgeParams, LAND_RETRY_S, LAND_TIMEOUT_S, MAX_RELANDS, STALE_PLAN_CYCLES, TOUCHDOWN_CONFIRM_S, TOUCHDOWN_LIMIT_S,
+    BridgeParams, FAULT_LAND_S, LAND_RETRY_S, LAND_TIMEOUT_S, MAX_RELANDS, STALE_PLAN_CYCLES, TOUCHDOWN_CONFIRM_S,
+    TOUCHDOWN_LIMIT_S,
 };
 pub use plan_check::{
     FlightPhase, GoToMove, GoToPlan, MIN_GO_TO_S, PLAN_CHECK_HZ, PLAN_CHECK_TOLERANCE_M, PlanCheck, PlanSafetyError,

@@ -21,6 +21,11 @@ pub const TOUCHDOWN_CONFIRM_S: f64 = 1.0;
 /// Lands sent again for a touch-down mocap does not confirm; one more unconfirmed
 /// landing and the drone's own emergency stop follows (2).
 pub const MAX_RELANDS: u32 = 2;
+/// A drone held for its pose (outside the fence, `pose-outside-fence`; off its reference,
+/// `tracking-error`) lands this long after the hold began, s (1.0 s: braking from the
+/// speed limit, 1.5 m/s at 3 m/s², takes 0.5 s, so the landing starts from rest; shorter
+/// than the mocap rule's 1.5 s, as the pose is known to be wrong or the drone off).
+pub const FAULT_LAND_S: f64 = 1.0;
 /// A drone not down this long after its landing began gets its own emergency stop, s
 /// (20 s: a descent from 2 m at 0.25 m/s is 8 s, a notify and a land with all their
 /// attempts 5 s; below [`LAND_TIMEOUT_S`], so it comes before the bridge gives up).
@@ -44,6 +49,8 @@ pub const TOUCHDOWN_LIMIT_S: f64 = 20.0;
 /// assert_eq!(p.starts.len(), 6);
 /// assert!(p.obstacles.is_empty());
 /// assert_eq!(p.floor_z_m, 0.0);
+/// assert_eq!((p.tracking_error_m, p.tracking_error_s), (0.3, 1.0));
+/// assert_eq!((p.fence_margin_m, p.plan_start_m), (0.1, 0.5));
 /// ```
 #[derive(Debug, Clone, PartialEq)]
 pub struct BridgeParams {
@@ -84,6 +91,20 @@ pub struct BridgeParams {
     /// workspace's lowest z, else 0, as the simulated drones land): where a touch-down is
     /// confirmed ([`Touchdown`](crate::Touchdown)).
     pub floor_z_m: f64,
+    /// A flying drone's fresh pose farther than this from its reference (the last
+    /// streamed setpoint; holding: the hold point) for [`BridgeParams::tracking_error_s`]
+    /// holds, then lands (`tracking-error`); a re-acquired pose farther than this plus
+    /// the braking reach is rejected (`pose-jump`), m (`safety.tracking_error_m`, default
+    /// 0.3).
+    pub tracking_error_m: f64,
+    /// See [`BridgeParams::tracking_error_m`], s (`safety.tracking_error_s`, default 1.0).
+    pub tracking_error_s: f64,
+    /// A flying drone's fresh pose outside the geofence by more than this holds at once,
+    /// then lands (`pose-outside-fence`), m (`safety.fence_margin_m`, default 0.1).
+    pub fence_margin_m: f64,
+    /// A plan starting farther than this from the drone's reference is refused for it
+    /// (`plan-far`), m (`safety.plan_start_m`, default 0.5).
+    pub plan_start_m: f64,
 }
 
 impl BridgeParams {
@@ -111,6 +132,10 @@ impl BridgeParams {
             separation_m: config.game.safety_distance_m,
             // as the simulated drones land (`SimDroneParams::from_config`)
             floor_z_m: scenario.floor_z_m.or(scenario.bounds.map(|b| b.min.z)).unwrap_or(0.0),
+            tracking_error_m: config.safety.tracking_error_m,
+            tracking_error_s: config.safety.tracking_error_s,
+            fence_margin_m: config.safety.fence_margin_m,
+            plan_start_m: config.safety.plan_start_m,
         }
     }
 
