@@ -62,6 +62,10 @@ robot names, sensor QoS with a 10 ms deadline) and Crazyswarm2's per-robot statu
   --poses-hz HZ         rate of /poses (default 100)
   --poses-freeze-after S  from S s after `ready` /poses repeats the positions it had
                         (bit-identical, stamps still advancing): a frozen tracker
+  --poses-noise-m M     /poses carries Gaussian noise of M m per axis (seeded), as a real
+                        mocap's poses do (default 0: the exact truth; a noise-free pose of a
+                        still drone repeats bit for bit, which the mocap service counts as
+                        a frozen stream: the stack's runs pass 0.0002)
   --server-down-after S   S s after `ready` the server goes away (its participant and
                         every endpoint deleted: services, cmd_full_state, status; logs
                         `server-down`) while the drones fly on and /poses goes on
@@ -70,6 +74,7 @@ robot names, sensor QoS with a 10 ms deadline) and Crazyswarm2's per-robot statu
 """
 import argparse
 import os
+import random
 import sys
 import time
 from dataclasses import dataclass, field
@@ -220,6 +225,7 @@ def main():
     ap.add_argument("--status-stop", action="append", default=[], metavar="NAME=S")
     ap.add_argument("--poses-hz", type=float, default=100.0, metavar="HZ")
     ap.add_argument("--poses-freeze-after", type=float, default=None, metavar="S")
+    ap.add_argument("--poses-noise-m", type=float, default=0.0, metavar="M")
     ap.add_argument("--server-down-after", type=float, default=None, metavar="S")
     ap.add_argument("--server-back-after", type=float, default=None, metavar="S")
     args = ap.parse_args()
@@ -247,6 +253,8 @@ def main():
     for opt in ("status_hz", "poses_hz"):
         if not getattr(args, opt) > 0:
             ap.error(f"--{opt.replace('_', '-')}: must be > 0")
+    if not args.poses_noise_m >= 0:
+        ap.error("--poses-noise-m: must not be negative")
 
     def lookup(table, full):
         # full name first, then the short name (last component)
@@ -370,6 +378,12 @@ def main():
     later = []  # (due time, service name, writer, response, delay, request)
     next_poses = next_status = 0.0
     frozen = None  # the poses /poses repeats once frozen
+    pose_noise = random.Random(1)
+
+    def measured(p):
+        if args.poses_noise_m == 0:
+            return Point(*p)
+        return Point(*(x + pose_noise.gauss(0.0, args.poses_noise_m) for x in p))
     froze_logged = False
     down_at = None  # when the server went down (s since ready)
     status_seq = 0
@@ -410,7 +424,7 @@ def main():
                 next_poses = max(next_poses + 1.0 / args.poses_hz, sim_t)
                 stamp = time.time()
                 if frozen is None or args.poses_freeze_after is None or since_ready < args.poses_freeze_after:
-                    frozen = [NamedPose(n, Pose(Point(*cf.p), Quaternion(0.0, 0.0, 0.0, 1.0))) for n, cf in swarm.drones.items()]
+                    frozen = [NamedPose(n, Pose(measured(cf.p), Quaternion(0.0, 0.0, 0.0, 1.0))) for n, cf in swarm.drones.items()]
                 elif not froze_logged:
                     froze_logged = True
                     emit(kind="poses-frozen", after_s=args.poses_freeze_after)

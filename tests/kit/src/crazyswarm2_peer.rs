@@ -50,7 +50,9 @@ impl Crazyswarm2Peer {
             .arg(&log)
             .stdin(Stdio::null());
         if let Some(truth) = &truth {
-            cmd.arg("--firmware").arg("--truth").arg(truth);
+            // a real mocap's noise on /poses: a noise-free pose of a still drone repeats bit
+            // for bit, which the mocap service counts as a frozen stream (docs/safety.md)
+            cmd.arg("--firmware").arg("--truth").arg(truth).args(["--poses-noise-m", "0.0002"]);
         }
         let child = cmd.spawn().expect("start the cyclonedds Crazyswarm2 peer");
         Self { process: KillOnDrop(child), log, truth, _dir: dir }

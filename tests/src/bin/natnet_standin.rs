@@ -8,8 +8,8 @@
 //! ```text
 //! natnet_standin --bodies "cf1=0.5,-1,0.25;cf2=-0.75,1.5,1" [--rate 100]
 //!     [--bind 127.0.0.1] [--command-port 1510] [--data-port 1511] [--version 4.1]
-//!     [--stop-after S] [--untrack NAME@S]... [--garbage-every N] [--timeout S]
-//!     [--log FILE]
+//!     [--stop-after S] [--freeze-after S] [--untrack NAME@S]... [--garbage-every N]
+//!     [--timeout S] [--log FILE] [--follow-run RUN_ID] [--noise-m M]
 //! ```
 //!
 //! - **Route** (what the mocap `natnet` source does by default, `natnet_connection =
@@ -21,11 +21,19 @@
 //!   with one rigid-body definition per body; other requests are ignored.
 //! - **Bodies** (`--bodies NAME=X,Y,Z;...`, metres, Z up): streaming ids 1, 2, ... in the
 //!   given order, identity orientation, tracked (params bit 0 set).
+//! - **Noise** `--noise-m M`: every tracked pose gets a jitter in [−M, M] m per axis
+//!   (uniform, a deterministic function of the frame number, body and axis), as a real
+//!   mocap's poses carry noise; 0 (the default): the exact positions, so a still body's
+//!   pose repeats bit for bit, which the mocap service counts as a frozen stream.
 //! - **Rate** `--rate HZ` (frames per second, default 100, in (0, 10000]); frame numbers
 //!   count up from 1 and the frame timestamp is the time since streaming began (s).
 //! - **Faults**, times in seconds since streaming began (the first NAT_CONNECT):
 //!   - `--stop-after S`: no frame (and no garbage) from S on; the process stays alive and
 //!     keeps answering commands, so the mocap source goes silent, not disconnected.
+//!   - `--freeze-after S`: from S on, every frame repeats the poses of the last frame
+//!     before S, bit for bit (a frozen stream: frames keep coming, nothing moves; with
+//!     `--follow-run`, the drones fly on unseen). Without `--follow-run` the poses are
+//!     static anyway: a frozen stream from the start.
 //!   - `--untrack NAME@S` (repeatable): body NAME is sent as a dropout (tracking-valid
 //!     bit clear, position zero) from S on.
 //!   - `--garbage-every N`: a malformed datagram after every N frames (0, the default:
@@ -34,7 +42,7 @@
 //! - **Log** (`--log FILE`, JSON lines, one object per line, `"event"` names it):
 //!   `start` (command address, data port, version, rate, bodies with ids and positions,
 //!   faults), `connect` (each new client's address), `untrack` (body, at_s), `silent`
-//!   (frames stopped, at_s), `stop` (why, frames and garbage datagrams sent, clients).
+//!   (frames stopped, at_s), `freeze` (poses frozen, at_s), `stop` (why, frames and garbage datagrams sent, clients).
 //!
 //! Bad arguments are rejected with the argument's name and why (exit 2); a failure at
 //! run time (the command port is taken, the log cannot be written) exits 1 naming what
@@ -90,6 +98,12 @@ struct Args {
     /// Stop streaming frames S seconds after streaming began (stay alive).
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     stop_after: Option<f64>,
+    /// Jitter of every tracked pose, m per axis (uniform in [−M, M]; 0: none).
+    #[arg(long, value_name = "M", default_value_t = 0.0, value_parser = parse_metres)]
+    noise_m: f64,
+    /// Repeat the last poses, bit for bit, from S seconds after streaming began.
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    freeze_after: Option<f64>,
     /// Body NAME stops being tracked S seconds after streaming began: `NAME@S` (repeatable).
     #[arg(long, value_name = "NAME@S", value_parser = parse_untrack)]
     untrack: Vec<(String, f64)>,
@@ -174,6 +188,23 @@ fn parse_seconds(text: &str) -> Result<f64, String> {
     }
 }
 
+/// `--noise-m`: a finite distance ≥ 0, m.
+fn parse_metres(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(m) if m.is_finite() && m >= 0.0 => Ok(m),
+        _ => Err(format!("{text:?} is not a distance >= 0 (m)")),
+    }
+}
+
+/// A deterministic value in [−1, 1] for (frame, body, axis) (splitmix64).
+fn jitter(frame: i32, body: usize, axis: usize) -> f64 {
+    let mut z = (u64::from(frame as u32) << 32 | (body as u64) << 8 | axis as u64).wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+}
+
 /// Parses `NAME@S`.
 fn parse_untrack(text: &str) -> Result<(String, f64), String> {
     let (name, at) = text.rsplit_once('@').ok_or_else(|| format!("`{text}` is not NAME@S"))?;
@@ -226,10 +257,9 @@ impl Plan {
         Ok(Self { args, untrack_at })
     }
 
-    /// The bodies of a frame sent `t` s after streaming began.
     /// The bodies at stream time `t`, at `truth` (m, body i = agent i) where given, else
-    /// at their `--bodies` positions.
-    fn frame_bodies(&self, t: f64, truth: &[[f64; 3]]) -> Vec<PlannedBody> {
+    /// at their `--bodies` positions, with frame `noise_frame`'s jitter (`--noise-m`).
+    fn frame_bodies(&self, t: f64, truth: &[[f64; 3]], noise_frame: i32) -> Vec<PlannedBody> {
         self.args
             .bodies
             .0
@@ -239,7 +269,10 @@ impl Plan {
             .map(|(i, (b, until))| match until {
                 Some(at) if t >= *at => PlannedBody::dropout(b.id),
                 _ => {
-                    let at = truth.get(i).map_or(b.position_m, |p| [p[0] as f32, p[1] as f32, p[2] as f32]);
+                    let mut at = truth.get(i).map_or(b.position_m, |p| [p[0] as f32, p[1] as f32, p[2] as f32]);
+                    for (axis, x) in at.iter_mut().enumerate() {
+                        *x += (self.args.noise_m * jitter(noise_frame, i, axis)) as f32;
+                    }
                     PlannedBody::tracked(b.id, at, [0.0, 0.0, 0.0, 1.0])
                 }
             })
@@ -293,6 +326,8 @@ impl Plan {
             "route": "unicast to each NAT_CONNECT sender",
             "bodies": bodies,
             "stop_after_s": a.stop_after,
+            "freeze_after_s": a.freeze_after,
+            "noise_m": a.noise_m,
             "untrack": untrack,
             "garbage_every": a.garbage_every,
             "timeout_s": a.timeout,
@@ -339,6 +374,8 @@ fn run(plan: &Plan, log: &mut Log, stop: &AtomicBool) -> anyhow::Result<()> {
         None => None,
     };
     let mut truth: Vec<[f64; 3]> = Vec::new();
+    let mut frozen = false;
+    let mut noise_frame = 0i32;
     let why = loop {
         if stop.load(Ordering::SeqCst) {
             break "signal";
@@ -387,12 +424,23 @@ fn run(plan: &Plan, log: &mut Log, stop: &AtomicBool) -> anyhow::Result<()> {
         // Catch up without a burst after a stall: the next frame is a period from now.
         next_frame = (next_frame + period).max(now);
         number = number.wrapping_add(1).max(1);
+        if !frozen && a.freeze_after.is_some_and(|s| t >= s) {
+            frozen = true;
+            log.write(&json!({"event": "freeze", "at_s": t, "frames": sent.frames}))?;
+        }
+        if !frozen {
+            noise_frame = number; // frozen: the last frame's jitter, again
+        }
         if let Some((_, sub)) = &follow {
-            sub.drain_with(|m: &brswarm_msgs::SimTruth| truth = m.position_m[..m.agent_count()].to_vec())
+            let mut newest = None;
+            sub.drain_with(|m: &brswarm_msgs::SimTruth| newest = Some(m.position_m[..m.agent_count()].to_vec()))
                 .context("--follow-run: reading sim/truth")?;
+            if let Some(p) = newest.filter(|_| !frozen) {
+                truth = p; // frozen: the poses of the last frame, again
+            }
         }
         let datagram = server
-            .datagram(number, t, &plan.frame_bodies(t, &truth))
+            .datagram(number, t, &plan.frame_bodies(t, &truth, noise_frame))
             .map_err(|e| anyhow::anyhow!("encoding frame {number}: {e}"))?;
         for c in &clients {
             let _ = socket.send_to(&datagram, c);

@@ -48,6 +48,8 @@ fn expected_reasons(case: &str) -> Option<(&'static str, Option<&'static str>)> 
         // the bridge's own rules (1.5 s) come before the launcher's watchdog (2 s)
         "coordinator-sigstop" => ("plan-stale", None),
         "mocap-sigstop" | "natnet-silent" | "poses-silent" => ("mocap-silent", None),
+        // a frozen stream: every pose stale after mocap.frozen_frames, the mocap rule
+        "natnet-frozen" => ("mocap-frozen", None),
         "crazyswarm2-server-exits" => ("link-lost", None),
         "natnet-garbage" => ("run-end", None),
         _ => return None,
@@ -81,8 +83,8 @@ fn every_process_fault_ends_with_every_drone_on_the_ground() {
     assert!(out.status.success(), "fault matrix failed:\n{stdout}\n{}", String::from_utf8_lossy(&out.stderr));
     let rows = rows.as_array().expect("rows");
     // every process kind (SIGKILL, SIGSTOP), the mocap sources silent, a body untracked,
-    // garbage packets, the Crazyswarm2 server gone
-    assert_eq!(rows.len(), 15, "{rows:#?}");
+    // a frozen stream, garbage packets, the Crazyswarm2 server gone
+    assert_eq!(rows.len(), 16, "{rows:#?}");
     for r in rows {
         let case = r["case"].as_str().expect("case");
         if r["skipped"] == true {
@@ -195,6 +197,39 @@ fn lab_swap_natnet_stops_and_coordinator_sigstop_land_every_drone() {
             assert!(why.iter().all(|w| w.as_str().is_some_and(|w| w.starts_with("separation"))), "{r:#}");
         }
     }
+}
+
+/// Mocap integrity's acceptance (docs/safety.md, "Mocap integrity"): a frozen NatNet
+/// stream during `lab-6cf-swap` (the stand-in repeats every pose bit for bit from 6 s
+/// after streaming began, ≈ 3 s into the flight, while the simulated drones fly on) lands
+/// every drone by itself: each holds, then lands for `mocap-frozen` in `bridge/safety`, no
+/// sooner than the mocap rule allows after its last fresh pose (`brswarm chaos`'s
+/// verdict); every drone is on the ground within 15 s of the first plan by the messages'
+/// own stamps; the exit is non-zero naming the reason; the MCAP is readable. (Before, the
+/// stack flew on such a stream for as long as the run lasted.)
+#[test]
+fn a_frozen_natnet_stream_mid_lab_swap_lands_every_drone_for_mocap_frozen() {
+    let _rt = realtime_lock();
+    let scratch = Scratch::new();
+    let mut args = vec!["chaos".to_string(), "configs/lab-6cf-swap.toml".to_string()];
+    args.extend(sets(&["game.samples=2000".to_string(), scratch.run_dir_set()]));
+    args.extend(["--only", "natnet-frozen"].map(String::from));
+    args.extend(["--out".to_string(), scratch.path("chaos").display().to_string()]);
+    let (out, rows) = brswarm_json(&args, &scratch.path("chaos.json"), Duration::from_secs(180));
+    let rows = rows.as_array().expect("rows");
+    assert_eq!(rows.len(), 1, "{}\n{}", String::from_utf8_lossy(&out.stdout), String::from_utf8_lossy(&out.stderr));
+    let r = &rows[0];
+    assert!(r["all_down_at_end"] == true && r["named"] == true, "{r:#}");
+    assert_ne!(r["exit_code"], 0, "{r:#}");
+    assert!(!r["mcap"].as_str().expect("mcap").starts_with("unreadable"), "{r:#}");
+    assert_reasons(r);
+    assert_eq!(r["why"], serde_json::json!([]), "{r:#}");
+    let since_start = r["down_after_start_s"].as_f64().unwrap_or_else(|| panic!("never all down: {r:#}"));
+    eprintln!(
+        "natnet-frozen: every drone down {since_start:.2} s after the first plan, {:.2} s after the first frozen state",
+        r["down_after_s"].as_f64().unwrap_or(f64::NAN)
+    );
+    assert!(since_start <= 15.0, "every drone down {since_start} s after the first plan: {r:#}");
 }
 
 /// A dry run without a Crazyswarm2 server never starts: no per-agent table of states that

@@ -116,6 +116,9 @@ pub enum SourceFault {
     Untracked,
     /// A malformed packet after every 5 frames (the stack must absorb it).
     Garbage,
+    /// Frames go on with every body's last pose repeated, bit for bit (NatNet
+    /// `--freeze-after`): every drone's pose is frozen.
+    Frozen,
 }
 
 /// When a mocap stand-in's fault begins, s after it started streaming (≈ 3 s of flight).
@@ -130,7 +133,9 @@ pub struct Case {
     pub fault: Fault,
     /// What the launcher's message must contain.
     pub expect: &'static str,
-    /// The stated time from the fault to the concerned drones on the ground, s.
+    /// The stated time from the fault to the concerned drones on the ground, s (a lost
+    /// body: from the first `mocap/state` showing it untracked; a frozen stream: from the
+    /// first showing it frozen).
     pub bound_s: f64,
     /// Only this agent's drone must be down within the bound (a planner fault); else all.
     pub agent: Option<usize>,
@@ -278,6 +283,16 @@ pub fn cases() -> Vec<Case> {
             one,
             rule("mocap-stale", true, Since::LastFreshPose, Wait::MocapLand),
         ),
+        // the stream freezes (every pose repeated bit for bit): 30 frames later every pose
+        // is stale; every drone holds, then lands 1.5 s after its last fresh pose
+        case(
+            "natnet-frozen",
+            Fault::Natnet(SourceFault::Frozen),
+            "mocap-frozen",
+            3.0,
+            None,
+            rule("mocap-frozen", true, Since::LastFreshPose, Wait::MocapLand),
+        ),
         // the drones' link: the Crazyswarm2 server disappears (detected within 1 s)
         case(
             "crazyswarm2-server-exits",
@@ -309,6 +324,9 @@ pub struct Row {
     pub case: String,
     /// From the fault to the concerned drones on the ground, s (`null`: never).
     pub down_after_s: Option<f64>,
+    /// From the first `plan` to the concerned drones on the ground, s, by the messages'
+    /// own stamps (`null`: never).
+    pub down_after_start_s: Option<f64>,
     /// The stated bound, s.
     pub bound_s: f64,
     /// Every drone on the ground when the run ended.
@@ -411,11 +429,15 @@ fn start_standin(
             // the bodies where the simulated drones truly are (the bridge confirms their
             // touch-downs by mocap)
             cmd.arg("--follow-run").arg(run_id);
+            // a real mocap's noise (0.2 mm): a pose repeated bit for bit while the bridge's
+            // sim/truth lags on a loaded machine would count as a frozen stream
+            cmd.arg("--noise-m").arg("0.0002");
             cmd.arg("--log").arg(&log).stdin(Stdio::null()).stdout(Stdio::null()).stderr(Stdio::null());
             match f {
                 SourceFault::Silent => cmd.arg("--stop-after").arg(&at),
                 SourceFault::Untracked => cmd.arg("--untrack").arg(format!("cf2@{at}")),
                 SourceFault::Garbage => cmd.arg("--garbage-every").arg("5"),
+                SourceFault::Frozen => cmd.arg("--freeze-after").arg(&at),
             };
             let peer = Peer(cmd.spawn().with_context(|| format!("starting {}", exe.display()))?);
             let addr = poll_log(&log, |v| v["event"] == "start", Duration::from_secs(10))
@@ -432,7 +454,18 @@ fn start_standin(
             let domain = 120 + std::process::id() % 40;
             let peer_args = ["--poses".to_string(), bodies.join(";"), "--stop-after".to_string(), at];
             let peer = python_peer(&args.peers.join("poses_publisher.py"), domain, &peer_args, &log)?;
-            Ok(Some((peer, vec!["mocap.source=\"poses\"".to_string(), format!("mocap.ros_domain_id={domain}")])))
+            let sets = vec![
+                "mocap.source=\"poses\"".to_string(),
+                format!("mocap.ros_domain_id={domain}"),
+                // the publisher's poses are static (the starts, bit for bit): the drones fly
+                // away from them, which mocap integrity catches first (a frozen stream, the
+                // tracking error, plans from the starts: docs/safety.md); this case is about
+                // a source that goes silent, so those rules are off for it
+                "mocap.frozen_frames=0".to_string(),
+                "safety.tracking_error_m=1000".to_string(),
+                "safety.plan_start_m=1000".to_string(),
+            ];
+            Ok(Some((peer, sets)))
         }
         Fault::Crazyswarm2Gone => {
             let domain = 100 + std::process::id() % 20; // DDS domain ids end at 232
@@ -537,6 +570,7 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         plans.drain_with(|p: &Plan| {
             if !p.finished {
                 first_plan.get_or_insert_with(Instant::now);
+                seen.first_plan_ns.get_or_insert(p.header.mono_ns);
                 seen.last_plan_ns = Some(p.header.mono_ns);
             }
             let failed = p.agent_count() > FAULTED_AGENT && matches!(p.status(FAULTED_AGENT), Ok(AgentStatus::Failed));
@@ -574,6 +608,7 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
         let flying = first_plan.is_some();
         let untracked =
             matches!(case.fault, Fault::Natnet(SourceFault::Untracked) | Fault::Poses(SourceFault::Untracked));
+        let frozen = matches!(case.fault, Fault::Natnet(SourceFault::Frozen) | Fault::Poses(SourceFault::Frozen));
         mocap.drain_with(|m: &MocapState| {
             seen.last_mocap_ns = Some(m.header.mono_ns);
             let tracked = m.agent_count() > FAULTED_AGENT && m.valid[FAULTED_AGENT] && !m.stale[FAULTED_AGENT];
@@ -585,6 +620,16 @@ fn run_case(args: &ChaosArgs, case: &Case, config: &RunConfig, out: &Path) -> an
                 && seen.fault_ns.is_none()
                 && m.agent_count() > FAULTED_AGENT
                 && !m.valid[FAULTED_AGENT]
+            {
+                seen.fault_ns = Some(m.header.mono_ns);
+            }
+            // a frozen stream: from the first state that has the faulted agent frozen (a
+            // lone invalid frame before it is not the fault)
+            if frozen
+                && flying
+                && seen.fault_ns.is_none()
+                && m.agent_count() > FAULTED_AGENT
+                && m.integrity[FAULTED_AGENT] & MocapState::INTEGRITY_FROZEN != 0
             {
                 seen.fault_ns = Some(m.header.mono_ns);
             }
@@ -673,6 +718,8 @@ impl DroneSafety {
 pub struct Observed {
     /// When the fault was injected (`None`: never).
     pub fault_ns: Option<u64>,
+    /// The first `plan` published (the flight's start).
+    pub first_plan_ns: Option<u64>,
     /// When the concerned drones were first all on the ground (sim truth) after it.
     pub down_ns: Option<u64>,
     /// Every drone on the ground in the last `sim/truth`.
@@ -702,6 +749,7 @@ impl Observed {
     pub fn new(agents: usize) -> Self {
         Self {
             fault_ns: None,
+            first_plan_ns: None,
             down_ns: None,
             all_down_at_end: false,
             min_separation_m: f64::INFINITY,
@@ -854,6 +902,7 @@ pub fn judge(case: &Case, bound_s: f64, limits: &Limits, seen: &Observed) -> Row
     Row {
         case: case.name.to_string(),
         down_after_s,
+        down_after_start_s: seen.first_plan_ns.zip(seen.down_ns).map(|(p, d)| seconds_between(p, d)),
         bound_s,
         all_down_at_end: seen.all_down_at_end,
         min_separation_m: seen.min_separation_m,
@@ -928,6 +977,7 @@ pub fn run(args: &ChaosArgs) -> anyhow::Result<Vec<Row>> {
             rows.push(Row {
                 case: case.name.to_string(),
                 down_after_s: None,
+                down_after_start_s: None,
                 bound_s: case.bound_s,
                 all_down_at_end: false,
                 min_separation_m: f64::NAN,

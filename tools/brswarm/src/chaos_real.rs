@@ -281,6 +281,9 @@ fn run_case(
         .arg("--crazyflies-yaml")
         .arg(&yaml)
         .args(["--firmware", "--timeout", "300", "--domain", &domain.to_string()])
+        // a real mocap's noise on /poses (noise-free, a still drone's pose would repeat bit for
+        // bit: a frozen stream to the mocap service)
+        .args(["--poses-noise-m", "0.0002"])
         .arg("--log")
         .arg(&requests)
         .arg("--truth")

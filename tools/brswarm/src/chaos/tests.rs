@@ -66,6 +66,7 @@ fn a_case_that_did_everything_right_passes() {
         ("planner-sigkill", 3.0),
         ("planner-sigstop", 3.0),
         ("natnet-untracked", 1.5),
+        ("natnet-frozen", 1.5),
         ("coordinator-sigkill", 0.1),
         ("recorder-sigstop", 2.1),
         ("crazyswarm2-server-exits", 0.9),
