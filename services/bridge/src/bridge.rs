@@ -530,7 +530,8 @@ impl<B: Backend> Bridge<B> {
             if self.backend.phase(agent) != DronePhase::Flying || self.blocking_cause(agent, now_s).is_some() {
                 continue;
             }
-            if let Some(far_m) = self.plan_start_off_m(plan, agent, t0_s)
+            if plan.horizon_steps() > 0
+                && let Some(far_m) = self.plan_start_off_m(plan, agent, t0_s)
                 && far_m > self.params.plan_start_m
             {
                 self.agents[agent].integrity.plan_far = true;
