@@ -59,7 +59,9 @@ pub struct AgentSummary {
     pub landed_at_s: Option<f64>,
     /// `launch` only: why it got to that state (`run-end`, `operator`, `mocap-stale`,
     /// `mocap-silent`, `plan-stale`, `state-invalid`, `planner-failed`, `process-fault`,
-    /// `link-lost`, `emergency`, `unexpected`; `none` while flying normally).
+    /// `link-lost`, `emergency`, `unexpected`, `mocap-frozen`, `pose-jump`,
+    /// `pose-outside-fence`, `tracking-error`, `plan-far`, ...: every
+    /// `brswarm_msgs::SafetyReason`; `none` while flying normally).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reason: Option<String>,
 }
