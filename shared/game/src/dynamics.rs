@@ -126,12 +126,14 @@ mod tests {
             let (lo, hi) = (t1.min(t2), t1.max(t2));
             prop_assert!(reach_m(v0, vmax, a, lo) <= reach_m(v0, vmax, a, hi) + 1e-12);
             prop_assert!(reach_m(v0, vmax, a, hi) <= vmax.max(v0) * hi + 1e-12);
-            // a body accelerating straight at the limit (Euler, 1 ms) never gets farther
+            // a body accelerating straight at the limit (1 ms steps, the trapezoid rule: exact
+            // for the speed's ramp, never above the integral at its kink) never gets farther
             let (mut x, mut v, dt) = (0.0f64, v0, 1e-3);
             let steps = (hi / dt) as usize;
             for _ in 0..steps {
-                v = (v + a * dt).min(vmax.max(v0));
-                x += v * dt;
+                let next = (v + a * dt).min(vmax.max(v0));
+                x += 0.5 * (v + next) * dt;
+                v = next;
             }
             prop_assert!(x <= reach_m(v0, vmax, a, steps as f64 * dt) + 1e-9, "{x}");
         }
