@@ -66,6 +66,26 @@ pub struct BackendLink {
     pub lost: Option<String>,
 }
 
+/// The last status a drone reported about itself ([`Backend::robot_status`];
+/// Crazyswarm2: `/<name>/status`, `crazyflie_interfaces/Status`, 1 Hz by default).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RobotStatus {
+    /// Battery voltage, V (under load while the motors run).
+    pub battery_v: f64,
+    /// The firmware's power state (0 on battery, 3 low power, 4 shutdown).
+    pub pm_state: u8,
+    /// The radio link's RSSI as the server reports it.
+    pub rssi: u8,
+    /// The firmware supervisor's bits (16: flying, 64: locked).
+    pub supervisor_info: u16,
+    /// Round-trip latency of unicast packets, ms.
+    pub latency_ms: u16,
+    /// When it was received, bridge clock s (the backend's last poll that took it).
+    pub received_s: f64,
+    /// Statuses received from this drone since the backend started.
+    pub count: u64,
+}
+
 /// The drones behind the bridge: simulated ([`SimBackend`](crate::SimBackend)) or real
 /// ([`Crazyswarm2Backend`](crate::Crazyswarm2Backend): Crazyswarm2 over ROS 2 DDS).
 ///
@@ -167,6 +187,16 @@ pub trait Backend {
         BackendLink::default()
     }
 
+    /// The last status drone `agent` reported about itself (battery, link), if any was
+    /// received: the bridge lands a drone whose battery is below `safety.battery_land_v`
+    /// and one whose status, once seen, stops for `safety.link_lost_s`
+    /// (`docs/safety.md`). Default: `None` (no such report: the sim backend, whose
+    /// simulated drones have no battery).
+    fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
+        let _ = agent;
+        None
+    }
+
     /// Moves the backend's new reports (one line each: a command that failed, was
     /// retried or ended, the loss of the server) into `out`, oldest first; each report
     /// is handed out once. Default: none.
@@ -232,6 +262,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_reports(&mut self, out: &mut Vec<String>) {
         (**self).take_reports(out)
+    }
+    fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
+        (**self).robot_status(agent)
     }
     fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
         (**self).assume_airborne(agent, position_m)

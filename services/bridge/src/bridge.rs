@@ -624,6 +624,11 @@ impl<B: Backend> Bridge<B> {
         }
         for i in 0..n {
             self.safety.separation_brakes[i] = self.separation.interventions(i);
+            let status = self.backend.robot_status(i);
+            self.safety.battery_v[i] = status.map_or(0.0, |s| s.battery_v as f32);
+            self.safety.rssi[i] = status.map_or(0, |s| s.rssi);
+            self.safety.status_age_ms[i] =
+                status.map_or(0, |s| ((now_s - s.received_s).max(0.0) * 1e3).min(f64::from(u32::MAX)) as u32);
         }
         self.backend.send_setpoints(&setpoints[..n])?;
         Ok(())
@@ -771,8 +776,23 @@ impl<B: Backend> Bridge<B> {
         p
     }
 
-    /// The cause that lands `agent` now, if its hold has lasted too long.
+    /// The drone's own status lands it now (`docs/safety.md`): its battery read below
+    /// `safety.battery_land_v` (`battery-low`), or its status, seen before, silent for
+    /// more than `safety.link_lost_s` (`status-lost`). `None` without a status (the sim).
+    fn status_cause(&self, agent: usize, now_s: f64) -> Option<SafetyReason> {
+        let status = self.backend.robot_status(agent)?;
+        if now_s - status.received_s > self.params.link_lost_s {
+            return Some(SafetyReason::StatusLost);
+        }
+        (status.battery_v < self.params.battery_land_v).then_some(SafetyReason::BatteryLow)
+    }
+
+    /// The cause that lands `agent` now, if its hold has lasted too long or its status
+    /// says so.
     fn landing_cause(&self, agent: usize, now_s: f64) -> Option<SafetyReason> {
+        if let Some(reason) = self.status_cause(agent, now_s) {
+            return Some(reason);
+        }
         let slot = &self.agents[agent];
         let p = &self.params;
         if let Some(armed) = self.last_mocap_s {
@@ -822,7 +842,14 @@ impl<B: Backend> Bridge<B> {
                 }
                 AgentMode::Landed => {}
                 AgentMode::Waiting | AgentMode::Tracking | AgentMode::Holding { .. } if phase == DronePhase::Landed => {
-                    if mode != AgentMode::Waiting {
+                    if mode == AgentMode::Waiting {
+                        // on the floor with a low battery or a lost status: it stays there
+                        if let Some(reason) = self.status_cause(agent, now_s) {
+                            self.agents[agent].mode = AgentMode::Landed;
+                            self.record(agent, reason, now_s);
+                            self.event(format!("drone {agent}: {reason} on the floor: it does not take off"));
+                        }
+                    } else {
                         self.agents[agent].mode = AgentMode::Landed;
                         self.record(agent, SafetyReason::Unexpected, now_s);
                         self.note_error(format!("drone {agent} landed without being told to"));
@@ -968,3 +995,6 @@ mod landing_tests;
 
 #[cfg(test)]
 mod separation_tests;
+
+#[cfg(test)]
+mod status_tests;

@@ -8,11 +8,11 @@ use brswarm_config::{RunConfig, ServiceMappingKind};
 use brswarm_ros2::{
     CallPolicy, CallStatus, DdsOptions, EmptyRequest, EmptyResponse, FullState, GoToRequest, Header, LandRequest,
     NotifySetpointsStopRequest, PendingCall, Point, Pose, Quaternion, Ros2Error, Ros2Node, ServiceCaller,
-    ServiceMapping, TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
+    ServiceMapping, Status, TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
 };
 use nalgebra::Vector3;
 
-use crate::{Backend, BackendError, BackendLink, CrazyfliesYaml, DronePhase, Setpoint, TrueState};
+use crate::{Backend, BackendError, BackendLink, CrazyfliesYaml, DronePhase, RobotStatus, Setpoint, TrueState};
 
 pub mod fallback;
 
@@ -204,6 +204,11 @@ pub(crate) struct Robot {
     go_to: ServiceCaller<GoToRequest, EmptyResponse>,
     notify: ServiceCaller<NotifySetpointsStopRequest, EmptyResponse>,
     emergency: ServiceCaller<EmptyRequest, EmptyResponse>,
+    /// Its `/<name>/status` (Crazyswarm2's `crazyflie_server` publishes it reliable, keep
+    /// last 10, at its `status.frequency`, 1 Hz by default).
+    status: brswarm_ros2::ros2_client::Subscription<Status>,
+    /// The last status taken, and how many were.
+    last_status: Option<RobotStatus>,
     stage: Stage,
     /// The last `land` went unanswered after all its attempts.
     land_failed: bool,
@@ -253,6 +258,10 @@ impl Robot {
                 .client(&srv("notify_setpoints_stop"), &type_names::notify_setpoints_stop())
                 .map_err(ros(srv("notify_setpoints_stop")))?,
             emergency: node.client(&srv("emergency"), &type_names::empty()).map_err(ros(srv("emergency")))?,
+            status: node
+                .subscription(&srv("status"), type_names::status(), qos::reliable())
+                .map_err(ros(srv("status")))?,
+            last_status: None,
             stage: Stage::Down,
             land_failed: false,
             emergency_failed: None,
@@ -288,6 +297,39 @@ impl Robot {
             std::thread::sleep(Duration::from_millis(10));
         }
         missing
+    }
+
+    /// Takes every `/<name>/status` sample received since the last call, keeping the
+    /// newest as [`RobotStatus`] received at `now_s` (bridge clock). An undecodable sample
+    /// is skipped. Returns how many were taken.
+    pub(crate) fn take_status(&mut self, now_s: f64) -> usize {
+        let mut taken = 0;
+        // (bounded: a reader's history is 10 deep, and a decoding error is not retried)
+        for _ in 0..64 {
+            match self.status.take() {
+                Ok(Some((msg, _info))) => {
+                    taken += 1;
+                    let count = self.last_status.map_or(0, |s| s.count) + 1;
+                    self.last_status = Some(RobotStatus {
+                        battery_v: f64::from(msg.battery_voltage),
+                        pm_state: msg.pm_state,
+                        rssi: msg.rssi,
+                        supervisor_info: msg.supervisor_info,
+                        latency_ms: msg.latency_unicast,
+                        received_s: now_s,
+                        count,
+                    });
+                }
+                Ok(None) => break,
+                Err(_) => continue,
+            }
+        }
+        taken
+    }
+
+    /// The last status taken ([`Robot::take_status`]).
+    pub(crate) fn last_status(&self) -> Option<RobotStatus> {
+        self.last_status
     }
 
     fn pending(&self) -> usize {
@@ -871,6 +913,9 @@ impl Backend for Crazyswarm2Backend {
         self.polled_at = Instant::now();
         self.pump_all();
         self.check_handovers();
+        for r in &mut self.robots {
+            r.take_status(now_s);
+        }
         for agent in 0..self.robots.len() {
             match self.robots[agent].stage {
                 Stage::Climbing { until_s: Some(until_s) } if now_s >= until_s => {
@@ -1088,6 +1133,10 @@ impl Backend for Crazyswarm2Backend {
     /// streaming (the dead bridge may have been), so `land` hands it over (`land`, then
     /// `notify_setpoints_stop`, or a streamed landing) from that height. Commands queued
     /// and not sent yet are dropped.
+    fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
+        self.robots.get(agent).and_then(Robot::last_status)
+    }
+
     fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {
         self.robot(agent)?;
         if !position_m.iter().all(|x| x.is_finite()) {

@@ -2,7 +2,9 @@
 
 use nalgebra::Vector3;
 
-use crate::{Backend, BackendError, BackendLink, Crazyswarm2Backend, DronePhase, Setpoint, SimBackend, TrueState};
+use crate::{
+    Backend, BackendError, BackendLink, Crazyswarm2Backend, DronePhase, RobotStatus, Setpoint, SimBackend, TrueState,
+};
 
 /// The dry-run backend: every command goes to local [`SimBackend`] drones *and* to a
 /// [`Crazyswarm2Backend`] whose high-level commands carry
@@ -138,6 +140,10 @@ impl Backend for DryRunBackend {
     /// The wire's link: a dry run is there to find its faults.
     fn link(&self) -> BackendLink {
         self.wire.link()
+    }
+    /// The wire's: the powered drones of a dry run report their battery and link too.
+    fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
+        self.wire.robot_status(agent)
     }
     fn take_reports(&mut self, out: &mut Vec<String>) {
         self.wire.take_reports(out)

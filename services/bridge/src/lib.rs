@@ -74,7 +74,7 @@ mod trajectory_csv;
 mod truth;
 
 pub use agent_mode::{AgentMode, BridgeState, HoldReason};
-pub use backend::{Backend, BackendLink, DronePhase, TrueState};
+pub use backend::{Backend, BackendLink, DronePhase, RobotStatus, TrueState};
 pub use bridge::Bridge;
 pub use crazyflies_yaml::CrazyfliesYaml;
 pub use crazyswarm2_backend::fallback as crazyswarm2_fallback;

@@ -37,6 +37,7 @@ pub const TOUCHDOWN_LIMIT_S: f64 = 20.0;
 /// assert!((p.stale_after_s - 0.3).abs() < 1e-12); // 3 cycles at 10 Hz
 /// assert_eq!(p.planner_land_s, 3.0);
 /// assert_eq!((p.mocap_hold_s, p.mocap_land_s, p.plan_land_s), (0.3, 1.5, 1.5));
+/// assert_eq!((p.battery_land_v, p.link_lost_s), (3.2, 3.0));
 /// assert_eq!(p.blend_s, 0.3);
 /// assert_eq!(p.takeoff_height_m, 0.3);
 /// assert_eq!((p.limits.max_speed_mps, p.limits.max_accel_mps2), (1.5, 3.0));
@@ -65,6 +66,12 @@ pub struct BridgeParams {
     pub mocap_land_s: f64,
     /// A drone without a usable plan this long lands, s (`safety.plan_land_s`, default 1.5).
     pub plan_land_s: f64,
+    /// A drone whose reported battery is below this lands at once, V
+    /// (`safety.battery_land_v`, default 3.2).
+    pub battery_land_v: f64,
+    /// A drone whose status, once seen, stops this long lands, s (`safety.link_lost_s`,
+    /// default 3.0).
+    pub link_lost_s: f64,
     /// Time to blend into a new plan, s (default [`REPLAN_BLEND_S`] = 0.3).
     pub blend_s: f64,
     /// Take-off height, m (`bridge.takeoff_height_m`, default 0.3).
@@ -102,6 +109,8 @@ impl BridgeParams {
             mocap_hold_s: config.safety.mocap_hold_s,
             mocap_land_s: config.safety.mocap_land_s,
             plan_land_s: config.safety.plan_land_s,
+            battery_land_v: config.safety.battery_land_v,
+            link_lost_s: config.safety.link_lost_s,
             blend_s: REPLAN_BLEND_S,
             takeoff_height_m: b.takeoff_height_m,
             limits: SetpointLimits {

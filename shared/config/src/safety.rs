@@ -17,6 +17,7 @@ use crate::ConfigError;
 /// assert_eq!((s.mocap_hold_s, s.mocap_land_s), (0.3, 1.5));
 /// assert_eq!(s.plan_land_s, 1.5);
 /// assert_eq!(s.planner_land_s, 3.0);
+/// assert_eq!((s.battery_land_v, s.battery_start_v, s.link_lost_s), (3.2, 3.8, 3.0));
 /// assert!(s.validate().is_ok());
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,11 +41,40 @@ pub struct SafetyConfig {
     /// unless the planner is back (s), > 0. Room for `launch.restart = "planners"`.
     /// Default 3.0.
     pub planner_land_s: f64,
+    /// `safety.battery_land_v`: a drone whose reported battery voltage (Crazyswarm2's
+    /// `/<name>/status`, `battery_voltage`, under load while it flies) is below this lands
+    /// at once (reason `battery-low`), V, > 0. Default 3.2: the Crazyflie 2.1's 1-cell
+    /// LiPo, where the firmware itself reports low power after 5 s below 3.2 V and shuts
+    /// down (motors off: it falls) 5 s below 3.0 V (`DEFAULT_BAT_LOW_VOLTAGE`,
+    /// `DEFAULT_BAT_CRITICAL_LOW_VOLTAGE`, docs/safety.md "Under the bridge"; nothing in
+    /// the firmware lands). Landing at the firmware's own low mark leaves the 0.2 V to
+    /// the cut-off for the descent (a landing from 2 m at 0.25 m/s is 8 s).
+    pub battery_land_v: f64,
+    /// `safety.battery_start_v`: `brswarm check` refuses a run while any robot's status
+    /// shows its battery below this, V, > `battery_land_v`. Default 3.8: resting (motors
+    /// off) voltage at ≈ 10 % charge on the firmware's `LiPoTypicalChargeCurve` (3.00 V
+    /// at 0 %, 3.78 V at 10 %, 4.2 V full; docs/crazyflie-standin.md); below it the
+    /// resting curve falls steeply and the ≈ 0.25 V sag under the motors takes a
+    /// flight below `battery_land_v` within seconds.
+    pub battery_start_v: f64,
+    /// `safety.link_lost_s`: a robot whose status (`/<name>/status`) was seen once and
+    /// then stops for this long lands (reason `status-lost`), s, > 0. Default 3.0: three
+    /// periods of Crazyswarm2's default 1 Hz status, so one or two lost samples (a busy
+    /// radio) do not land a drone. Backends without a status (sim) never trigger it.
+    pub link_lost_s: f64,
 }
 
 impl Default for SafetyConfig {
     fn default() -> Self {
-        Self { mocap_hold_s: 0.3, mocap_land_s: 1.5, plan_land_s: 1.5, planner_land_s: 3.0 }
+        Self {
+            mocap_hold_s: 0.3,
+            mocap_land_s: 1.5,
+            plan_land_s: 1.5,
+            planner_land_s: 3.0,
+            battery_land_v: 3.2,
+            battery_start_v: 3.8,
+            link_lost_s: 3.0,
+        }
     }
 }
 
@@ -57,6 +87,7 @@ impl SafetyConfig {
             ("safety.mocap_land_s", self.mocap_land_s),
             ("safety.plan_land_s", self.plan_land_s),
             ("safety.planner_land_s", self.planner_land_s),
+            ("safety.link_lost_s", self.link_lost_s),
         ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(ConfigError::invalid(key, format!("{v:?}"), "must be finite and > 0 (s)"));
@@ -67,6 +98,21 @@ impl SafetyConfig {
                 "safety.mocap_land_s",
                 format!("{:?}", self.mocap_land_s),
                 format!("must be > safety.mocap_hold_s = {:?} (hold first, then land)", self.mocap_hold_s),
+            ));
+        }
+        for (key, v) in
+            [("safety.battery_land_v", self.battery_land_v), ("safety.battery_start_v", self.battery_start_v)]
+        {
+            // a 1-cell LiPo: 4.2 V full; above it no reading can ever pass
+            if !(v.is_finite() && v > 0.0 && v <= 4.2) {
+                return Err(ConfigError::invalid(key, format!("{v:?}"), "must be in (0, 4.2] (V, a 1-cell LiPo)"));
+            }
+        }
+        if self.battery_start_v <= self.battery_land_v {
+            return Err(ConfigError::invalid(
+                "safety.battery_start_v",
+                format!("{:?}", self.battery_start_v),
+                format!("must be > safety.battery_land_v = {:?} (a start above the landing mark)", self.battery_land_v),
             ));
         }
         Ok(())
@@ -85,6 +131,10 @@ mod tests {
             (SafetyConfig { mocap_land_s: 0.2, ..Default::default() }, "safety.mocap_land_s"),
             (SafetyConfig { plan_land_s: -1.0, ..Default::default() }, "safety.plan_land_s"),
             (SafetyConfig { planner_land_s: f64::INFINITY, ..Default::default() }, "safety.planner_land_s"),
+            (SafetyConfig { link_lost_s: 0.0, ..Default::default() }, "safety.link_lost_s"),
+            (SafetyConfig { battery_land_v: f64::NAN, ..Default::default() }, "safety.battery_land_v"),
+            (SafetyConfig { battery_start_v: 5.0, ..Default::default() }, "safety.battery_start_v"),
+            (SafetyConfig { battery_start_v: 3.1, ..Default::default() }, "safety.battery_start_v"),
         ] {
             let e = set.validate().unwrap_err().to_string();
             assert!(e.starts_with(key), "{e}");

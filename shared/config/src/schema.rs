@@ -213,6 +213,9 @@ pub const KEYS: &[KeySpec] = &[
     key("safety.mocap_land_s", Float),
     key("safety.plan_land_s", Float),
     key("safety.planner_land_s", Float),
+    key("safety.battery_land_v", Float),
+    key("safety.battery_start_v", Float),
+    key("safety.link_lost_s", Float),
 ];
 
 /// What sits under a table at one key.

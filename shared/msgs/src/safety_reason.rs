@@ -40,5 +40,11 @@ u8_enum! {
         /// `land` sent again (state `landing`), or, past the bridge's limit, the drone's own
         /// emergency stop (state `emergency`).
         TouchdownUnconfirmed = 14 => "touchdown-unconfirmed",
+        /// The drone's battery (Crazyswarm2's `/<name>/status`) read below
+        /// `safety.battery_land_v`: it lands at once.
+        BatteryLow = 15 => "battery-low",
+        /// The drone's status (`/<name>/status`), seen before, stopped for
+        /// `safety.link_lost_s`: its radio link is gone or its Crazyflie is off; it lands.
+        StatusLost = 16 => "status-lost",
     }
 }

@@ -25,7 +25,7 @@ use crate::{Header, MAX_AGENTS, SafetyReason, SafetyState, UnknownVariant, topic
 /// assert_eq!(r.state(0), Ok(SafetyState::Flying));
 /// ```
 #[repr(C)]
-#[derive(ZeroCopySend, Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Schema)]
+#[derive(ZeroCopySend, Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Schema)]
 #[type_name("brswarm::SafetyReport")]
 pub struct SafetyReport {
     /// Run, cycle of the plan being executed and publication time.
@@ -49,6 +49,15 @@ pub struct SafetyReport {
     /// Per agent: how many times the bridge's separation filter made the drone brake
     /// (braking episodes since start; `docs/safety.md`, "The separation filter").
     pub separation_brakes: [u32; MAX_AGENTS],
+    /// Per agent: its last reported battery voltage, V (Crazyswarm2's `/<name>/status`;
+    /// 0: no status yet, or a backend without one, the sim).
+    pub battery_v: [f32; MAX_AGENTS],
+    /// Per agent: the age of its last status when the report was made, ms (the link
+    /// figure: a status comes every second at Crazyswarm2's default; the bridge lands a
+    /// drone past `safety.link_lost_s`). Meaningful when `battery_v > 0`.
+    pub status_age_ms: [u32; MAX_AGENTS],
+    /// Per agent: the radio link's RSSI from its last status (0: no status).
+    pub rssi: [u8; MAX_AGENTS],
 }
 
 impl SafetyReport {
@@ -64,6 +73,9 @@ impl SafetyReport {
         since_mono_ns: [0; MAX_AGENTS],
         landed_mono_ns: [0; MAX_AGENTS],
         separation_brakes: [0; MAX_AGENTS],
+        battery_v: [0.0; MAX_AGENTS],
+        status_age_ms: [0; MAX_AGENTS],
+        rssi: [0; MAX_AGENTS],
     };
 
     /// The decoded state of `agent` (`Flying` for an unused slot).

@@ -1,4 +1,5 @@
-//! `crazyflie_interfaces` messages: `FullState`, `Position`, `TrajectoryPolynomialPiece`.
+//! `crazyflie_interfaces` messages: `FullState`, `Position`, `TrajectoryPolynomialPiece`,
+//! `Status`.
 
 use serde::{Deserialize, Serialize};
 
@@ -55,6 +56,37 @@ pub struct TrajectoryPolynomialPiece {
     pub duration: Duration,
 }
 
+/// `crazyflie_interfaces/Status` (Crazyswarm2 f6154e2), published by `crazyflie_server`
+/// on `/<name>/status` (reliable, keep last 10; 1 Hz by default, its `status.frequency`
+/// parameter), `header.frame_id` = the robot's name. Fields in ROS order (the stand-in's
+/// `Status` in `tests/peers/crazyswarm2_server.py` is the same layout).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Status {
+    /// Stamp and frame (the robot's name).
+    pub header: Header,
+    /// The firmware supervisor's bits (`supervisor.info`): 1 can be armed, 2 is armed,
+    /// 4 auto-arm, 8 can fly, 16 is flying, 32 is tumbled, 64 is locked.
+    pub supervisor_info: u16,
+    /// Battery voltage, V (`pm.vbat`: under load while the motors run).
+    pub battery_voltage: f32,
+    /// Power state (the firmware's `pm.state`): 0 on battery, 3 low power, 4 shutdown
+    /// (the stand-in's model, `tests/peers/crazyflie_model.py`).
+    pub pm_state: u8,
+    /// The radio link's RSSI as the server reports it (the stand-in always sends 40).
+    pub rssi: u8,
+    /// Broadcast packets received by the drone since the last status.
+    pub num_rx_broadcast: u32,
+    /// Broadcast packets sent.
+    pub num_tx_broadcast: u32,
+    /// Unicast packets received by the drone since the last status.
+    pub num_rx_unicast: u32,
+    /// Unicast packets sent.
+    pub num_tx_unicast: u32,
+    /// Round-trip latency of unicast packets, ms.
+    pub latency_unicast: u16,
+}
+
 impl ros2_client::Message for FullState {}
+impl ros2_client::Message for Status {}
 impl ros2_client::Message for Position {}
 impl ros2_client::Message for TrajectoryPolynomialPiece {}

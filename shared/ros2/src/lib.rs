@@ -9,7 +9,7 @@
 //! Types: `builtin_interfaces` ([`Time`], [`Duration`]), `std_msgs/Header`
 //! ([`Header`]), `geometry_msgs` ([`Point`], [`Quaternion`], [`Pose`], [`Vector3`],
 //! [`Twist`]), `crazyflie_interfaces` ([`FullState`], [`Position`],
-//! [`TrajectoryPolynomialPiece`] and the requests of `Takeoff`, `Land`, `GoTo`,
+//! [`TrajectoryPolynomialPiece`], [`Status`] and the requests of `Takeoff`, `Land`, `GoTo`,
 //! `NotifySetpointsStop`, `UploadTrajectory`, `StartTrajectory`), `std_srvs/Empty`
 //! ([`EmptyRequest`], [`EmptyResponse`]) and `motion_capture_tracking_interfaces`
 //! ([`NamedPose`], [`NamedPoseArray`]). Their ROS 2 type names are in [`type_names`].
@@ -39,7 +39,7 @@ mod service_caller;
 pub mod type_names;
 
 pub use builtin::{Duration, Time};
-pub use crazyflie_msg::{FullState, Position, TrajectoryPolynomialPiece};
+pub use crazyflie_msg::{FullState, Position, Status, TrajectoryPolynomialPiece};
 pub use crazyflie_srv::{
     EmptyRequest, EmptyResponse, GoToRequest, LandRequest, NotifySetpointsStopRequest, StartTrajectoryRequest,
     TakeoffRequest, UploadTrajectoryRequest,

@@ -16,6 +16,10 @@ pub fn full_state() -> MessageTypeName {
 pub fn position() -> MessageTypeName {
     MessageTypeName::new(CRAZYFLIE_INTERFACES, "Position")
 }
+/// `crazyflie_interfaces/msg/Status` (`/<name>/status`).
+pub fn status() -> MessageTypeName {
+    MessageTypeName::new(CRAZYFLIE_INTERFACES, "Status")
+}
 /// `motion_capture_tracking_interfaces/msg/NamedPoseArray`.
 pub fn named_pose_array() -> MessageTypeName {
     MessageTypeName::new(MOTION_CAPTURE_INTERFACES, "NamedPoseArray")
