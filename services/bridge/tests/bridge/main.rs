@@ -7,4 +7,5 @@ pub static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 mod conformance;
 mod crazyswarm2_faults;
+mod robot_status;
 mod standby_lander;
