@@ -219,6 +219,9 @@ pub const KEYS: &[KeySpec] = &[
     key("safety.tracking_error_s", Float),
     key("safety.fence_margin_m", Float),
     key("safety.plan_start_m", Float),
+    key("safety.battery_land_v", Float),
+    key("safety.battery_start_v", Float),
+    key("safety.link_lost_s", Float),
 ];
 
 /// What sits under a table at one key.

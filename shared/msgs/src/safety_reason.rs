@@ -59,5 +59,11 @@ u8_enum! {
         /// refused (the drone keeps its reference), so it holds, then lands, by the plan rule
         /// (`safety.plan_land_s`).
         PlanFar = 19 => "plan-far",
+        /// The drone's battery (Crazyswarm2's `/<name>/status`) read below
+        /// `safety.battery_land_v`: it lands at once.
+        BatteryLow = 20 => "battery-low",
+        /// The drone's status (`/<name>/status`), seen before, stopped for
+        /// `safety.link_lost_s`: its radio link is gone or its Crazyflie is off; it lands.
+        StatusLost = 21 => "status-lost",
     }
 }
