@@ -1180,6 +1180,8 @@ mod landing_tests;
 
 #[cfg(test)]
 mod separation_tests;
+
+#[cfg(test)]
 mod integrity_tests;
 
 #[cfg(test)]
