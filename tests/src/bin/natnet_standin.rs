@@ -529,14 +529,20 @@ mod tests {
             .expect("args");
         let plan = Plan::new(args).expect("plan");
         let server = SyntheticServer::new(Version::V4_1, 10_000_000);
-        assert_eq!(plan.frame_bodies(0.5, &[])[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
-        assert_eq!(plan.frame_bodies(1.0, &[])[1], PlannedBody::dropout(2));
-        assert_eq!(plan.frame_bodies(1.0, &[])[0], PlannedBody::tracked(1, [1.0, 2.0, 3.0], [0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(plan.frame_bodies(0.5, &[], 0)[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
+        assert_eq!(plan.frame_bodies(1.0, &[], 0)[1], PlannedBody::dropout(2));
+        assert_eq!(plan.frame_bodies(1.0, &[], 0)[0], PlannedBody::tracked(1, [1.0, 2.0, 3.0], [0.0, 0.0, 0.0, 1.0]));
         // --follow-run: where the drones truly are, for the agents the truth has
         let truth = [[7.0, 8.0, 0.0]];
-        assert_eq!(plan.frame_bodies(0.5, &truth)[0], PlannedBody::tracked(1, [7.0, 8.0, 0.0], [0.0, 0.0, 0.0, 1.0]));
-        assert_eq!(plan.frame_bodies(0.5, &truth)[1], PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0]));
-        assert!(server.datagram(1, 1.0, &plan.frame_bodies(1.0, &[])).is_ok());
+        assert_eq!(
+            plan.frame_bodies(0.5, &truth, 0)[0],
+            PlannedBody::tracked(1, [7.0, 8.0, 0.0], [0.0, 0.0, 0.0, 1.0])
+        );
+        assert_eq!(
+            plan.frame_bodies(0.5, &truth, 0)[1],
+            PlannedBody::tracked(2, [4.0, 5.0, 6.0], [0.0, 0.0, 0.0, 1.0])
+        );
+        assert!(server.datagram(1, 1.0, &plan.frame_bodies(1.0, &[], 0)).is_ok());
         assert!(plan.server_info().is_ok() && plan.model_def().is_ok());
     }
 }
