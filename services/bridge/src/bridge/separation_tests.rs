@@ -21,10 +21,14 @@ fn plan_towards(b: &Bridge<SimBackend>, now_ns: u64, targets: &[Vector3<f64>], s
         let p0 = b.backend().true_state(i).expect("a drone").position_m;
         let gap = target - p0;
         let dir = if gap.norm() > 1e-9 { gap / gap.norm() } else { Vector3::zeros() };
+        let mut prev = 0.0;
         for k in 0..10 {
             let s = (speed * 0.2 * (k + 1) as f64).min(gap.norm());
-            plan.actions[i].actions[k] = (dir * speed).into();
+            // the action that moves the point there in one 0.2 s step (a plan's start is
+            // its first point less its first action's step: the drone's true position)
+            plan.actions[i].actions[k] = (dir * ((s - prev) / 0.2)).into();
             plan.trajectories[i].points[k] = (p0 + dir * s).into();
+            prev = s;
         }
     }
     plan

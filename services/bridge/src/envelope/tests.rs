@@ -309,6 +309,8 @@ proptest! {
         c.scenario.agent_size_m = 0.5;
         c.game.safety_distance_m = 0.5;
         c.bridge.sim_noise_m = 0.0;
+        // the `plan-far` rule would refuse the teleports: this is the envelope behind it
+        c.safety.plan_start_m = 1e9;
         c.workspace.min_m = Some([-2.0, -2.0, 0.0]);
         c.workspace.max_m = Some([2.0, 2.0, 1.5]);
         c.obstacles.push(brswarm_config::ObstacleConfig { name: None, min_m: [-0.2, -0.3, 0.0], max_m: [0.2, 0.3, 1.0] });
