@@ -48,6 +48,7 @@ impl MocapSource {
 /// assert_eq!(m.dropout, 0.0);
 /// assert_eq!(m.rate_hz, 100.0);
 /// assert_eq!(m.stale_after_ms, 100.0);
+/// assert_eq!(m.frozen_frames, 30);
 /// assert_eq!(m.natnet_server, "127.0.0.1:1510");
 /// assert_eq!(m.natnet_local, "0.0.0.0");
 /// assert_eq!(m.natnet_connection, NatnetConnection::Auto);
@@ -79,8 +80,19 @@ pub struct MocapConfig {
     /// `mocap.stale_after_ms`: a pose older than this counts as lost (ms), at least one
     /// frame period 1000 / `rate_hz`. Default 100.0.
     pub stale_after_ms: f64,
-    /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"ip:port"`
-    /// (IPv4). Default `"127.0.0.1:1510"` (1510 is NatNet's command port).
+    /// `mocap.frozen_frames`: a body whose raw pose is bit-identical in this many
+    /// consecutive frames of a real source (`natnet`, `poses`) is frozen: published stale
+    /// until its pose changes (frames), 0 (off) or ≥ 2. Default 30: a real mocap's
+    /// measurement noise makes bit-identical poses of a tracked body in consecutive frames
+    /// practically impossible, and 30 frames is 0.08–0.25 s at 120–360 Hz (0.3 s at
+    /// 100 Hz), within the bridge's `safety.mocap_hold_s`. Not applied to `sim` (its
+    /// noise may be configured to 0, and a hovering simulated drone then repeats its pose
+    /// exactly) nor to `replay` (it plays recorded, filtered poses).
+    pub frozen_frames: u32,
+    /// `mocap.natnet_server`: the NatNet server's (Motive's) command address `"HOST:PORT"`,
+    /// HOST an IPv4 address or a host name (resolved to its IPv4 address when the config is
+    /// loaded with `mocap.source = "natnet"`). Default `"127.0.0.1:1510"` (1510 is NatNet's
+    /// command port).
     pub natnet_server: String,
     /// `mocap.natnet_local`: IPv4 address of the local interface that talks to the
     /// server (command socket, multicast membership). Default `"0.0.0.0"` (any; the
@@ -106,8 +118,11 @@ pub struct MocapConfig {
     /// `mocap.poses_topic`: the ROS 2 topic of `motion_capture_tracking`'s
     /// `NamedPoseArray` (source `poses`), absolute. Default `"/poses"`.
     pub poses_topic: String,
-    /// `mocap.ros_domain_id`: the ROS 2 domain of the `poses` source, 0..=232.
-    /// Default 0 (ROS 2's default).
+    /// `mocap.ros_domain_id`: deprecated spelling of `ros2.domain_id` (giving both with
+    /// different values is an error). After loading it holds the ROS 2 domain in force
+    /// ([`crate::ros2`]), which the `poses` source joins, 0..=232; it is not written back
+    /// (the effective config names the domain in `ros2.domain_id`). Default 0.
+    #[serde(skip_serializing)]
     pub ros_domain_id: u32,
     /// `mocap.replay_file`: the recorded run (`run.mcap`) whose `mocap/state` the
     /// `replay` source plays back; a path relative to the working directory. Default
@@ -162,6 +177,7 @@ impl Default for MocapConfig {
             dropout: 0.0,
             rate_hz: 100.0,
             stale_after_ms: 100.0,
+            frozen_frames: 30,
             natnet_server: "127.0.0.1:1510".into(),
             natnet_local: "0.0.0.0".into(),
             natnet_connection: NatnetConnection::Auto,
@@ -204,17 +220,24 @@ impl MocapConfig {
                 ),
             ));
         }
+        if self.frozen_frames == 1 {
+            return Err(ConfigError::invalid(
+                "mocap.frozen_frames",
+                self.frozen_frames,
+                "must be 0 (off) or at least 2: a single frame cannot repeat itself",
+            ));
+        }
         self.validate_sources()
     }
 
     /// The keys of the real sources.
     fn validate_sources(&self) -> Result<(), ConfigError> {
-        let server_ok = self.natnet_server.parse::<std::net::SocketAddrV4>().is_ok_and(|a| a.port() != 0);
+        let server_ok = crate::address::split_host_port(&self.natnet_server).is_some_and(|(_, port)| port != 0);
         if !server_ok {
             return Err(ConfigError::invalid(
                 "mocap.natnet_server",
                 format!("{:?}", self.natnet_server),
-                "must be an IPv4 address with a port, e.g. \"192.168.1.10:1510\"",
+                "must be HOST:PORT, an IPv4 address or a host name and a port, e.g. \"192.168.1.10:1510\" or \"motive:1510\"",
             ));
         }
         if self.natnet_local.parse::<std::net::Ipv4Addr>().is_err() {
@@ -295,9 +318,11 @@ mod tests {
         rejects(&["mocap.dropout=-0.01"], "mocap.dropout");
         assert!(RunConfig::from_toml_str("[mocap]\ndropout = 0.5\n", "ok").is_ok());
         rejects(&["mocap.stale_after_ms=5"], "mocap.stale_after_ms");
+        rejects(&["mocap.frozen_frames=1"], "mocap.frozen_frames");
+        assert!(RunConfig::from_toml_str("[mocap]\nfrozen_frames = 0\n", "ok").is_ok());
         for (set, key) in [
             ("mocap.natnet_server=10.0.0.1", "mocap.natnet_server"),
-            ("mocap.natnet_server=motive:1510", "mocap.natnet_server"),
+            ("mocap.natnet_server=motive", "mocap.natnet_server"),
             ("mocap.natnet_server=10.0.0.1:0", "mocap.natnet_server"),
             ("mocap.natnet_local=eth0", "mocap.natnet_local"),
             ("mocap.natnet_multicast_group=10.0.0.1", "mocap.natnet_multicast_group"),
@@ -319,5 +344,18 @@ mod tests {
             "ok",
         );
         assert!(ok.is_ok(), "{ok:?}");
+    }
+
+    #[test]
+    fn the_natnet_server_may_be_a_host_name() {
+        let c = RunConfig::from_toml_str("[mocap]\nsource = \"natnet\"\nnatnet_server = \"localhost:1510\"\n", "ok")
+            .expect("localhost");
+        let addr: std::net::SocketAddrV4 = c.mocap.natnet_server.parse().expect("resolved to an IPv4 address");
+        assert!(addr.ip().is_loopback() && addr.port() == 1510, "{addr}");
+        let e = rejects(&["mocap.source=natnet", "mocap.natnet_server=motive.invalid:1510"], "mocap.natnet_server");
+        assert!(e.to_string().contains("does not resolve"), "{e}");
+        // Only the source that uses it resolves it: a sim run does not need Motive's name.
+        let sim = RunConfig::from_toml_str("[mocap]\nnatnet_server = \"motive.invalid:1510\"\n", "ok").expect("sim");
+        assert_eq!(sim.mocap.natnet_server, "motive.invalid:1510");
     }
 }

@@ -190,6 +190,7 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.dropout", Float),
     key("mocap.rate_hz", Float),
     key("mocap.stale_after_ms", Float),
+    key("mocap.frozen_frames", Count),
     key("mocap.natnet_server", Str),
     key("mocap.natnet_local", Str),
     key("mocap.natnet_connection", Enum(NATNET_CONNECTIONS)),
@@ -200,6 +201,7 @@ pub const KEYS: &[KeySpec] = &[
     key("mocap.poses_topic", Str),
     key("mocap.ros_domain_id", Count),
     key("mocap.replay_file", Str),
+    key("ros2.domain_id", Count),
     key("mocap.replay_speed", Float),
     key("mocap.replay_loop", Bool),
     key("launch.cores", CountList),
@@ -213,6 +215,13 @@ pub const KEYS: &[KeySpec] = &[
     key("safety.mocap_land_s", Float),
     key("safety.plan_land_s", Float),
     key("safety.planner_land_s", Float),
+    key("safety.tracking_error_m", Float),
+    key("safety.tracking_error_s", Float),
+    key("safety.fence_margin_m", Float),
+    key("safety.plan_start_m", Float),
+    key("safety.battery_land_v", Float),
+    key("safety.battery_start_v", Float),
+    key("safety.link_lost_s", Float),
 ];
 
 /// What sits under a table at one key.
@@ -532,6 +541,7 @@ mod tests {
         c.prior.hold = Some(1);
         c.game.kl_bits = Some(4.0);
         c.coordinator.cycle_budget_ms = Some(90.0);
+        c.ros2.domain_id = Some(7);
         c.coordinator.iteration_deadline_ms = Some(30.0);
         c.workspace.min_m = Some([-1.0; 3]);
         c.workspace.max_m = Some([1.0; 3]);
@@ -559,6 +569,8 @@ mod tests {
         let table = Value::Table(Table::try_from(&c).expect("a default config serialises"));
         let mut serde_keys = BTreeSet::new();
         leaf_patterns(&table, "", &mut serde_keys);
+        // read, never written back: the old spelling of ros2.domain_id
+        serde_keys.insert("mocap.ros_domain_id".into());
         let schema_keys: BTreeSet<String> = KEYS.iter().map(|k| k.key.to_string()).collect();
         assert_eq!(serde_keys, schema_keys);
     }

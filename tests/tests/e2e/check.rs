@@ -54,6 +54,8 @@ fn check(domain: u16, natnet_addr: &str, sets: &[String]) -> Output {
         .args(["check", "configs/lab-6cf-swap.toml", "--wait", "3", "--set", "bridge.backend=crazyswarm2"])
         // (a later `--set bridge.backend=sim` wins)
         .args(["--set", "mocap.source=natnet", "--set", "mocap.natnet_local=127.0.0.1"])
+        // the stand-in's poses are static, bit for bit (a frozen stream): not what is checked here
+        .args(["--set", "mocap.frozen_frames=0"])
         .args(["--set", "bridge.dds_interface=127.0.0.1", "--set", "bridge.server_timeout_s=8"])
         .arg("--set")
         .arg(format!("mocap.natnet_server={natnet_addr}"));
@@ -163,7 +165,10 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     for r in ROBOTS {
         assert!(text.contains(&format!("✔ body {r} ")) && text.contains(&format!("✔ robot {r} ")), "{r}:\n{text}");
     }
-    assert!(text.contains("pre-flight: 18 ✔, 0 ✘, 0 skipped"), "{text}");
+    // the one domain in force, the server's: the environment's
+    assert!(text.contains("✔ ROS 2 domain"), "{text}");
+    assert!(text.contains(&format!("ROS 2 domain {complete} (from ROS_DOMAIN_ID)")), "{text}");
+    assert!(text.contains("pre-flight: 19 ✔, 0 ✘, 0 skipped"), "{text}");
 
     let (failed, text) = failures(out("bad config"));
     assert!(!out("bad config").status.success() && failed.len() == 1, "{text}");
