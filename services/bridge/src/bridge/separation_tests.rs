@@ -56,7 +56,7 @@ fn fly_towards(c: &RunConfig, targets: &[Vector3<f64>], speed: f64, seconds: f64
         },
     );
     for i in 0..n {
-        assert_eq!(b.mode(i), Some(AgentMode::Tracking), "drone {i} stopped tracking");
+        assert_eq!(b.mode(i), Some(AgentMode::Tracking), "drone {i} stopped tracking: {:?}", b.safety().reason(i));
     }
     (min_m, (0..n).map(|i| b.separation_brakes(i)).collect())
 }
@@ -141,8 +141,11 @@ proptest! {
         let mut c = config(n);
         c.scenario.diameter_m = diameter;
         if fenced {
-            c.workspace.min_m = Some([-1.5, -1.5, 0.0]);
-            c.workspace.max_m = Some([1.5, 1.5, 1.5]);
+            // around the starts (a drone starting outside the fence is landed for
+            // pose-outside-fence): the far targets are clamped onto its walls
+            let half = (diameter / 2.0 + 0.5).max(1.5);
+            c.workspace.min_m = Some([-half, -half, 0.0]);
+            c.workspace.max_m = Some([half, half, 1.5]);
         }
         let shared = Vector3::new(picks[0].1, picks[0].2, picks[0].3);
         let targets: Vec<Vector3<f64>> = picks.iter().take(n).map(|(kind, x, y, z)| match kind {
