@@ -2,7 +2,9 @@
 # brswarm reads: enabled robots, matched to the agents by name; initial_position is
 # where each drone sits on the floor before take-off). Give the Crazyswarm2 server the
 # same file (ros2 launch crazyflie launch.py crazyflies_yaml_file:=...). Edit the URIs
-# to your drones' radio addresses.
+# to your drones' radio addresses. The keys besides `robots` follow Crazyswarm2's own
+# example at f6154e2 (docs/lab.md, section 2): untested against a real server.
+fileversion: 3 # launch.py reads motion_capture.tracking only for fileversion >= 2
 robots:
   cf1:
     enabled: true
@@ -37,14 +39,17 @@ robots:
 robot_types:
   cf21:
     motion_capture:
-      tracking: "librigidbodytracker"
-      marker: default_single_marker
-      dynamics: default
+      tracking: "vendor" # Motive's rigid bodies, named as the robots (docs/lab.md, section 3)
     big_quad: false
     battery:
       voltage_warning: 3.8
       voltage_critical: 3.7
 all:
+  firmware_logging:
+    enabled: true
+    default_topics:
+      status:
+        frequency: 1 # /<name>/status at 1 Hz: brswarm check's radio items, battery-low, status-lost
   firmware_params:
     commander:
       enHighLevel: 1

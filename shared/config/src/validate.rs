@@ -21,7 +21,8 @@ impl RunConfig {
     /// obstacle inflated by half the agent size, outside the workspace shrunk by it, or
     /// below the floor; starts (and goals) at least `game.safety_distance_m` apart;
     /// `game.speed_max_mps` at most `bridge.max_speed_mps`; the take-off height inside
-    /// the workspace; `safety.plan_land_s` longer than 3 cycle periods.
+    /// the workspace; `safety.plan_land_s` longer than 3 cycle periods; real drones
+    /// (`bridge.backend = "crazyswarm2"`, not a dry run) not on `mocap.source = "sim"`.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.scenario.validate()?;
         self.game.validate()?;
@@ -38,6 +39,7 @@ impl RunConfig {
         self.bridge.validate()?;
         self.validate_bridge_limits()?;
         self.mocap.validate()?;
+        self.validate_real_mocap()?;
         self.ros2.validate()?;
         self.launch.validate()?;
         self.safety.validate()?;
@@ -248,6 +250,26 @@ impl RunConfig {
         Ok(())
     }
 
+    /// Real drones fly on real mocap: `bridge.backend = "crazyswarm2"` outside a dry run
+    /// with `mocap.source = "sim"` would plan on simulated poses while the real drones
+    /// fly (a dry run's closed loop is simulated: `launch --dry-run` sets both keys).
+    fn validate_real_mocap(&self) -> Result<(), ConfigError> {
+        use crate::{BridgeBackend, MocapSource};
+        if self.bridge.backend == BridgeBackend::Crazyswarm2
+            && !self.bridge.dry_run
+            && self.mocap.source == MocapSource::Sim
+        {
+            return Err(ConfigError::invalid(
+                "mocap.source",
+                "\"sim\"".to_string(),
+                "simulated mocap with bridge.backend = \"crazyswarm2\": the planners would plan on simulated poses \
+                 while the real drones fly; set mocap.source = \"natnet\" or \"poses\" (a dry run, launch --dry-run, \
+                 simulates its drones and mocap by itself)",
+            ));
+        }
+        Ok(())
+    }
+
     /// `safety.plan_land_s` longer than the 3 cycle periods after which drones hold.
     fn validate_plan_land(&self) -> Result<(), ConfigError> {
         let cycle_hz = self.coordinator.cycle_hz;
@@ -352,6 +374,21 @@ mod tests {
         assert!(RunConfig::from_toml_str("[game]\nspeed_max_mps = 3.0\n[bridge]\nmax_speed_mps = 3.0\n", "ok").is_ok());
         let ws = "[workspace]\nmin_m = [-3.2, -3.2, 0]\nmax_m = [3.2, 3.2, 2]\n";
         rejects_in(ws, &["bridge.takeoff_height_m=1.95"], "bridge.takeoff_height_m");
+    }
+
+    #[test]
+    fn real_drones_never_fly_on_simulated_mocap() {
+        let e = rejects(&["bridge.backend=crazyswarm2"], "mocap.source");
+        assert!(e.to_string().contains("plan on simulated poses while the real drones fly"), "{e}");
+        for ok in [
+            &["bridge.backend=crazyswarm2", "mocap.source=natnet"][..],
+            &["bridge.backend=crazyswarm2", "mocap.source=poses"],
+            &["bridge.backend=crazyswarm2", "bridge.dry_run=true"],
+            &["bridge.backend=sim"],
+        ] {
+            let sets: Vec<String> = ok.iter().map(|s| s.to_string()).collect();
+            assert!(RunConfig::from_toml_str_with_sets("", "ok", &sets).is_ok(), "{ok:?}");
+        }
     }
 
     #[test]

@@ -87,13 +87,21 @@ fn fails_only(out: &Output, what: &str, why: &str) {
 fn check_passes_on_the_stand_ins_and_names_each_failure() {
     let Some(python) = peer_python("cyclonedds") else { return };
     let scratch = Scratch::new();
-    // two servers: one with every service (the cases that must pass it), one without
-    // cf4's go_to; no server at all on a third domain
+    // two servers with the firmware stand-in behind them (each robot's /<name>/status, as
+    // over the radio): one with every service and every drone ready (the cases that must
+    // pass it), one without cf4's go_to, cf2 at 3.5 V and cf3 silent (off, or out of
+    // radio range); no server at all on a third domain
     let complete = ros_domain();
     let partial = ros_domain();
     let nobody = ros_domain();
-    let _full = Crazyswarm2Peer::start(&python, &ROBOTS, complete, 120, &[]);
-    let _partial = Crazyswarm2Peer::start(&python, &ROBOTS, partial, 120, &["--omit", "/cf4/go_to"]);
+    let _full = Crazyswarm2Peer::start_firmware(&python, &ROBOTS, complete, 120, &[]);
+    let _partial = Crazyswarm2Peer::start_firmware(
+        &python,
+        &ROBOTS,
+        partial,
+        120,
+        &["--omit", "/cf4/go_to", "--battery", "cf2=3.5", "--status-stop", "cf3=0"],
+    );
     // the servers are up before the pre-flight looks for them (as in the lab)
     for peer in [&_full, &_partial] {
         wait_line(peer.log(), "kind", "ready", Duration::from_secs(30));
@@ -164,11 +172,14 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     }
     for r in ROBOTS {
         assert!(text.contains(&format!("✔ body {r} ")) && text.contains(&format!("✔ robot {r} ")), "{r}:\n{text}");
+        // the rehearsal: each drone heard over the radio, ready to fly
+        let radio = text.lines().find(|l| l.contains(&format!("radio {r} "))).unwrap_or_else(|| panic!("{text}"));
+        assert!(radio.contains("✔") && radio.contains("battery 4.") && radio.contains("can fly"), "{radio}");
     }
     // the one domain in force, the server's: the environment's
     assert!(text.contains("✔ ROS 2 domain"), "{text}");
     assert!(text.contains(&format!("ROS 2 domain {complete} (from ROS_DOMAIN_ID)")), "{text}");
-    assert!(text.contains("pre-flight: 19 ✔, 0 ✘, 0 skipped"), "{text}");
+    assert!(text.contains("pre-flight: 25 ✔, 0 ✘, 0 skipped"), "{text}");
 
     let (failed, text) = failures(out("bad config"));
     assert!(!out("bad config").status.success() && failed.len() == 1, "{text}");
@@ -185,5 +196,15 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     assert!(!out("no server").status.success() && failed.len() == 1, "{text}");
     assert!(failed[0].starts_with("✘ Crazyswarm2 server") && failed[0].contains("no /all/emergency"), "{text}");
     assert!(text.contains("– robots"), "{text}");
-    fails_only(out("service missing"), "robot cf4", "missing: /cf4/go_to");
+    // the partial server: cf4's service, cf2's battery, cf3's silence, and nothing else
+    let (failed, text) = failures(out("service missing"));
+    assert!(!out("service missing").status.success(), "{text}");
+    assert_eq!(failed.len(), 3, "{text}");
+    assert!(failed[0].starts_with("✘ robot cf4 ") && failed[0].contains("missing: /cf4/go_to"), "{text}");
+    assert!(
+        failed[1].starts_with("✘ radio cf2 ") && failed[1].contains("battery 3.50 V < safety.battery_start_v = 3.8 V"),
+        "{text}"
+    );
+    assert!(failed[2].starts_with("✘ radio cf3 ") && failed[2].contains("no /cf3/status in 3.0 s"), "{text}");
+    assert!(text.contains("pre-flight failed: robot cf4, radio cf2, radio cf3"), "{text}");
 }

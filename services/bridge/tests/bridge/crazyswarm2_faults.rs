@@ -477,7 +477,12 @@ fn a_drone_taken_over_as_airborne_is_landed() {
 fn a_crazyswarm2_backend_without_a_server_exits_with_a_clear_error() {
     install_signal_handler();
     let run = TestRun::new("test-bridge-noserver");
-    let sets = ["bridge.backend=crazyswarm2", "bridge.server_timeout_s=1", "bridge.dds_interface=\"127.0.0.1\""];
+    let sets = [
+        "bridge.backend=crazyswarm2",
+        "mocap.source=poses",
+        "bridge.server_timeout_s=1",
+        "bridge.dds_interface=\"127.0.0.1\"",
+    ];
     let err = brswarm_bridge::run(&run.args(&run.write_config(""), &sets)).unwrap_err();
     assert!(err.to_string().contains("/all/emergency did not appear"), "{err}");
 }

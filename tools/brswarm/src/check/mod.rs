@@ -21,15 +21,22 @@
 //!   `notify_setpoints_stop` and `go_to` services and a `cmd_full_state` subscriber —
 //!   looked for on the ROS 2 graph (that domain, `bridge.dds_interface`,
 //!   `bridge.service_mapping`): the server for up to `bridge.server_timeout_s` (as the
-//!   bridge waits), the robots for `--wait` seconds more. Nothing is called or sent.
+//!   bridge waits), the robots for `--wait` seconds more. Nothing is called or sent;
+//! - **radio** of every robot (`crazyswarm2`), the rehearsal of the radio path with the
+//!   drones powered on the floor: its `/<name>/status` heard within `--wait` seconds more
+//!   (the server has it from the Crazyflie over the Crazyradio), the battery at least
+//!   `safety.battery_start_v`, on battery power (not charging, not low), the supervisor
+//!   able to fly, not tumbled, not locked ([`radio`]).
 //!
 //! Checks that do not apply to the config are shown as skipped (–).
 
 mod checklist;
 mod preflight;
+mod radio;
 
 pub use checklist::{Checklist, Item, Mark};
 pub use preflight::preflight;
+pub use radio::radio;
 
 use std::path::PathBuf;
 use std::time::Duration;

@@ -11,6 +11,7 @@ use brswarm_config::{BridgeBackend, MocapSource, RunConfig};
 use nalgebra::Vector3;
 
 use super::Checklist;
+use super::radio::radio;
 
 /// Runs every check of `config_path` with `sets`, listening to the mocap source and the
 /// Crazyswarm2 graph for up to `wait` (both at once).
@@ -269,7 +270,7 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
         return list;
     }
     list.pass("Crazyswarm2 server", format!("{SERVER_UP_SERVICE} found in {domain}"));
-    for r in probe.robots {
+    for r in &probe.robots {
         let what = format!("robot {}", r.name);
         if r.missing.is_empty() {
             list.pass(&what, "takeoff, land, notify_setpoints_stop, go_to served; cmd_full_state subscribed");
@@ -282,6 +283,9 @@ fn probe_server(config: &RunConfig, names: &[String], wait: Duration) -> Checkli
             };
             list.fail(&what, format!("missing: {} ({hint})", r.missing.join(", ")));
         }
+    }
+    for r in &probe.robots {
+        list.result(&format!("radio {}", r.name), radio(r, probe.status_wait_s, config.safety.battery_start_v));
     }
     list
 }
