@@ -8,9 +8,11 @@
 //! folder as the test executable.
 
 pub mod coordinator_stack;
+mod foxglove_layout;
 mod mcap_check;
 mod recorded;
 
+pub use foxglove_layout::{LayoutReferences, check_layout, layout_references};
 pub use mcap_check::python_mcap_check;
 pub use recorded::{DroneSafety, assert_rounds_within_budget, plans_and_rounds, safety_timeline, truth_heights_at};
 

@@ -36,6 +36,17 @@ pub struct AgentSafety {
     /// How many times the bridge's separation filter made the drone brake (episodes).
     #[serde(default)]
     pub separation_brakes: u32,
+    /// Its last reported battery voltage, V (Crazyswarm2's `/<name>/status`; 0: no status
+    /// yet, or the sim backend, which has none).
+    #[serde(default)]
+    pub battery_v: f64,
+    /// The age of its last status when the report was made, ms (the link; meaningful when
+    /// `battery_v > 0`).
+    #[serde(default)]
+    pub status_age_ms: u32,
+    /// The radio link's RSSI from its last status (0: no status).
+    #[serde(default)]
+    pub rssi: u8,
 }
 
 /// The JSON Schema (draft 2020-12) of [`Safety`], the channel's schema data.

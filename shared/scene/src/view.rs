@@ -298,6 +298,9 @@ impl RunView {
                 changed: r.changed & (1 << i) != 0,
                 landed: r.landed_mono_ns[i] != 0,
                 separation_brakes: r.separation_brakes[i],
+                battery_v: f64::from(r.battery_v[i]),
+                status_age_ms: r.status_age_ms[i],
+                rssi: r.rssi[i],
             })
             .collect();
         let safety = Safety { seq: r.seq, transitions: r.transitions, agents };

@@ -78,6 +78,19 @@ fn four_agent_swap_reaches_goals_in_separate_processes_and_leaves_a_valid_mcap()
     assert!(s["agents"][0]["kl_bits_target"].is_null(), "agent 0 plays its β: {s:#}");
     let mcap = scratch.path("runs").join(run_id).join("run.mcap");
     assert!(stdout.contains(&mcap.display().to_string()), "prints the MCAP path: {stdout}");
+    // the shipped Foxglove layout shows this recording: every topic and path it names is
+    // in the file (and a layout naming what is not fails, naming it)
+    let layout = workspace().join("configs/foxglove-layout.json");
+    let checked = check_layout(&layout, &mcap).unwrap_or_else(|e| panic!("configs/foxglove-layout.json:\n{e}"));
+    assert!(checked >= 14, "{checked} references");
+    let wrong = scratch.path("wrong-layout.json");
+    let bad = r#"{"configById": {"Plot!a": {"paths": [{"value": "/safety.agents[9].state"}, {"value": "/diagnostics.nope"}]},
+                  "RawMessages!b": {"topicPath": "/nothing"}}}"#;
+    std::fs::write(&wrong, bad).expect("write layout");
+    let e = check_layout(&wrong, &mcap).expect_err("a wrong layout");
+    for named in ["/safety.agents[9].state", "/diagnostics.nope", "topic /nothing"] {
+        assert!(e.contains(named), "{named} in {e}");
+    }
     let counts = mcap_counts(&mcap);
     for topic in
         ["mocap/state", "ibr/round", "ibr/strategy", "plan", "sim/truth", "bridge/setpoints", "health", "control"]

@@ -116,6 +116,7 @@ fn busy() -> TopState {
     let mut r = SafetyReport { n_agents: 3, seq: 40, ..SafetyReport::ZERO };
     r.set(2, SafetyState::Hold, SafetyReason::MocapStale, 11 * S);
     r.separation_brakes[1] = 2;
+    r.battery_v[1] = 3.95;
     t.on_safety(&r);
     t.on_safety(&SafetyReport { n_agents: 3, seq: 3, ..SafetyReport::ZERO }); // older: ignored
     t
@@ -229,15 +230,15 @@ fn the_view_shows_processes_cycle_figures_and_agents() {
     assert!(mocap.contains("stopped") && mocap.contains("sim: tracked 3/3"), "{mocap}");
     assert_eq!(row("launcher", "50")[2], "up");
     // the agents: β, N, ESS, KL bits, compute, late, planner, safety, reason, separation
-    // filter brakes, goal distance
+    // filter brakes, battery (its last status; none for cf3), goal distance
     let cf2 = row("1", "cf2");
     assert_eq!(
-        &cf2[..13],
-        ["1", "cf2", "0.050", "20000", "901", "3.25", "4.2", "1", "ok", "flying", "none", "2", "1.00"],
+        &cf2[..14],
+        ["1", "cf2", "0.050", "20000", "901", "3.25", "4.2", "1", "ok", "flying", "none", "2", "3.95", "1.00"],
         "{cf2:?}"
     );
     let cf3 = row("2", "cf3").join(" ");
-    assert!(cf3.contains("hold mocap-stale 0 0.60") && cf3.ends_with("stale"), "{cf3}");
+    assert!(cf3.contains("hold mocap-stale 0 - 0.60") && cf3.ends_with("stale"), "{cf3}");
 }
 
 #[test]

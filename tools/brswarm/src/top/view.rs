@@ -154,6 +154,10 @@ fn agent_table(state: &TopState, now_ns: u64) -> Table<'static> {
                 Span::styled(or_dash(safety, |s| s.as_str().to_string()), safety_style(safety)),
                 Span::raw(or_dash(reason, |r| r.as_str().to_string())),
                 Span::raw(or_dash(report.filter(|r| i < r.agent_count()), |r| r.separation_brakes[i].to_string())),
+                // the battery as its last status said (Crazyswarm2; none from the sim)
+                Span::raw(or_dash(report.filter(|r| i < r.agent_count() && r.battery_v[i] > 0.0), |r| {
+                    format!("{:.2}", r.battery_v[i])
+                })),
                 Span::raw(or_dash(state.goal_distance_m(i), |d| format!("{d:.2}"))),
                 Span::raw(or_dash(pose, |(age, stale)| {
                     format!("{:.0}{}", age as f64 * 1e-6, if stale { " stale" } else { "" })
@@ -174,6 +178,7 @@ fn agent_table(state: &TopState, now_ns: u64) -> Table<'static> {
         Constraint::Length(9),
         Constraint::Length(14),
         Constraint::Length(6),
+        Constraint::Length(6),
         Constraint::Length(7),
         Constraint::Fill(1),
     ];
@@ -181,7 +186,7 @@ fn agent_table(state: &TopState, now_ns: u64) -> Table<'static> {
         .header(
             Row::new([
                 "#", "agent", "β", "N", "ESS", "KL bits", "BR ms", "late", "planner", "safety", "reason", "brakes",
-                "goal m", "pose ms",
+                "batt V", "goal m", "pose ms",
             ])
             .style(bold()),
         )
