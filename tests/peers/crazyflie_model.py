@@ -269,6 +269,11 @@ class Crazyflie:
         bits = CAN_BE_ARMED | IS_ARMED | AUTO_ARM | CAN_FLY
         return bits | (IS_FLYING if self.supervisor_flying(t) else 0)
 
+    def external_position(self, pos):
+        """An external position for the estimator (the server's `/poses`, sent over the
+        radio as external position): the estimate follows it, any drift is corrected."""
+        self.bias = [pos[k] - self.p[k] for k in range(3)]
+
     def on_floor(self):
         return self.p[2] <= self.floor_z + 1e-9
 

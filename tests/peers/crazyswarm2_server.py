@@ -62,6 +62,13 @@ robot names, sensor QoS with a 10 ms deadline) and Crazyswarm2's per-robot statu
   --poses-hz HZ         rate of /poses (default 100)
   --poses-freeze-after S  from S s after `ready` /poses repeats the positions it had
                         (bit-identical, stamps still advancing): a frozen tracker
+  --external-poses      the drones' estimators are fed from /poses, which another
+                        program publishes (brswarm's bridge reading NatNet itself, as
+                        the Crazyswarm2 server feeds motion_capture_tracking's poses to
+                        the drones): the stand-in reads /poses instead of publishing it;
+                        a drone's estimate follows its latest pose (its drift is
+                        corrected), and each second a line `external-poses` per robot
+                        gives how many it got and the last one
   --poses-noise-m M     /poses carries Gaussian noise of M m per axis (seeded), as a real
                         mocap's poses do (default 0: the exact truth; a noise-free pose of a
                         still drone repeats bit for bit, which the mocap service counts as
@@ -226,6 +233,7 @@ def main():
     ap.add_argument("--poses-hz", type=float, default=100.0, metavar="HZ")
     ap.add_argument("--poses-freeze-after", type=float, default=None, metavar="S")
     ap.add_argument("--poses-noise-m", type=float, default=0.0, metavar="M")
+    ap.add_argument("--external-poses", action="store_true")
     ap.add_argument("--server-down-after", type=float, default=None, metavar="S")
     ap.add_argument("--server-back-after", type=float, default=None, metavar="S")
     args = ap.parse_args()
@@ -371,7 +379,16 @@ def main():
             Policy.Deadline(duration(milliseconds=10)),
             xcdr1,
         )
-        mocap = DataWriter(mocap_dp, Topic(mocap_dp, "rt/poses", NamedPoseArray, qos=poses_qos), qos=poses_qos)
+        poses_topic = Topic(mocap_dp, "rt/poses", NamedPoseArray, qos=poses_qos)
+        if args.external_poses:
+            # the server's side of /poses: read them, as crazyflie_server does
+            reader_qos = Qos(Policy.Reliability.BestEffort, Policy.History.KeepLast(10), xcdr1)
+            external = DataReader(mocap_dp, poses_topic, qos=reader_qos)
+        else:
+            mocap = DataWriter(mocap_dp, poses_topic, qos=poses_qos)
+    external_count = {}  # robot -> poses received (--external-poses)
+    external_last = {}  # robot -> its last pose
+    next_external_log = 1.0
     t_ready = time.monotonic()
     # `wall`: the wall clock the headers are stamped with, so a peer can place them
     emit(kind="ready", robots=robots, domain=args.domain, wall=time.time())
@@ -421,7 +438,21 @@ def main():
         if swarm is not None:
             swarm.advance(now - t0)
             sim_t = swarm.t
-            if sim_t >= next_poses:
+            if args.external_poses:
+                for msg in external.take(N=50):
+                    for named in getattr(msg, "poses", []):
+                        cf = swarm.drones.get(named.name)
+                        if cf is None:
+                            continue
+                        p = named.pose.position
+                        cf.external_position((p.x, p.y, p.z))
+                        external_count[named.name] = external_count.get(named.name, 0) + 1
+                        external_last[named.name] = [round(p.x, 4), round(p.y, 4), round(p.z, 4)]
+                if sim_t >= next_external_log:
+                    next_external_log += 1.0
+                    for r in swarm.drones:
+                        swarm.emit(kind="external-poses", robot=r, count=external_count.get(r, 0), last=external_last.get(r))
+            elif sim_t >= next_poses:
                 next_poses = max(next_poses + 1.0 / args.poses_hz, sim_t)
                 stamp = time.time()
                 if frozen is None or args.poses_freeze_after is None or since_ready < args.poses_freeze_after:

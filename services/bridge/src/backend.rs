@@ -2,6 +2,8 @@
 
 use nalgebra::Vector3;
 
+use brswarm_msgs::MocapState;
+
 use crate::{BackendError, Setpoint};
 
 /// Where a drone is in its flight, as its backend knows it.
@@ -197,6 +199,17 @@ pub trait Backend {
         None
     }
 
+    /// Gives the drones a mocap frame's poses for their own estimators, when this backend
+    /// does ([`Crazyswarm2Backend`](crate::Crazyswarm2Backend) with
+    /// `bridge.publish_poses` and `mocap.source = "natnet"`: every tracked, fresh pose on
+    /// `/poses`, as `motion_capture_tracking` publishes them). The bridge calls it with
+    /// every `mocap/state`. Default: nothing (the sim's drones know where they are; a dry
+    /// run's mocap is simulated and must never reach a real drone).
+    fn mocap_poses(&mut self, state: &MocapState) -> Result<(), BackendError> {
+        let _ = state;
+        Ok(())
+    }
+
     /// Moves the backend's new reports (one line each: a command that failed, was
     /// retried or ended, the loss of the server) into `out`, oldest first; each report
     /// is handed out once. Default: none.
@@ -262,6 +275,9 @@ impl<B: Backend + ?Sized> Backend for Box<B> {
     }
     fn take_reports(&mut self, out: &mut Vec<String>) {
         (**self).take_reports(out)
+    }
+    fn mocap_poses(&mut self, state: &MocapState) -> Result<(), BackendError> {
+        (**self).mocap_poses(state)
     }
     fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
         (**self).robot_status(agent)

@@ -343,7 +343,9 @@ impl<B: Backend> Bridge<B> {
         (self.epoch_ns as f64 + time_s * 1e9).max(0.0) as u64
     }
 
-    /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision, notes
+    /// Takes a `mocap/state` that arrived at `now_ns`: hands it to the backend for the
+    /// drones' estimators ([`Backend::mocap_poses`]: Crazyswarm2's `/poses` when the
+    /// bridge reads NatNet itself), arms mocap supervision, notes
     /// which drones' poses are fresh (valid and not stale, and not rejected by the gate
     /// below) and feeds those poses to the touch-down confirmation ([`Touchdown`]).
     ///
@@ -363,6 +365,10 @@ impl<B: Backend> Bridge<B> {
     /// - a pose not fresh is lost for the mocap service's reason: `mocap-frozen` or
     ///   `pose-jump` by its [`MocapState::integrity`] bits, else `mocap-stale`.
     pub fn on_mocap(&mut self, state: &MocapState, now_ns: u64) {
+        // the drones' own estimators first: the frame as it came ([`Backend::mocap_poses`])
+        if let Err(e) = self.backend.mocap_poses(state) {
+            self.note_error(e.to_string());
+        }
         let now_s = self.time_s(now_ns);
         self.last_mocap_s = Some(now_s);
         self.mocap_armed_s.get_or_insert(now_s);

@@ -4,11 +4,12 @@ use std::collections::VecDeque;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use brswarm_config::{RunConfig, ServiceMappingKind};
+use brswarm_config::{MocapSource, RunConfig, ServiceMappingKind};
+use brswarm_msgs::MocapState;
 use brswarm_ros2::{
     CallPolicy, CallStatus, DdsOptions, EmptyRequest, EmptyResponse, FullState, GoToRequest, Header, LandRequest,
-    NotifySetpointsStopRequest, PendingCall, Point, Pose, Quaternion, Ros2Error, Ros2Node, ServiceCaller,
-    ServiceMapping, Status, TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
+    NamedPose, NamedPoseArray, NotifySetpointsStopRequest, PendingCall, Point, Pose, Quaternion, Ros2Error, Ros2Node,
+    ServiceCaller, ServiceMapping, Status, TakeoffRequest, Twist, Vector3 as RosVector3, qos, type_names,
 };
 use nalgebra::Vector3;
 
@@ -73,6 +74,10 @@ pub struct Crazyswarm2Params {
     /// interfaces (`bridge.dds_interface`, `ROS_LOCALHOST_ONLY`) and service mapping
     /// (`bridge.service_mapping`).
     pub dds: DdsOptions,
+    /// Publish the mocap's poses on `/poses` for the drones' estimators
+    /// ([`Backend::mocap_poses`]): `bridge.publish_poses` with `mocap.source = "natnet"`,
+    /// never in a dry run.
+    pub publish_poses: bool,
 }
 
 impl Crazyswarm2Params {
@@ -101,6 +106,7 @@ impl Crazyswarm2Params {
             },
             server_timeout: Duration::from_secs_f64(b.server_timeout_s),
             dds,
+            publish_poses: b.publish_poses && !b.dry_run && config.mocap.source == MocapSource::Natnet,
         })
     }
 
@@ -235,6 +241,10 @@ pub(crate) struct Robot {
     /// The command being called, and its call.
     in_flight: Option<(Cmd, InFlight)>,
 }
+
+/// Where the mocap's poses go for the drones' estimators (`motion_capture_tracking`'s
+/// topic, which the Crazyswarm2 server reads).
+pub const POSES_TOPIC: &str = "/poses";
 
 /// The server "is up" service: `/all/emergency`, which Crazyswarm2 announces last.
 pub const SERVER_UP_SERVICE: &str = "/all/emergency";
@@ -391,6 +401,8 @@ pub struct WireStats {
     pub full_states: u64,
     /// Service calls answered.
     pub service_calls: u64,
+    /// `/poses` messages published (the mocap's poses for the drones' estimators).
+    pub poses: u64,
 }
 
 /// Crazyflies behind a Crazyswarm2 server (`crazyflie_server`), over ROS 2 DDS from pure
@@ -461,6 +473,9 @@ pub struct Crazyswarm2Backend {
     absent_since: Option<(Instant, String)>,
     /// `shutdown` ran and nothing took off since (the drop does not land again).
     shut_down: bool,
+    /// The `/poses` writer when it publishes the mocap's poses
+    /// ([`Crazyswarm2Params::publish_poses`]).
+    poses: Option<brswarm_ros2::ros2_client::Publisher<NamedPoseArray>>,
 }
 
 impl std::fmt::Debug for Crazyswarm2Backend {
@@ -515,6 +530,14 @@ impl Crazyswarm2Backend {
         for (name, initial) in params.names.iter().zip(&params.initial_m) {
             robots.push(Robot::open(&mut node, name, *initial)?);
         }
+        let poses = if params.publish_poses {
+            Some(
+                node.publisher(POSES_TOPIC, type_names::named_pose_array(), qos::sensor_writer())
+                    .map_err(ros(POSES_TOPIC))?,
+            )
+        } else {
+            None
+        };
         emergency.wait_for_service(&node, params.server_timeout).map_err(ros("waiting for the Crazyswarm2 server"))?;
         for r in &robots {
             let timeout = params.server_timeout;
@@ -542,6 +565,7 @@ impl Crazyswarm2Backend {
             failures_in_a_row: 0,
             absent_since: None,
             shut_down: false,
+            poses,
         })
     }
 
@@ -1140,6 +1164,29 @@ impl Backend for Crazyswarm2Backend {
     /// and not sent yet are dropped.
     fn robot_status(&self, agent: usize) -> Option<RobotStatus> {
         self.robots.get(agent).and_then(Robot::last_status)
+    }
+
+    fn mocap_poses(&mut self, state: &MocapState) -> Result<(), BackendError> {
+        let Some(writer) = &self.poses else { return Ok(()) };
+        let poses: Vec<NamedPose> = (0..state.agent_count().min(self.robots.len()))
+            .filter(|&i| state.valid[i] && !state.stale[i])
+            .map(|i| {
+                let [x, y, z] = state.position_m[i];
+                // a NaN orientation: the position only (the mocap service tracks no attitude)
+                let nan = f64::NAN;
+                let orientation = Quaternion { x: nan, y: nan, z: nan, w: nan };
+                NamedPose { name: self.robots[i].name.clone(), pose: Pose { position: Point { x, y, z }, orientation } }
+            })
+            .collect();
+        if poses.is_empty() {
+            return Ok(());
+        }
+        writer.publish(NamedPoseArray { header: Header::now("world"), poses }).map_err(|e| BackendError::Ros2 {
+            what: "publishing the mocap's poses".to_string(),
+            source: Ros2Error::Write { topic: POSES_TOPIC.to_string(), why: e.to_string() },
+        })?;
+        self.stats.poses += 1;
+        Ok(())
     }
 
     fn assume_airborne(&mut self, agent: usize, position_m: Vector3<f64>) -> Result<(), BackendError> {

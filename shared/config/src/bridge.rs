@@ -76,6 +76,7 @@ impl ServiceMappingKind {
 /// assert_eq!(b.service_timeout_s, 0.5);
 /// assert_eq!(b.service_attempts, 5);
 /// assert!(!b.dry_run);
+/// assert!(b.publish_poses);
 /// ```
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -141,6 +142,15 @@ pub struct BridgeConfig {
     /// commands addressed to the unused group 8 (README, "Dry run"). Set by
     /// `brswarm launch --dry-run`. Default false.
     pub dry_run: bool,
+    /// `bridge.publish_poses`: with `bridge.backend = "crazyswarm2"` and
+    /// `mocap.source = "natnet"` (brswarm reads Motive itself), the bridge publishes every
+    /// mocap frame's tracked poses on `/poses` (`motion_capture_tracking_interfaces/
+    /// NamedPoseArray`, as `motion_capture_tracking` does), so that the Crazyswarm2
+    /// server feeds them to the drones' estimators and one mocap client serves both.
+    /// Never in a dry run (its mocap is simulated) or with `mocap.source = "poses"` (the
+    /// poses come from `/poses` already). `false`: another program publishes `/poses`.
+    /// Default true.
+    pub publish_poses: bool,
 }
 
 impl Default for BridgeConfig {
@@ -162,6 +172,7 @@ impl Default for BridgeConfig {
             service_timeout_s: 0.5,
             service_attempts: 5,
             dry_run: false,
+            publish_poses: true,
         }
     }
 }

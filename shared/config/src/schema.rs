@@ -184,6 +184,7 @@ pub const KEYS: &[KeySpec] = &[
     key("bridge.service_timeout_s", Float),
     key("bridge.service_attempts", Count),
     key("bridge.dry_run", Bool),
+    key("bridge.publish_poses", Bool),
     key("mocap.source", Enum(MOCAP_SOURCES)),
     key("mocap.noise_m", Float),
     key("mocap.latency_ms", Float),

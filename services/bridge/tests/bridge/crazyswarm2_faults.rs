@@ -65,6 +65,7 @@ fn params(robots: &[&str], domain: u16, attempts: u32, timeout_ms: u64) -> Crazy
             only_networks: vec!["127.0.0.1".parse().unwrap()],
             ..DdsOptions::default()
         },
+        publish_poses: false,
     }
 }
 

@@ -7,5 +7,6 @@ pub static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 mod conformance;
 mod crazyswarm2_faults;
+mod poses_out;
 mod robot_status;
 mod standby_lander;

@@ -67,6 +67,7 @@ fn fly(k: u16, options: &[&str], flight_s: f64) -> Option<Seen> {
         policy: CallPolicy { attempts: 5, attempt_timeout: Duration::from_millis(500) },
         server_timeout: Duration::from_secs(20),
         dds: DdsOptions { domain_id: d, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() },
+        publish_poses: false,
     };
     let backend = Crazyswarm2Backend::connect(cs2).unwrap_or_else(|e| panic!("connect: {e}; {:?}", peer.events()));
     let t0 = Instant::now();
