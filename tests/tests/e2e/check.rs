@@ -188,6 +188,13 @@ fn check_passes_on_the_stand_ins_and_names_each_failure() {
     fails_only(out("crazyflies.yaml"), "crazyflies.yaml", "agent 5 is named \"cf6\" but no enabled robot");
     fails_only(out("outside"), "take-off points (crazyflies.yaml)", "cf5 leaves the geofence");
     fails_only(out("too close"), "take-off points (mocap)", "cf1 and cf2 come within 0.200 m");
+    // the sim backend's checks that do not apply are shown skipped, not dropped
+    let (_, text) = failures(out("too close"));
+    let skipped = |what: &str, why: &str| {
+        text.lines().any(|l| l.trim_start().starts_with(&format!("– {what} ")) && l.contains(why))
+    };
+    assert!(skipped("take-off points (crazyflies.yaml)", "needs bridge.crazyflies_yaml read"), "{text}");
+    assert!(text.contains("– Crazyswarm2 "), "{text}");
     let (failed, text) = failures(out("unreachable"));
     assert!(!out("unreachable").status.success() && failed.len() == 1, "{text}");
     assert!(failed[0].starts_with("✘ mocap") && failed[0].contains("no frame in 3.0 s"), "{text}");

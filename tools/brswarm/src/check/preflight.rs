@@ -63,7 +63,16 @@ pub fn preflight(config_path: &Path, sets: &[String], wait: Duration) -> Checkli
     for (label, points) in
         [("take-off points (mocap)", mocap_points), ("take-off points (crazyflies.yaml)", yaml_points)]
     {
-        let Some(points) = points else { continue };
+        let Some(points) = points else {
+            // shown skipped, not dropped: the pre-flight lists every check it knows
+            let why = if label.ends_with("(mocap)") {
+                "needs every body tracked by a real mocap source (natnet, poses, replay)"
+            } else {
+                "needs bridge.crazyflies_yaml read (bridge.backend = crazyswarm2)"
+            };
+            list.skip(label, why);
+            continue;
+        };
         let lifted: Vec<Vector3<f64>> = points.iter().map(|p| Vector3::new(p.x, p.y, height)).collect();
         list.result(
             label,
@@ -79,7 +88,7 @@ pub fn preflight(config_path: &Path, sets: &[String], wait: Duration) -> Checkli
     }
     match server {
         Ok(Some(lines)) => list.items.extend(lines.items),
-        Ok(None) => list.skip("Crazyswarm2", "bridge.backend = sim: no server to reach"),
+        Ok(None) => list.skip("Crazyswarm2", "bridge.backend = sim: no server, robots or radios to reach"),
         Err(_) => list.fail("Crazyswarm2 server", "the Crazyswarm2 probe panicked"),
     }
     list
