@@ -80,6 +80,8 @@ fn a_config_names_its_files_from_its_own_folder() {
             "--set",
             "bridge.backend=crazyswarm2",
             "--set",
+            "mocap.source=poses", // real drones fly on real mocap (the config's rule)
+            "--set",
             "bridge.server_timeout_s=0.1",
             "--set",
             "ros2.domain_id=231",
@@ -97,6 +99,7 @@ fn a_config_names_its_files_from_its_own_folder() {
         &["check", cfg.to_str().expect("utf-8 path"), "--set", "bridge.backend=crazyswarm2", "--set"]
             .into_iter()
             .chain(["bridge.crazyflies_yaml=crazyflies-lab-6cf.yaml", "--set", "bridge.server_timeout_s=0.1"])
+            .chain(["--set", "mocap.source=poses"])
             .chain(["--set", "ros2.domain_id=231", "--wait", "0.1"])
             .collect::<Vec<_>>(),
     );
