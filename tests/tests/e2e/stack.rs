@@ -280,4 +280,8 @@ fn ctrl_c_mid_run_exits_zero_with_a_finalized_recording() {
         assert!(d.landed_ns().is_some(), "drone {i} touched down: {d:?}");
     }
     assert!(last_truth_heights(&mcap).iter().all(|z| *z <= 0.05), "{:?}", last_truth_heights(&mcap));
+    // analyze recomputes the summary of a stopped run too (one owner: the recording)
+    let an_json = scratch.path("an.json");
+    brswarm_ok(&["analyze", &mcap.display().to_string(), "--json", &an_json.display().to_string()]);
+    assert_eq!(read_json(&an_json), s, "analyze == launch summary after a ctrl-c");
 }

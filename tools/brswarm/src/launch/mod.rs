@@ -334,7 +334,22 @@ pub fn launch(args: &LaunchArgs) -> anyhow::Result<LaunchOutcome> {
         }
     }
 
-    let summary = stack_summary(&args.config.display().to_string(), &config, &shell.log)?;
+    // One owner of the summary: the recording, when the recorder finished it. `analyze`
+    // then prints the same for every run, a stopped or faulted one too (the launcher
+    // stops reading the bus once the drones are down; the recorder records on to the
+    // end). From the launcher's own reading of the bus when the recording was cut short.
+    let from_bus = || stack_summary(&args.config.display().to_string(), &config, &shell.log);
+    let summary = if recorder_failed {
+        from_bus()?
+    } else {
+        match crate::analyze::RunFile::open(&mcap).and_then(|run| crate::analyze::summary(&run)) {
+            Ok(s) => s,
+            Err(e) => {
+                err_line(&format!("the recording did not read back ({e:#}): the summary is the bus's"));
+                from_bus()?
+            }
+        }
+    };
     let mut failures = faults;
     for f in shell.children.failures() {
         let name = f.split(' ').next().unwrap_or_default().to_string();
