@@ -21,8 +21,8 @@ impl RunConfig {
     /// obstacle inflated by half the agent size, outside the workspace shrunk by it, or
     /// below the floor; starts (and goals) at least `game.safety_distance_m` apart;
     /// `game.speed_max_mps` at most `bridge.max_speed_mps`; the take-off height inside
-    /// the workspace; `safety.plan_land_s` longer than 3 cycle periods; real drones
-    /// (`bridge.backend = "crazyswarm2"`, not a dry run) not on `mocap.source = "sim"`.
+    /// the workspace; `safety.plan_land_s` longer than 3 cycle periods. (A stack flight's
+    /// own rule, real drones not on simulated mocap, is [`check_stack_mocap`](Self::check_stack_mocap).)
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.scenario.validate()?;
         self.game.validate()?;
@@ -39,7 +39,6 @@ impl RunConfig {
         self.bridge.validate()?;
         self.validate_bridge_limits()?;
         self.mocap.validate()?;
-        self.validate_real_mocap()?;
         self.ros2.validate()?;
         self.launch.validate()?;
         self.safety.validate()?;
@@ -250,10 +249,19 @@ impl RunConfig {
         Ok(())
     }
 
-    /// Real drones fly on real mocap: `bridge.backend = "crazyswarm2"` outside a dry run
-    /// with `mocap.source = "sim"` would plan on simulated poses while the real drones
-    /// fly (a dry run's closed loop is simulated: `launch --dry-run` sets both keys).
-    fn validate_real_mocap(&self) -> Result<(), ConfigError> {
+    /// For a flight of the stack (`brswarm launch`, and its pre-flight `brswarm check`):
+    /// real drones fly on real mocap. `bridge.backend = "crazyswarm2"` outside a dry run
+    /// with `mocap.source = "sim"` would plan on simulated poses while the real drones fly
+    /// (a dry run's closed loop is simulated: `launch --dry-run` sets both keys). Not part
+    /// of [`validate`](Self::validate): `brswarm fly` flies uploaded trajectories and reads
+    /// no mocap of its own.
+    ///
+    /// ```
+    /// use brswarm_config::RunConfig;
+    /// let c = RunConfig::from_toml_str("[bridge]\nbackend = \"crazyswarm2\"\n", "lab").unwrap();
+    /// assert!(c.check_stack_mocap().unwrap_err().to_string().contains("mocap.source"));
+    /// ```
+    pub fn check_stack_mocap(&self) -> Result<(), ConfigError> {
         use crate::{BridgeBackend, MocapSource};
         if self.bridge.backend == BridgeBackend::Crazyswarm2
             && !self.bridge.dry_run
@@ -378,7 +386,12 @@ mod tests {
 
     #[test]
     fn real_drones_never_fly_on_simulated_mocap() {
-        let e = rejects(&["bridge.backend=crazyswarm2"], "mocap.source");
+        let stack = |sets: &[&str]| {
+            let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+            RunConfig::from_toml_str_with_sets("", "lab", &sets).expect("valid").check_stack_mocap()
+        };
+        let e = stack(&["bridge.backend=crazyswarm2"]).expect_err("simulated mocap under real drones");
+        names(&e, "mocap.source");
         assert!(e.to_string().contains("plan on simulated poses while the real drones fly"), "{e}");
         for ok in [
             &["bridge.backend=crazyswarm2", "mocap.source=natnet"][..],
@@ -386,8 +399,7 @@ mod tests {
             &["bridge.backend=crazyswarm2", "bridge.dry_run=true"],
             &["bridge.backend=sim"],
         ] {
-            let sets: Vec<String> = ok.iter().map(|s| s.to_string()).collect();
-            assert!(RunConfig::from_toml_str_with_sets("", "ok", &sets).is_ok(), "{ok:?}");
+            assert!(stack(ok).is_ok(), "{ok:?}");
         }
     }
 

@@ -17,7 +17,8 @@ use super::radio::radio;
 /// Crazyswarm2 graph for up to `wait` (both at once).
 pub fn preflight(config_path: &Path, sets: &[String], wait: Duration) -> Checklist {
     let mut list = Checklist::default();
-    let config = match RunConfig::load(config_path, sets) {
+    // the config as `launch` takes it: valid, and real drones on real mocap
+    let config = match RunConfig::load(config_path, sets).and_then(|c| c.check_stack_mocap().map(|()| c)) {
         Ok(c) => c,
         Err(e) => {
             list.fail("config", e.to_string());

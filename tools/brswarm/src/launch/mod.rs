@@ -159,6 +159,7 @@ impl Setup {
             sets.push(format!("launch.live={live:?}"));
         }
         let config = RunConfig::load(&args.config, &sets)?;
+        config.check_stack_mocap().with_context(|| format!("{}", args.config.display()))?;
         let game = config.game()?;
         let n = game.scenario.len();
         let stem = args.config.file_stem().map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned());
