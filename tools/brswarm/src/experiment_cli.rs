@@ -10,7 +10,7 @@ pub struct ExperimentArgs {
     /// Which experiment.
     #[arg(value_enum)]
     pub name: ExperimentName,
-    /// The short setting (a few minutes on 2 cores) instead of the paper's (5e5 samples, 50 runs).
+    /// The short setting (seconds on 2 cores; README) instead of the paper's (5e5 samples, 50 runs).
     #[arg(long)]
     pub quick: bool,
     /// Where the table (.md, .csv) and the plot (.png) go.
