@@ -343,11 +343,12 @@ impl<B: Backend> Bridge<B> {
         (self.epoch_ns as f64 + time_s * 1e9).max(0.0) as u64
     }
 
-    /// Takes a `mocap/state` that arrived at `now_ns`: hands it to the backend for the
-    /// drones' estimators ([`Backend::mocap_poses`]: Crazyswarm2's `/poses` when the
-    /// bridge reads NatNet itself), arms mocap supervision, notes
+    /// Takes a `mocap/state` that arrived at `now_ns`: arms mocap supervision, notes
     /// which drones' poses are fresh (valid and not stale, and not rejected by the gate
-    /// below) and feeds those poses to the touch-down confirmation ([`Touchdown`]).
+    /// below), feeds those poses to the touch-down confirmation ([`Touchdown`]) and hands
+    /// them, only them, to the backend for the drones' own estimators
+    /// ([`Backend::mocap_poses`]: Crazyswarm2's `/poses` when the bridge reads NatNet
+    /// itself).
     ///
     /// Mocap integrity (`docs/safety.md`, "Mocap integrity"), for a drone the bridge
     /// commands (tracking or holding, airborne):
@@ -365,14 +366,13 @@ impl<B: Backend> Bridge<B> {
     /// - a pose not fresh is lost for the mocap service's reason: `mocap-frozen` or
     ///   `pose-jump` by its [`MocapState::integrity`] bits, else `mocap-stale`.
     pub fn on_mocap(&mut self, state: &MocapState, now_ns: u64) {
-        // the drones' own estimators first: the frame as it came ([`Backend::mocap_poses`])
-        if let Err(e) = self.backend.mocap_poses(state) {
-            self.note_error(e.to_string());
-        }
         let now_s = self.time_s(now_ns);
         self.last_mocap_s = Some(now_s);
         self.mocap_armed_s.get_or_insert(now_s);
         let floor = self.params.floor_z_m;
+        // the frame with only the poses this bridge accepts as fresh, for the drones' own
+        // estimators: a pose the gate below rejects (a swap, a ghost) never reaches one
+        let mut fresh = MocapState { valid: [false; MAX_AGENTS], ..*state };
         for agent in 0..state.agent_count().min(self.agents.len()) {
             let commanded = self.commanded_m(agent, now_s);
             let p = &self.params;
@@ -414,6 +414,7 @@ impl<B: Backend> Bridge<B> {
                 }
             }
             it.lost = SafetyReason::MocapStale;
+            fresh.valid[agent] = true;
             slot.last_fresh_pose_s = Some(now_s);
             slot.pose_velocity_m_s = Vector3::from(state.velocity_m_s[agent]);
             slot.touchdown.on_pose(pose, floor, now_s);
@@ -434,6 +435,9 @@ impl<B: Backend> Bridge<B> {
             } else {
                 it.off_since_s = None;
             }
+        }
+        if let Err(e) = self.backend.mocap_poses(&fresh) {
+            self.note_error(e.to_string());
         }
     }
 

@@ -109,6 +109,40 @@ fn a_reacquired_pose_out_of_reach_of_the_reference_is_rejected_and_lands_for_pos
     assert_eq!(b.mode(1), Some(AgentMode::Tracking));
 }
 
+/// The drones' own estimators get only the poses the bridge accepts: drone 0's body
+/// swapped for drone 1's after a 150 ms gap is rejected by the re-acquisition gate, and
+/// is never handed to the backend for drone 0 (Crazyswarm2's `/poses` with the natnet
+/// source), while drone 1's poses keep coming.
+#[test]
+fn a_rejected_pose_never_reaches_the_drones_estimators() {
+    let mut c = config(2);
+    c.scenario.diameter_m = 4.0;
+    let backend = super::rule_tests::FaultySim::new(&c);
+    let mut b = Bridge::new(backend, BridgeParams::from_config(&c), 0).expect("bridge");
+    let v = [Vector3::new(0.0, 0.4, 0.0), Vector3::zeros()];
+    fly_with_mocap(
+        &mut b,
+        0,
+        3000 * MS,
+        |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
+        |b, t| {
+            let gap = (1000 * MS..1150 * MS).contains(&t);
+            let mut m = mocap_of(b, |_| !gap);
+            if t >= 1150 * MS {
+                m.position_m[0] = truth(b, 1).into(); // the swap
+            }
+            Some(m)
+        },
+        |_, _| {},
+    );
+    let given = &b.backend().poses_given;
+    assert!(given.iter().any(|(t, m)| *t < 1.0 && m.valid[0]), "drone 0's poses were given before the gap");
+    let swapped: Vec<f64> = given.iter().filter(|(t, m)| *t >= 1.15 && m.valid[0]).map(|(t, _)| *t).collect();
+    assert!(swapped.is_empty(), "drone 0 was given the swapped pose at {:?} s", &swapped[..swapped.len().min(5)]);
+    assert!(given.iter().any(|(t, m)| *t > 2.9 && m.valid[1]), "drone 1's poses keep coming");
+    assert_eq!(b.safety().reason(0), Ok(SafetyReason::PoseJump));
+}
+
 /// A fresh pose 0.2 m outside the geofence (more than `safety.fence_margin_m` = 0.1 m)
 /// holds its drone at once and lands it `FAULT_LAND_S` = 1.0 s later, as
 /// `pose-outside-fence`, even though its poses come back inside; 0.05 m outside (within

@@ -303,24 +303,37 @@ fn control_commands_land_at_once_with_their_reason() {
 /// The sim backend with faults: it refuses the first `refusals` `land` calls (and notes
 /// when each came), and its link to the drones is lost from `lose_at_s` on (its
 /// `BackendLink::lost`, as the Crazyswarm2 backend reports a server gone).
-struct FaultySim {
+pub(super) struct FaultySim {
     sim: SimBackend,
     refusals: usize,
     lose_at_s: f64,
     now_s: f64,
     land_calls_s: Vec<f64>,
+    /// Every frame handed over for the drones' estimators, with the clock of its last poll.
+    pub(super) poses_given: Vec<(f64, MocapState)>,
 }
 
 impl FaultySim {
-    fn new(c: &RunConfig) -> Self {
+    pub(super) fn new(c: &RunConfig) -> Self {
         let sim = SimBackend::from_config(c).expect("sim");
-        Self { sim, refusals: 0, lose_at_s: f64::INFINITY, now_s: 0.0, land_calls_s: Vec::new() }
+        Self {
+            sim,
+            refusals: 0,
+            lose_at_s: f64::INFINITY,
+            now_s: 0.0,
+            land_calls_s: Vec::new(),
+            poses_given: Vec::new(),
+        }
     }
 }
 
 impl Backend for FaultySim {
     fn name(&self) -> &'static str {
         "faulty-sim"
+    }
+    fn mocap_poses(&mut self, state: &MocapState) -> Result<(), BackendError> {
+        self.poses_given.push((self.now_s, *state));
+        Ok(())
     }
     fn agent_count(&self) -> usize {
         self.sim.agent_count()
