@@ -19,6 +19,17 @@ fn two_drones() -> (Bridge<SimBackend>, [Vector3<f64>; 2]) {
     (bridge_of(&c), [Vector3::new(0.0, 0.4, 0.0), Vector3::zeros()])
 }
 
+/// Mocap of the truth with every pose lost from 1.0 to 1.15 s, then drone 1's body under
+/// drone 0's name (a mocap swap).
+fn swapped_after_a_gap<B: Backend>(b: &Bridge<B>, t: u64) -> MocapState {
+    let gap = (1000 * MS..1150 * MS).contains(&t);
+    let mut m = mocap_of(b, |_| !gap);
+    if t >= 1150 * MS {
+        m.position_m[0] = truth(b, 1).into();
+    }
+    m
+}
+
 /// The true position of drone `i`, m.
 fn truth<B: Backend>(b: &Bridge<B>, i: usize) -> Vector3<f64> {
     b.backend().true_state(i).expect("a drone").position_m
@@ -83,14 +94,7 @@ fn a_reacquired_pose_out_of_reach_of_the_reference_is_rejected_and_lands_for_pos
         0,
         4000 * MS,
         |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
-        |b, t| {
-            let gap = (1000 * MS..1150 * MS).contains(&t);
-            let mut m = mocap_of(b, |_| !gap);
-            if t >= 1150 * MS {
-                m.position_m[0] = truth(b, 1).into(); // the swap: drone 1's body under drone 0's name
-            }
-            Some(m)
-        },
+        |b, t| Some(swapped_after_a_gap(b, t)),
         |b, t| {
             seen.see(b, 0, t);
             // what drone 0 is told, against where the ghost is
@@ -125,14 +129,7 @@ fn a_rejected_pose_never_reaches_the_drones_estimators() {
         0,
         3000 * MS,
         |b, cycle, t| Some(plan_from_truth(b, cycle, t, &v)),
-        |b, t| {
-            let gap = (1000 * MS..1150 * MS).contains(&t);
-            let mut m = mocap_of(b, |_| !gap);
-            if t >= 1150 * MS {
-                m.position_m[0] = truth(b, 1).into(); // the swap
-            }
-            Some(m)
-        },
+        |b, t| Some(swapped_after_a_gap(b, t)),
         |_, _| {},
     );
     let given = &b.backend().poses_given;
