@@ -14,13 +14,11 @@ use std::time::{Duration, Instant};
 use brswarm_bridge::{Bridge, BridgeParams, Crazyswarm2Backend, Crazyswarm2Params};
 use brswarm_config::{BridgeBackend, MocapSource, RunConfig};
 use brswarm_msgs::MocapState;
-use brswarm_ros2::{CallPolicy, DdsOptions};
 use brswarm_test_kit::{Crazyswarm2Peer, peer_python, poll_until};
-use nalgebra::Vector3;
 
 use crate::SERIAL;
 
-const ROBOTS: [&str; 3] = ["cf1", "cf2", "cf3"];
+use crate::{THREE as ROBOTS, three_on_the_floor};
 
 /// Three drones on the floor at x = 0, 1, 2 m.
 fn config(source: MocapSource) -> RunConfig {
@@ -50,25 +48,14 @@ fn the_tracked_drones_estimators_get_their_natnet_poses_over_the_server() {
     let Some(python) = peer_python("cyclonedds") else { return };
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let d = 200 + (std::process::id() % 20) as u16;
-    let at = |i: usize| Vector3::new(i as f64, 0.0, 0.0);
-    let initial: Vec<String> = (0..3).map(|i| format!("{}={},0,0", ROBOTS[i], i)).collect();
+    let (cs2, initial) = three_on_the_floor(d);
     let mut args: Vec<&str> = vec!["--external-poses"];
     for a in &initial {
         args.extend(["--initial", a.as_str()]);
     }
     let peer = Crazyswarm2Peer::start_firmware(&python, &ROBOTS, d, 60, &args);
     let config = config(MocapSource::Natnet);
-    let cs2 = Crazyswarm2Params {
-        names: ROBOTS.iter().map(|s| s.to_string()).collect(),
-        initial_m: (0..3).map(at).collect(),
-        starts_m: (0..3).map(|i| at(i) + Vector3::new(0.0, 0.0, 0.5)).collect(),
-        floor_z_m: 0.0,
-        group_mask: 0,
-        policy: CallPolicy { attempts: 5, attempt_timeout: Duration::from_millis(500) },
-        server_timeout: Duration::from_secs(20),
-        dds: DdsOptions { domain_id: d, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() },
-        publish_poses: true,
-    };
+    let cs2 = Crazyswarm2Params { publish_poses: true, ..cs2 };
     let backend = Crazyswarm2Backend::connect(cs2).unwrap_or_else(|e| panic!("connect: {e}; {:?}", peer.events()));
     let mut bridge = Bridge::new(backend, BridgeParams::from_config(&config), 0).expect("bridge");
     let t0 = Instant::now();

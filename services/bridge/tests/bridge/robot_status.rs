@@ -15,15 +15,13 @@
 
 use std::time::{Duration, Instant};
 
-use brswarm_bridge::{Backend, Bridge, BridgeParams, Crazyswarm2Backend, Crazyswarm2Params};
+use brswarm_bridge::{Backend, Bridge, BridgeParams, Crazyswarm2Backend};
 use brswarm_msgs::{BridgeSetpoints, MAX_AGENTS, SafetyReason, SafetyState};
-use brswarm_ros2::{CallPolicy, DdsOptions};
 use brswarm_test_kit::{Crazyswarm2Peer, peer_python};
-use nalgebra::Vector3;
 
 use crate::SERIAL;
 
-const ROBOTS: [&str; 3] = ["cf1", "cf2", "cf3"];
+use crate::{THREE as ROBOTS, three_on_the_floor};
 
 /// A domain of its own per test (`k` < 2), 4..=17: below every other peer test's.
 fn domain(k: u16) -> u16 {
@@ -45,8 +43,7 @@ fn fly(k: u16, options: &[&str], flight_s: f64) -> Option<Seen> {
     let python = peer_python("cyclonedds")?;
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let d = domain(k);
-    let at = |i: usize| Vector3::new(i as f64, 0.0, 0.0);
-    let initial: Vec<String> = (0..3).map(|i| format!("{}={},0,0", ROBOTS[i], i)).collect();
+    let (cs2, initial) = three_on_the_floor(d);
     let mut args: Vec<&str> = Vec::new();
     for a in &initial {
         args.extend(["--initial", a.as_str()]);
@@ -56,19 +53,8 @@ fn fly(k: u16, options: &[&str], flight_s: f64) -> Option<Seen> {
     let mut config = brswarm_config::RunConfig::default();
     config.scenario.agents = 3;
     let mut params = BridgeParams::from_config(&config);
-    params.starts = (0..3).map(|i| at(i) + Vector3::new(0.0, 0.0, 0.5)).collect();
+    params.starts = cs2.starts_m.clone();
     params.takeoff_height_m = 0.5;
-    let cs2 = Crazyswarm2Params {
-        names: ROBOTS.iter().map(|s| s.to_string()).collect(),
-        initial_m: (0..3).map(at).collect(),
-        starts_m: params.starts.clone(),
-        floor_z_m: 0.0,
-        group_mask: 0,
-        policy: CallPolicy { attempts: 5, attempt_timeout: Duration::from_millis(500) },
-        server_timeout: Duration::from_secs(20),
-        dds: DdsOptions { domain_id: d, only_networks: vec!["127.0.0.1".parse().unwrap()], ..DdsOptions::default() },
-        publish_poses: false,
-    };
     let backend = Crazyswarm2Backend::connect(cs2).unwrap_or_else(|e| panic!("connect: {e}; {:?}", peer.events()));
     let t0 = Instant::now();
     let ns = |i: Instant| i.duration_since(t0).as_nanos() as u64;
